@@ -1,0 +1,23 @@
+"""omniplan: time-optimal trajectories for three-wheeled omni-directional robots.
+
+Implements Wu, Williams & Lew (2006), "Velocity and Acceleration Cones for Kinematic and
+Dynamic Constraints on Omni-Directional Mobile Robots", and a direct-collocation planner.
+"""
+
+__version__ = "0.1.0"
+
+from .baselines import CubicTrajectory, Limits, Samples, TrapezoidTrajectory, minimum_time_cubic
+from .check import ConeVerdict, MotionCheck, check_motion
+from .cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
+from .errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
+from .model import Robot, rotation
+from .pipeline import baseline_motion, cubic_at_limits
+from .problem import BoundaryState, Problem, load_problem, load_robot
+
+__all__ = [
+    "BoundaryState", "ConeVerdict", "CubicTrajectory", "InfeasibleProblem", "Limits", "LinearCone",
+    "ModelError", "MotionCheck", "PlannerError", "Problem", "ProblemFileError", "Robot",
+    "RotationInvariantCone", "Samples", "TrapezoidTrajectory", "baseline_motion", "check_motion",
+    "cubic_at_limits", "dynamics_cone", "load_problem", "load_robot", "minimum_time_cubic",
+    "no_slip_cone", "rotation", "velocity_cone",
+]

@@ -1,0 +1,238 @@
+"""The ``omniplan`` command line.
+
+Exit status: 0 success; 1 internal error; 2 bad input (one line naming file, field, reason);
+3 no feasible motion (``check`` on a motion that leaves a cone; ``solve`` with no verified
+trajectory). With ``--json`` each command prints one JSON object on stdout, errors included.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+
+import numpy as np
+
+from . import __version__
+from .cones import dynamics_cone, no_slip_cone, velocity_cone
+from .errors import InfeasibleProblem, PlannerError, ProblemFileError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # bad arguments: exit 2 with one line
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+def _emit(args, payload: dict, text: str):
+    if getattr(args, "json", False):
+        print(json.dumps(_jsonable(payload), indent=2))
+    else:
+        print(text)
+
+
+# ---------------------------------------------------------------------------- cones
+
+
+def cones_report(robot) -> dict:
+    """Table II and the three cones of a robot, as a JSON-ready dict."""
+    vc, dc, nc = velocity_cone(robot), dynamics_cone(robot), no_slip_cone(robot)
+
+    def cone(c, trans, rot):
+        return {trans: c.translational_max, rot: c.rotational_max,
+                "D_prime": c.D_prime, "P_prime": c.P_prime, "limit_line": c.limit_line(),
+                "vertices": c.vertices, "A": c.A, "b": c.b}
+
+    v = cone(vc, "v_max_m_s", "omega_max_rad_s")
+    v["wheel_speed_max_rad_s"] = robot.wheel_speed_limit_rad_s
+    return {"robot": robot.name, "coefficients": robot.coefficients(), "velocity": v,
+            "dynamics": cone(dc, "a_max_m_s2", "alpha_max_rad_s2"),
+            "no_slip": cone(nc, "a_max_m_s2", "alpha_max_rad_s2"),
+            "traction_limit_N": robot.traction_limit_N}
+
+
+def _cmd_cones(args):
+    from .problem import load_robot
+
+    robot = load_robot(args.model)
+    rep = cones_report(robot)
+    c = rep["coefficients"]
+    lines = [f"robot: {robot.name}",
+             "Table II: k1 = {k1:.4g}, k2 = {k2:.4g}, k3 = {k3:.4g}, k4 = {k4:.4g}".format(**c),
+             "  scaled: k1/(klr kM) = {k1_scaled:.4g}, k2/(klr kM) = {k2_scaled:.4g}, "
+             "k3/(klr kM)+kE = {k3_scaled:.4g}, k4/(klr kM) = {k4_scaled:.4g}".format(**c)]
+    for key, title, tu, ru in (("velocity", "Velocity Cone", "m/s", "rad/s"),
+                               ("dynamics", "Dynamics Acceleration Cone (zero speed)", "m/s^2", "rad/s^2"),
+                               ("no_slip", "No-Slip Acceleration Cone", "m/s^2", "rad/s^2")):
+        d = rep[key]
+        t = d.get("v_max_m_s", d.get("a_max_m_s2"))
+        r = d.get("omega_max_rad_s", d.get("alpha_max_rad_s2"))
+        ll = d["limit_line"]
+        lines.append(f"{title}: D' = {t:.4g} {tu}, P' = {r:.4g} {ru}; "
+                     f"limit line: rot + {ll['slope']:.4g} * trans = {ll['intercept']:.4g}")
+    lines.append(f"wheel speed limit u = {robot.wheel_speed_limit_rad_s:.4g} rad/s; "
+                 f"traction limit mu m g/3 = {robot.traction_limit_N:.4g} N")
+    if args.plot:
+        from .plotting import write_cone_plots
+
+        paths = write_cone_plots(robot, args.plot)
+        rep["plots"] = [str(p) for p in paths]
+        lines.append("plots: " + ", ".join(str(p) for p in paths))
+    _emit(args, rep, "\n".join(lines))
+    return 0
+
+
+# ---------------------------------------------------------------------------- check
+
+
+def _cmd_check(args):
+    from .check import check_motion
+    from .pipeline import baseline_motion, baseline_summary
+    from .problem import load_problem
+
+    problem = load_problem(args.problem)
+    motion = baseline_motion(problem)
+    t = np.linspace(0.0, motion.duration_s, 4001)
+    res = check_motion(problem.robot, motion.sample(t))
+    rep = {"problem": problem.name, "baseline": baseline_summary(motion), **res.to_dict()}
+    lines = [f"{problem.name}: {motion.kind} baseline, duration {motion.duration_s:.3f} s, "
+             f"peak speed {res.peak_speed_m_s:.3f} m/s, peak acceleration {res.peak_accel_m_s2:.3f} m/s^2"]
+    for key in ("velocity_cone", "dynamics_cone", "no_slip_cone"):
+        v = rep[key]
+        lines.append(f"  {key:14s} inside={v['inside']!s:5s} inside_exact={v['inside_exact']!s:5s} "
+                     f"margin={v['margin']:+.4f} margin_exact={v['margin_exact']:+.4f} "
+                     f"worst at t={v['worst_t_s']:.3f} s")
+    lines.append("feasible (inside every rotation-invariant cone): " + str(res.feasible))
+    _emit(args, rep, "\n".join(lines))
+    return 0 if res.feasible else 3
+
+
+# ---------------------------------------------------------------------------- solve
+
+
+def _cmd_solve(args):
+    from .pipeline import baseline_motion, baseline_summary
+    from .problem import load_problem
+
+    problem = load_problem(args.problem)
+    if args.constraints:
+        problem = problem.with_planner(constraints=args.constraints)
+    rep: dict = {"problem": problem.name}
+    lines = []
+    base = None
+    if args.method in ("cubic", "both"):
+        base = baseline_motion(problem)
+        rep["baseline"] = baseline_summary(base)
+        lines.append(f"{problem.name}: baseline {base.kind}: duration {base.duration_s:.3f} s, "
+                     f"peak speed {base.peak_speed_m_s:.3f} m/s, peak acceleration {base.peak_accel_m_s2:.3f} m/s^2")
+    code = 0
+    result = None
+    if args.method in ("optimal", "both"):
+        from .solve import solve
+
+        result = solve(problem)
+        rep["optimal"] = result.summary()
+        lines.append(result.describe())
+        if base is not None and result.verified and result.duration_s > 0:
+            rep["speedup"] = base.duration_s / result.duration_s
+            lines.append(f"speedup over the baseline: {rep['speedup']:.3f}x")
+        if not result.verified:
+            code = 3
+    if args.out:
+        from .output import write_solution
+
+        write_solution(args.out, rep, result, problem, force=args.force,
+                       export_rate_hz=getattr(args, "export_rate", None))
+        lines.append(f"wrote {args.out}")
+    _emit(args, rep, "\n".join(lines))
+    return code
+
+
+# ---------------------------------------------------------------------------- main
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``omniplan``."""
+    p = _Parser(prog="omniplan", description="Time-optimal trajectories for three-wheeled omni robots.")
+    p.add_argument("--version", action="version", version=f"omniplan {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    c = sub.add_parser("cones", help="Table II and the three cones of a robot")
+    c.add_argument("model", help="robot description (models/*.yaml)")
+    c.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    c.add_argument("--plot", metavar="DIR", help="write the cone figures as PNG into DIR")
+    c.set_defaults(func=_cmd_cones)
+
+    k = sub.add_parser("check", help="the problem's baseline motion against the three cones")
+    k.add_argument("problem", help="problem file (problems/*.yaml)")
+    k.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    k.set_defaults(func=_cmd_check)
+
+    s = sub.add_parser("solve", help="baseline and/or time-optimal motion of a problem")
+    s.add_argument("problem", help="problem file (problems/*.yaml)")
+    s.add_argument("--method", choices=["optimal", "cubic", "both"], default="both")
+    s.add_argument("--constraints", choices=["full", "cones", "no_slip_off"],
+                   help="constraint set (overrides the problem's planner.constraints)")
+    s.add_argument("--out", metavar="DIR", help="write summary.json and trajectory.csv into DIR")
+    s.add_argument("--force", action="store_true", help="overwrite an existing --out DIR")
+    s.add_argument("--export-rate", type=float, metavar="HZ", help="also write setpoints.csv at HZ")
+    s.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    s.set_defaults(func=_cmd_solve)
+    return p
+
+
+def main(argv=None) -> int:
+    """Run ``omniplan``; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else argv
+    want_json = "--json" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except SystemExit as exc:  # --help / --version
+        return int(exc.code or 0)
+    except _UsageError as exc:
+        return _fail(want_json, 2, "usage", str(exc))
+    except ProblemFileError as exc:
+        return _fail(want_json, 2, "ProblemFileError", str(exc),
+                     {"file": exc.path, "field": exc.field, "reason": exc.reason})
+    except InfeasibleProblem as exc:
+        return _fail(want_json, 3, "InfeasibleProblem", str(exc), exc.details)
+    except PlannerError as exc:
+        return _fail(want_json, exc.exit_code, type(exc).__name__, str(exc))
+    except Exception as exc:  # a bug
+        traceback.print_exc(file=sys.stderr)
+        return _fail(want_json, 1, "internal", f"internal error: {type(exc).__name__}: {exc}")
+
+
+def _fail(want_json, code, kind, message, details=None):
+    print(f"omniplan: error: {message}", file=sys.stderr)
+    if want_json:
+        print(json.dumps(_jsonable({"error": {"type": kind, "message": message, **(details or {})},
+                                    "exit_code": code})))
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

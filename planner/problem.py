@@ -1,0 +1,458 @@
+"""Loading and validating robot descriptions and boundary-condition problems from YAML.
+
+A :class:`Problem` is pure data: the robot, the start and goal states, the baseline's limits
+and the planner settings. The schema is written with pydantic v2; every error becomes one
+:class:`~planner.errors.ProblemFileError` naming the file, the key path and the reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import ModelError, ProblemFileError
+from .model import Robot
+
+# ----------------------------------------------------------------------------- schema
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+Positive = Field(gt=0)
+NonNegative = Field(ge=0)
+
+
+class _Body(_Strict):
+    mass: float = Field(gt=0, description="m [kg]")
+    inertia: float = Field(gt=0, description="J [kg m^2]")
+    wheel_distance: float = Field(gt=0, description="L [m]")
+
+
+class _Wheel(_Strict):
+    radius: float = Field(gt=0, description="r [m]")
+    inertia: float = Field(ge=0, description="J_L [kg m^2]")
+    damping: float = Field(0.0, ge=0, description="c_L [N m s]")
+
+
+class _Motor(_Strict):
+    inertia: float = Field(ge=0, description="J_m [kg m^2]")
+    damping: float = Field(0.0, ge=0, description="c_m [N m s]")
+    gear_ratio: float = Field(gt=0, description="n")
+    resistance: float = Field(gt=0, description="R [ohm]")
+    torque_constant: float = Field(gt=0, description="k_M [N m/A]")
+    back_emf_constant: float = Field(gt=0, description="k_E [V s/rad]")
+    voltage_max: float = Field(gt=0, description="e [V]")
+    wheel_speed_max: float | None = Field(None, gt=0, description="u [rad/s]")
+
+
+class _Ground(_Strict):
+    friction: float = Field(gt=0, le=2, description="mu")
+    gravity: float = Field(9.81, gt=0, description="g [m/s^2]")
+
+
+class RobotFile(_Strict):
+    """Schema of ``models/*.yaml``."""
+
+    name: str = "robot"
+    body: _Body
+    wheel: _Wheel
+    motor: _Motor
+    ground: _Ground
+    controller: dict[str, float | list[float]] | None = None
+
+
+class _State(_Strict):
+    x: float = 0.0
+    y: float = 0.0
+    phi: float | Literal["free"] | None = None
+    phi_deg: float | None = None
+    speed: float | None = Field(None, ge=0)
+    heading: float | None = None
+    heading_deg: float | None = None
+    vx: float | None = None
+    vy: float | None = None
+    omega: float = 0.0
+
+    @model_validator(mode="after")
+    def _one_way_each(self):
+        if self.phi is not None and self.phi_deg is not None:
+            raise ValueError("give phi or phi_deg, not both")
+        if self.heading is not None and self.heading_deg is not None:
+            raise ValueError("give heading or heading_deg, not both")
+        polar = self.speed is not None or self.heading is not None or self.heading_deg is not None
+        cartesian = self.vx is not None or self.vy is not None
+        if polar and cartesian:
+            raise ValueError("give speed/heading or vx/vy, not both")
+        if (self.heading is not None or self.heading_deg is not None) and self.speed is None:
+            raise ValueError("heading given without speed")
+        return self
+
+
+class _Baseline(_Strict):
+    kind: Literal["cubic", "trapezoid"] = "cubic"
+    v_max: float | None = Field(None, gt=0, description="[m/s]; default: the Velocity Cone's D'")
+    a_max: float | None = Field(None, gt=0, description="[m/s^2]; default: the No-Slip Cone's D'")
+
+
+class _Margins(_Strict):
+    voltage: float = Field(0.0, ge=0, lt=1)
+    friction: float = Field(0.0, ge=0, lt=1)
+    wheel_speed: float = Field(0.0, ge=0, lt=1)
+
+
+class _Planner(_Strict):
+    constraints: Literal["full", "cones", "no_slip_off"] = "full"
+    intervals: int = Field(40, ge=4, le=2000)
+    degree: int = Field(3, ge=1, le=9)
+    scheme: Literal["radau", "legendre"] = "radau"
+    starts: int = Field(3, ge=1, le=20)
+    facets: int = Field(16, ge=8, le=512)
+    refine: bool = True
+    margins: _Margins = _Margins()
+
+
+class _Field(_Strict):
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        for k in ("x", "y"):
+            lo, hi = getattr(self, k)
+            if not lo < hi:
+                raise ValueError(f"field.{k} must be [min, max] with min < max, got [{lo}, {hi}]")
+        return self
+
+
+class _Expect(_Strict):
+    status: Literal["verified", "infeasible"]
+
+
+class _Reference(_Strict):
+    kind: Literal["circle"]
+    center: tuple[float, float]
+    radius: float = Field(gt=0)
+    rate: float = Field(description="[rad/s]")
+    phi: float = 0.0
+    revolutions: float = Field(1.0, gt=0)
+
+
+class ProblemFile(_Strict):
+    """Schema of ``problems/*.yaml``."""
+
+    name: str
+    description: str = ""
+    robot: str
+    start: _State | None = None
+    goal: _State | None = None
+    baseline: _Baseline = _Baseline()
+    planner: _Planner = _Planner()
+    field: _Field | None = None
+    expect: _Expect | None = None
+    reference: _Reference | None = None
+
+    @model_validator(mode="after")
+    def _has_boundaries(self):
+        if self.reference is None and (self.start is None or self.goal is None):
+            raise ValueError("a problem needs start and goal (or a tracking reference)")
+        if self.start is not None and self.start.phi == "free":
+            raise ValueError("start.phi cannot be free")
+        return self
+
+
+# ----------------------------------------------------------------------- data classes
+
+
+@dataclasses.dataclass(frozen=True)
+class BoundaryState:
+    """A world-frame pose and velocity.
+
+    Attributes
+    ----------
+    pose : tuple of 3 float
+        ``(x [m], y [m], phi [rad])``; ``phi`` is ``nan`` when :attr:`phi_free`.
+    velocity : tuple of 3 float
+        ``(xdot [m/s], ydot [m/s], phidot [rad/s])``.
+    phi_free : bool
+        The heading is left to the optimizer (goal only).
+    """
+
+    pose: tuple
+    velocity: tuple
+    phi_free: bool = False
+
+    @property
+    def speed_m_s(self) -> float:
+        """Translational speed [m/s]."""
+        return float(math.hypot(self.velocity[0], self.velocity[1]))
+
+
+@dataclasses.dataclass(frozen=True)
+class Baseline:
+    """Which baseline and its limits (``None``: the cones' own)."""
+
+    kind: str = "cubic"
+    v_max_m_s: float | None = None
+    a_max_m_s2: float | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Margins:
+    """Fractions of each limit kept in reserve for feedback control (0 = none)."""
+
+    voltage: float = 0.0
+    friction: float = 0.0
+    wheel_speed: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerSettings:
+    """Planner settings of a problem (mesh, multi-start, constraint set, margins)."""
+
+    constraints: str = "full"
+    intervals: int = 40
+    degree: int = 3
+    scheme: str = "radau"
+    starts: int = 3
+    facets: int = 16
+    refine: bool = True
+    margins: Margins = Margins()
+
+
+@dataclasses.dataclass(frozen=True)
+class Reference:
+    """A tracking reference (``kind: circle``): centre [m], radius [m], rate [rad/s], phi [rad]."""
+
+    kind: str
+    center: tuple
+    radius_m: float
+    rate_rad_s: float
+    phi_rad: float
+    revolutions: float = 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    """A boundary-condition problem: pure data, as loaded from YAML.
+
+    Attributes
+    ----------
+    name, description : str
+    robot : Robot
+    start, goal : BoundaryState or None
+    baseline : Baseline
+    planner : PlannerSettings
+    field : tuple ((x_min, x_max), (y_min, y_max)) [m] or None
+    expect : str or None
+        ``"verified"`` or ``"infeasible"``: what the regression suite should find.
+    reference : Reference or None
+    path : str
+        The file it came from ("" when built in code).
+    robot_path : str
+    """
+
+    name: str
+    robot: Robot
+    start: BoundaryState | None
+    goal: BoundaryState | None
+    baseline: Baseline = Baseline()
+    planner: PlannerSettings = PlannerSettings()
+    field: tuple | None = None
+    expect: str | None = None
+    reference: Reference | None = None
+    description: str = ""
+    path: str = ""
+    robot_path: str = ""
+
+    def replace(self, **changes) -> "Problem":
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def with_planner(self, **changes) -> "Problem":
+        """A copy with some planner settings changed."""
+        return dataclasses.replace(self, planner=dataclasses.replace(self.planner, **changes))
+
+
+# ------------------------------------------------------------------------------ loading
+
+
+def _read_yaml(path: Path) -> object:
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ProblemFileError(str(path), "", "file not found") from None
+    except OSError as exc:
+        raise ProblemFileError(str(path), "", f"cannot read: {exc.strerror}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ProblemFileError(str(path), "", f"YAML syntax error at {where}{problem}") from None
+
+
+def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
+    """Field names allowed at ``loc`` (a pydantic error location) within ``model``."""
+    cls = model
+    for key in loc:
+        if not isinstance(key, str) or not (isinstance(cls, type) and issubclass(cls, BaseModel)):
+            return []
+        info = cls.model_fields.get(key)
+        if info is None:
+            return []
+        ann = info.annotation
+        nxt = None
+        for cand in (ann, *getattr(ann, "__args__", ())):
+            if isinstance(cand, type) and issubclass(cand, BaseModel):
+                nxt = cand
+        cls = nxt
+    if isinstance(cls, type) and issubclass(cls, BaseModel):
+        return list(cls.model_fields)
+    return []
+
+
+def _first_error(path: Path, model: type[BaseModel], exc: ValidationError) -> ProblemFileError:
+    # an unknown key usually explains a 'missing' one (a typo): report it first
+    errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
+    err = errors[0]
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("function-", "literal"))))
+    loc = tuple(p for p in loc if p not in ("float", "str", "int"))
+    dotted = ".".join(str(p) for p in loc)
+    if err["type"] == "extra_forbidden":
+        allowed = _fields_at(model, loc[:-1])
+        hint = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        reason = "unknown key" + (f"; did you mean '{hint[0]}'?" if hint else
+                                  f"; allowed keys: {', '.join(allowed)}" if allowed else "")
+    elif err["type"] == "missing":
+        reason = "required field is missing"
+    else:
+        reason = err["msg"].removeprefix("Value error, ")
+        if "input" in err and err["type"] not in ("model_type",):
+            reason += f" (got {err['input']!r})"
+    if len(errors) > 1:
+        reason += f" [and {len(errors) - 1} more error(s)]"
+    return ProblemFileError(str(path), dotted, reason)
+
+
+def _validate(path: Path, model: type[BaseModel], data: object) -> BaseModel:
+    if not isinstance(data, dict):
+        raise ProblemFileError(str(path), "", f"expected a mapping of keys at the top level, got {type(data).__name__}")
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(path, model, exc) from None
+
+
+def robot_from_spec(spec: RobotFile) -> Robot:
+    """Build a :class:`~planner.model.Robot` from a validated robot file."""
+    return Robot(
+        name=spec.name,
+        mass_kg=spec.body.mass, inertia_kg_m2=spec.body.inertia,
+        wheel_distance_m=spec.body.wheel_distance,
+        wheel_radius_m=spec.wheel.radius, wheel_inertia_kg_m2=spec.wheel.inertia,
+        wheel_damping_N_m_s=spec.wheel.damping,
+        motor_inertia_kg_m2=spec.motor.inertia, motor_damping_N_m_s=spec.motor.damping,
+        gear_ratio=spec.motor.gear_ratio, resistance_ohm=spec.motor.resistance,
+        torque_constant_N_m_A=spec.motor.torque_constant,
+        back_emf_V_s_rad=spec.motor.back_emf_constant, voltage_max_V=spec.motor.voltage_max,
+        wheel_speed_max_rad_s=spec.motor.wheel_speed_max,
+        friction=spec.ground.friction, gravity_m_s2=spec.ground.gravity,
+    )
+
+
+def load_robot_file(path) -> RobotFile:
+    """Read and validate a robot YAML file (the raw, validated schema object)."""
+    path = Path(path)
+    return _validate(path, RobotFile, _read_yaml(path))
+
+
+def load_robot(path) -> Robot:
+    """Load ``models/*.yaml`` into an immutable :class:`~planner.model.Robot`.
+
+    Raises
+    ------
+    ProblemFileError
+        On a missing file, a YAML syntax error or an invalid field (file, field, reason).
+    """
+    path = Path(path)
+    spec = load_robot_file(path)
+    try:
+        return robot_from_spec(spec)
+    except ModelError as exc:
+        raise ProblemFileError(str(path), "", str(exc)) from None
+
+
+def _boundary(s: _State, allow_free: bool) -> BoundaryState:
+    free = s.phi == "free"
+    if free and not allow_free:
+        raise ValueError("phi cannot be free here")
+    phi = math.nan if free else (math.radians(s.phi_deg) if s.phi_deg is not None else float(s.phi or 0.0))
+    if s.vx is not None or s.vy is not None:
+        vx, vy = float(s.vx or 0.0), float(s.vy or 0.0)
+    else:
+        speed = float(s.speed or 0.0)
+        heading = math.radians(s.heading_deg) if s.heading_deg is not None else float(s.heading or 0.0)
+        vx, vy = speed * math.cos(heading), speed * math.sin(heading)
+    return BoundaryState((float(s.x), float(s.y), phi), (vx, vy, float(s.omega)), free)
+
+
+def load_problem(path) -> Problem:
+    """Load ``problems/*.yaml`` (and the robot it names, relative to the problem file).
+
+    Raises
+    ------
+    ProblemFileError
+        Naming the problem file (or the robot file), the key path and the reason.
+    """
+    path = Path(path)
+    spec = _validate(path, ProblemFile, _read_yaml(path))
+    robot_path = (path.parent / spec.robot).resolve()
+    if not robot_path.is_file():
+        raise ProblemFileError(str(path), "robot", f"robot file {spec.robot!r} does not exist "
+                                                   f"(looked for {robot_path})")
+    robot = load_robot(robot_path)
+    if spec.baseline.kind == "trapezoid" and spec.start is not None:
+        for which, st in (("start", spec.start), ("goal", spec.goal)):
+            if (st.speed or 0) != 0 or (st.vx or 0) != 0 or (st.vy or 0) != 0 or st.omega != 0:
+                raise ProblemFileError(str(path), f"{which}", "the trapezoid baseline is rest to rest; "
+                                                             "speed and omega must be 0")
+    ref = None
+    if spec.reference is not None:
+        r = spec.reference
+        ref = Reference(r.kind, tuple(r.center), r.radius, r.rate, r.phi, r.revolutions)
+    p = spec.planner
+    fld = None if spec.field is None else (tuple(spec.field.x), tuple(spec.field.y))
+    return Problem(
+        name=spec.name, description=spec.description, robot=robot,
+        start=None if spec.start is None else _boundary(spec.start, False),
+        goal=None if spec.goal is None else _boundary(spec.goal, True),
+        baseline=Baseline(spec.baseline.kind, spec.baseline.v_max, spec.baseline.a_max),
+        planner=PlannerSettings(p.constraints, p.intervals, p.degree, p.scheme, p.starts, p.facets,
+                                p.refine, Margins(p.margins.voltage, p.margins.friction,
+                                                  p.margins.wheel_speed)),
+        field=fld, expect=None if spec.expect is None else spec.expect.status,
+        reference=ref, path=str(path), robot_path=str(robot_path),
+    )
+
+
+def problem_paths(directory) -> list[Path]:
+    """The problem files of a folder, sorted by name."""
+    return sorted(Path(directory).glob("*.yaml"))
+
+
+def goal_pose_array(problem: Problem) -> np.ndarray:
+    """Goal pose as an array, shape (3,), with a free heading replaced by the start's."""
+    g = np.array(problem.goal.pose, float)
+    if problem.goal.phi_free:
+        g[2] = problem.start.pose[2]
+    return g

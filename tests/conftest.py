@@ -1,0 +1,24 @@
+"""Shared fixtures: the shipped robot and problems, loaded through the project's own loader."""
+
+from pathlib import Path
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+
+from planner.problem import load_problem, load_robot, problem_paths  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL = ROOT / "models" / "ou_phase6.yaml"
+PROBLEMS = problem_paths(ROOT / "problems")
+
+
+@pytest.fixture(scope="session")
+def robot():
+    return load_robot(MODEL)
+
+
+@pytest.fixture(scope="session")
+def table3():
+    return load_problem(ROOT / "problems" / "table3.yaml")

@@ -1,0 +1,95 @@
+"""The cubic of Section 6.1 and the trapezoid of Section 6.2."""
+
+import numpy as np
+import pytest
+
+from planner.baselines import CubicTrajectory, Limits, TrapezoidTrajectory, minimum_time_cubic
+from planner.check import check_motion
+from planner.pipeline import baseline_motion, cubic_at_limits
+from planner.problem import load_problem
+
+from .conftest import ROOT
+
+
+def test_table_III_cubic(table3):
+    c = baseline_motion(table3)
+    assert c.duration_s == pytest.approx(7.68, abs=0.005)
+    # the speed limit binds, the acceleration is far below its limit
+    assert c.peak_speed_m_s == pytest.approx(0.8, rel=1e-4)
+    assert c.peak_accel_m_s2 < 0.5 * 1.2
+    # a slightly shorter cubic breaks the speed limit
+    shorter = CubicTrajectory.through(*(np.array(a) for a in (table3.start.pose, table3.start.velocity,
+                                                               table3.goal.pose, table3.goal.velocity)),
+                                      c.duration_s * 0.999)
+    assert shorter.peak_speed_m_s > 0.8
+
+
+def test_table_III_cubic_at_the_cones_limits(table3):
+    c = cubic_at_limits(table3)
+    assert c.duration_s == pytest.approx(5.40, abs=0.005)
+
+
+def test_cubic_matches_boundary_conditions(table3):
+    c = baseline_motion(table3)
+    s = c.sample([0.0, c.duration_s])
+    np.testing.assert_allclose(s.pose[0], table3.start.pose, atol=1e-12)
+    np.testing.assert_allclose(s.pose[1], table3.goal.pose, atol=1e-12)
+    np.testing.assert_allclose(s.velocity[0], table3.start.velocity, atol=1e-12)
+    np.testing.assert_allclose(s.velocity[1], table3.goal.velocity, atol=1e-12)
+    # acceleration is the derivative of velocity (finite differences)
+    t = np.linspace(0.5, 7, 50)
+    h = 1e-6
+    fd = (c.sample(t + h).velocity - c.sample(t - h).velocity) / (2 * h)
+    np.testing.assert_allclose(c.sample(t).acceleration, fd, atol=1e-6)
+
+
+def test_rest_to_rest_straight_cubic_closed_form(robot):
+    """For a rest-to-rest cubic over D, v_peak = 1.5 D/T and a_peak = 6 D/T^2."""
+    D = 2.0
+    lim = Limits.for_robot(robot, 0.8, 10.0)
+    c = minimum_time_cubic([0, 0, 0], [0, 0, 0], [D, 0, 0], [0, 0, 0], lim)
+    assert c.duration_s == pytest.approx(1.5 * D / 0.8, rel=1e-5)
+    lim = Limits.for_robot(robot, 10.0, 0.5)
+    c = minimum_time_cubic([0, 0, 0], [0, 0, 0], [D, 0, 0], [0, 0, 0], lim)
+    assert c.duration_s == pytest.approx(np.sqrt(6 * D / min(0.5, lim.acceleration.radius)), rel=1e-5)
+
+
+def test_pure_rotation_gets_a_finite_duration(robot):
+    lim = Limits.for_robot(robot)
+    c = minimum_time_cubic([0, 0, 0], [0, 0, 0], [0, 0, 2 * np.pi], [0, 0, 0], lim)
+    # limited by the rotational apex of the no-slip cone: 6 dphi / T^2 <= P'
+    assert c.duration_s == pytest.approx(np.sqrt(6 * 2 * np.pi / lim.acceleration.apex), rel=1e-4)
+
+
+def test_trapezoid_profile():
+    tr = TrapezoidTrajectory(np.array([0.95, 0.05, 0.5]), np.array([0.05, 0.9, 0.5]), 1.0, 1.2)
+    D = np.hypot(0.9, 0.85)
+    assert tr.duration_s == pytest.approx(D / 1.0 + 1.0 / 1.2)
+    s = tr.samples(20001)
+    # integrates to the goal: trapezoid rule on the sampled speed
+    assert np.trapezoid(s.speed_m_s, s.t) == pytest.approx(D, rel=1e-6)
+    assert s.speed_m_s.max() == pytest.approx(1.0)
+    np.testing.assert_allclose(s.pose[-1], [0.05, 0.9, 0.5], atol=1e-12)
+    short = TrapezoidTrajectory(np.zeros(3), np.array([0.1, 0, 0]), 1.0, 1.2)
+    assert short.duration_s == pytest.approx(2 * np.sqrt(0.1 / 1.2))
+    assert short.peak_speed_m_s < 1.0
+
+
+@pytest.mark.parametrize("case, velocity, no_slip", [(1, True, True), (2, False, True), (3, True, False)])
+def test_table_IV_classification(case, velocity, no_slip):
+    p = load_problem(ROOT / "problems" / f"table4_case{case}.yaml")
+    m = baseline_motion(p)
+    res = check_motion(p.robot, m.sample(np.linspace(0, m.duration_s, 4001)))
+    assert res.velocity_cone.inside is velocity
+    assert res.no_slip_cone.inside is no_slip
+    if case == 2:  # outside the invariant cone, inside the exact polytope at phi = pi/6
+        assert res.velocity_cone.inside_exact
+        assert 0.97 < 1 - res.velocity_cone.margin_exact < 0.99
+    if case == 3:  # both while accelerating and braking
+        c = p.robot
+        s = m.sample(np.linspace(0, m.duration_s, 4001))
+        from planner.check import body_quantities
+        from planner.cones import no_slip_cone
+        _, _, a_body = body_quantities(c, s)
+        outside = no_slip_cone(c).invariant.margin(a_body) < 0
+        assert outside[s.t < 0.3].all() and outside[s.t > m.duration_s - 0.3].all()

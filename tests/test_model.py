@@ -1,0 +1,139 @@
+"""The robot model against the paper's Table II and against independent physics."""
+
+import numpy as np
+import pytest
+
+from planner.model import K2_PATTERN, K4_PATTERN, S_MATRIX, rotation
+
+
+def rel(a, b):
+    return abs(a - b) / abs(b)
+
+
+@pytest.mark.parametrize("key, printed", [
+    ("k1", 3.03e-6), ("k2", -8.57e-7), ("k3", 5.0e-8), ("k4", 1.85e-6),
+    ("k1_scaled", 1.69e-3), ("k2_scaled", -4.79e-4), ("k3_scaled", 1.45e-2), ("k4_scaled", 1.035e-3),
+])
+def test_table_II_within_half_percent(robot, key, printed):
+    assert rel(robot.coefficients()[key], printed) < 0.005
+
+
+def test_closed_forms_of_k1_k2_k4(robot):
+    m, J, L, r, n = robot.mass_kg, robot.inertia_kg_m2, robot.wheel_distance_m, robot.wheel_radius_m, robot.gear_ratio
+    k1 = robot.motor_inertia_kg_m2 + robot.wheel_inertia_kg_m2 / n**2 + (4 * m * L**2 + J) * r**2 / (9 * L**2 * n**2)
+    k2 = (-2 * m * L**2 + J) * r**2 / (9 * L**2 * n**2)
+    k4 = 2 * np.sqrt(3) * m * r**2 / (9 * n**2)
+    assert robot.k1 == pytest.approx(k1, rel=1e-12)
+    assert robot.k2 == pytest.approx(k2, rel=1e-12)
+    assert robot.k4 == pytest.approx(k4, rel=1e-12)
+    # the matrices have the sign patterns of (13)
+    np.testing.assert_allclose(robot.motor_mass_matrix, k1 * np.eye(3) + k2 * K2_PATTERN, rtol=1e-12)
+    np.testing.assert_allclose(robot.k4_matrix, k4 * K4_PATTERN, atol=1e-20)
+
+
+def test_default_wheel_speed_limit_is_the_no_load_speed(robot):
+    assert robot.wheel_speed_limit_rad_s == pytest.approx(59.00, abs=0.005)
+    # at that speed and full voltage the EOM (20) is in equilibrium
+    w = np.full(3, robot.wheel_speed_limit_rad_s)
+    np.testing.assert_allclose(robot.wheel_accel(w, np.full(3, robot.voltage_max_V)), 0, atol=1e-9)
+
+
+def test_kinematics_round_trip(robot):
+    rng = np.random.default_rng(0)
+    w = rng.uniform(-50, 50, (20, 3))
+    np.testing.assert_allclose(robot.wheel_speeds(robot.body_velocity(w)), w, atol=1e-10)
+    phi = rng.uniform(-4, 4, 20)
+    v = robot.world_velocity(phi, w)
+    np.testing.assert_allclose(robot.wheel_speeds_from_world(phi, v), w, atol=1e-10)
+    # eq. (18): phidot = r (w1 + w2 + w3) / (3 L)
+    np.testing.assert_allclose(v[:, 2], robot.wheel_radius_m * w.sum(1) / (3 * robot.wheel_distance_m))
+
+
+def test_traction_satisfies_newtons_law(robot):
+    """B T (eq. 2) rotated to the world equals M times the world acceleration (eq. 8)."""
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        phi = rng.uniform(-3, 3)
+        state = np.concatenate([[0.1, -0.2, phi], rng.uniform(-40, 40, 3)])
+        E = rng.uniform(-12, 12, 3)
+        sd = robot.f(state, E)
+        vb = robot.body_velocity(state[3:])
+        dvb = robot.body_velocity(sd[3:])
+        T = robot.traction(vb, dvb)
+        # world acceleration by finite differences of the world velocity along the flow
+        h = 1e-6
+        v_plus = robot.world_velocity(phi + h * sd[2], state[3:] + h * sd[3:])
+        v_minus = robot.world_velocity(phi - h * sd[2], state[3:] - h * sd[3:])
+        a_world = (v_plus - v_minus) / (2 * h)
+        force_world = rotation(phi) @ (robot.B @ T)
+        np.testing.assert_allclose(force_world, robot.mass_matrix @ a_world, rtol=1e-5, atol=1e-7)
+        np.testing.assert_allclose(robot.traction_from_world(phi, a_world), T, rtol=1e-5, atol=1e-7)
+
+
+def test_motor_torque_balances_wheel_and_traction(robot):
+    """Eq. (10)-(12): tau_m = J_m qdd_m + c_m qd_m + (J_L qdd_L + c_L qd_L + r T)/n with (19)."""
+    rng = np.random.default_rng(2)
+    state = np.concatenate([[0, 0, 0.4], rng.uniform(-40, 40, 3)])
+    E = rng.uniform(-12, 12, 3)
+    wd = robot.f(state, E)[3:]
+    w = state[3:]
+    n = robot.gear_ratio
+    T = robot.traction(robot.body_velocity(w), robot.body_velocity(wd))
+    tau_L = robot.wheel_inertia_kg_m2 * wd + robot.wheel_damping_N_m_s * w + T * robot.wheel_radius_m
+    tau_m = robot.motor_inertia_kg_m2 * n * wd + robot.motor_damping_N_m_s * n * w + tau_L / n
+    tau_motor = (E - robot.back_emf_V_s_rad * n * w) * robot.k_lr * robot.torque_constant_N_m_A
+    np.testing.assert_allclose(tau_m, tau_motor, rtol=1e-9, atol=1e-12)
+
+
+def test_inverse_dynamics_inverts_forward(robot):
+    rng = np.random.default_rng(3)
+    w = rng.uniform(-50, 50, (8, 3))
+    E = rng.uniform(-12, 12, (8, 3))
+    np.testing.assert_allclose(robot.voltages(w, robot.wheel_accel(w, E)), E, atol=1e-9)
+    # numpy and casadi evaluations of the same EOM agree
+    states = np.column_stack([np.zeros((8, 2)), rng.uniform(-3, 3, 8), w])
+    np.testing.assert_allclose(robot.f(states, E)[:, 3:], robot.wheel_accel(w, E), rtol=1e-12)
+
+
+def test_k4_term_is_the_rotation_coupling(robot):
+    """The S term of the derivation equals the k4 pattern of (13) and does no work."""
+    Bi = robot.B_inv
+    K4 = (robot.wheel_radius_m / robot.gear_ratio) ** 2 * Bi @ robot.mass_matrix @ S_MATRIX @ Bi.T
+    np.testing.assert_allclose(K4, robot.k4 * K4_PATTERN, atol=1e-20)
+    w = np.array([3.0, -7.0, 11.0])
+    assert w @ robot.k4_matrix @ w == pytest.approx(0, abs=1e-18)
+
+
+def test_power_balance_along_a_simulated_motion(robot):
+    """Motor-shaft power = damping losses + d/dt kinetic energy, along a real integration."""
+    t_switch = np.linspace(0, 0.6, 7)
+    rng = np.random.default_rng(4)
+    U = rng.uniform(-12, 12, (6, 3))
+    t_eval = np.linspace(0, 0.6, 601)
+    t, X, Uk = robot.simulate(np.array([0, 0, 0.2, 5, -10, 20.0]), t_switch, U, t_eval=t_eval)
+    w = X[:, 3:]
+    n = robot.gear_ratio
+    tau_m = (Uk - robot.back_emf_V_s_rad * n * w) * robot.k_lr * robot.torque_constant_N_m_A
+    p_in = np.sum(tau_m * n * w, axis=1)
+    losses = robot.motor_damping_N_m_s * n**2 * np.sum(w**2, 1) + robot.wheel_damping_N_m_s * np.sum(w**2, 1)
+    KE = robot.kinetic_energy_J(w)
+    dKE = np.gradient(KE, t)
+    inside = np.ones_like(t, bool)
+    for ts in t_switch:  # the power jumps at a switch; compare away from them
+        inside &= np.abs(t - ts) > 2e-3
+    np.testing.assert_allclose(p_in[inside], (losses + dKE)[inside], rtol=2e-3, atol=2e-3 * np.abs(p_in).max())
+
+
+def test_simulation_matches_a_second_integrator(robot):
+    """solve_ivp (DOP853) against a fixed-step RK4 written here."""
+    x0 = np.array([0.0, 0.0, 0.1, 10.0, 0.0, -10.0])
+    E = np.array([6.0, -3.0, 9.0])
+    _, X, _ = robot.simulate(x0, [0.0, 0.3], [E], t_eval=np.array([0.3]))
+    h, x = 1e-4, x0.copy()
+    for _ in range(3000):
+        k1 = robot.f(x, E)
+        k2 = robot.f(x + h / 2 * k1, E)
+        k3 = robot.f(x + h / 2 * k2, E)
+        k4 = robot.f(x + h * k3, E)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    np.testing.assert_allclose(X[-1], x, rtol=1e-8, atol=1e-8)
