@@ -110,6 +110,11 @@ class PlanResult:
         IPOPT's return status of the kept solve.
     notes : tuple of str
         What was tried (fallbacks) and anything a user should know.
+    controls : ndarray, shape (K, 3)
+        The plan's own held controls: voltages [V] (dynamic sets) or world accelerations
+        [m/s^2, m/s^2, rad/s^2] (``cones``).
+    control_kind : str
+        ``"voltage"`` or ``"acceleration"``.
     """
 
     problem_name: str
@@ -138,6 +143,8 @@ class PlanResult:
     robot: object = None
     notes: tuple = ()
     kind: str = "optimal"
+    controls: np.ndarray | None = None
+    control_kind: str = "voltage"
 
     @property
     def verified(self) -> bool:

@@ -1,0 +1,268 @@
+"""Direct collocation: turning a planning model and boundary conditions into an NLP.
+
+:class:`Collocation` (the *method*) transcribes a :class:`~planner.constraints.PlanningModel`
+into a CasADi NLP over ``N`` intervals with ``degree`` collocation points each (Radau or
+Legendre), free final time ``T`` and the control held constant on each interval
+(zero-order hold). Path limits are imposed at every collocation point, at each interval's
+start under that interval's control (the control jumps there) and, for Legendre points, at
+each interval's end under that interval's control.
+
+The NLP is built once per (robot, constraint set, mesh, free heading) and cached; boundary
+conditions, margins and field bounds enter only through the variable and constraint bounds,
+so a re-solve with new boundary conditions reuses the compiled solver.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class Collocation:
+    """Direct-collocation transcription.
+
+    Parameters
+    ----------
+    intervals : int
+        Number of mesh intervals ``N`` (uniform, of length ``T/N``).
+    degree : int
+        Collocation points per interval.
+    scheme : str
+        ``"radau"`` (the last point is the interval's end) or ``"legendre"``.
+    """
+
+    intervals: int = 40
+    degree: int = 3
+    scheme: str = "radau"
+
+    def __post_init__(self):
+        if self.scheme not in ("radau", "legendre"):
+            raise ValueError(f"scheme must be 'radau' or 'legendre', got {self.scheme!r}")
+        if self.intervals < 1 or self.degree < 1:
+            raise ValueError("intervals and degree must be >= 1")
+
+    @cached_property
+    def tau(self) -> np.ndarray:
+        """Normalised collocation times in ``[0, 1]``, shape (degree+1,), with ``tau[0] = 0``."""
+        return np.array([0.0] + ca.collocation_points(self.degree, self.scheme))
+
+    @cached_property
+    def coefficients(self):
+        """``(C, D)``: derivative matrix ``C[r, j] = l_r'(tau_j)`` and end weights ``D[r] = l_r(1)``."""
+        tau = self.tau
+        d = self.degree
+        C = np.zeros((d + 1, d + 1))
+        D = np.zeros(d + 1)
+        for j in range(d + 1):
+            p = np.poly1d([1.0])
+            for r in range(d + 1):
+                if r != j:
+                    p *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+            D[j] = p(1.0)
+            dp = np.polyder(p)
+            for r in range(d + 1):
+                C[j, r] = dp(tau[r])
+        return C, D
+
+    @property
+    def checks_end_separately(self) -> bool:
+        """Whether the interval end is an extra constraint point (Legendre) or a collocation point (Radau)."""
+        return self.scheme == "legendre"
+
+    def point_taus(self) -> np.ndarray:
+        """Normalised times of the constraint points of an interval."""
+        t = list(self.tau)
+        if self.checks_end_separately:
+            t.append(1.0)
+        return np.array(t)
+
+    def transcribe(self, model, phi_free: bool = False) -> "NLP":
+        """Build the NLP of ``model`` on this mesh."""
+        return NLP(self, model, phi_free)
+
+
+class _Layout:
+    """Offsets of the decision vector ``V = [T, X (nx x N+1), Xc (nx x dN), U (nu x N)]`` (column-major)."""
+
+    def __init__(self, nx, nu, N, d):
+        self.nx, self.nu, self.N, self.d = nx, nu, N, d
+        self.sizes = {"T": 1, "X": nx * (N + 1), "Xc": nx * d * N, "U": nu * N}
+        self.shapes = {"T": (1, 1), "X": (nx, N + 1), "Xc": (nx, d * N), "U": (nu, N)}
+        off = 0
+        self.slices = {}
+        for k in ("T", "X", "Xc", "U"):
+            self.slices[k] = slice(off, off + self.sizes[k])
+            off += self.sizes[k]
+        self.size = off
+
+    def split(self, V):
+        """Symbolic or numeric views ``{name: matrix}`` of ``V``."""
+        out = {}
+        for k, s in self.slices.items():
+            part = V[s]
+            out[k] = ca.reshape(part, *self.shapes[k]) if isinstance(V, (ca.MX, ca.SX, ca.DM)) else \
+                np.asarray(part).reshape(self.shapes[k], order="F")
+        return out
+
+    def join(self, **parts) -> np.ndarray:
+        """Numeric ``V`` from ``T`` and the matrices ``X``, ``Xc``, ``U`` (shapes as in :attr:`shapes`)."""
+        V = np.zeros(self.size)
+        for k, s in self.slices.items():
+            V[s] = np.asarray(parts[k], float).reshape(self.shapes[k]).ravel(order="F")
+        return V
+
+
+class NLP:
+    """The transcribed NLP: symbolic problem, layout of variables and constraints, and a solver cache."""
+
+    def __init__(self, method: Collocation, model, phi_free: bool):
+        self.method = method
+        self.model = model
+        self.phi_free = phi_free
+        N, d = method.intervals, method.degree
+        nx, nu = model.nx, model.nu
+        self.layout = _Layout(nx, nu, N, d)
+        C, D = method.coefficients
+        xs = ca.DM(model.x_scale)
+        us = ca.DM(model.u_scale)
+
+        # one interval, then mapped over the mesh
+        Xk = ca.SX.sym("Xk", nx)
+        Xc = ca.SX.sym("Xc", nx, d)
+        Uk = ca.SX.sym("Uk", nu)
+        h = ca.SX.sym("h")
+        pts = [Xk * xs] + [Xc[:, j] * xs for j in range(d)]
+        u = Uk * us
+        defects = []
+        for j in range(1, d + 1):
+            xp = sum(C[r, j] * pts[r] for r in range(d + 1))
+            defects.append((xp - h * model.dynamics(pts[j], u)) / xs)
+        x_end = sum(D[r] * pts[r] for r in range(d + 1))
+        gpts = list(pts)
+        if method.checks_end_separately:
+            gpts.append(x_end)
+        g_point = ca.vertcat(*[model.point_constraints(p, u) for p in gpts])
+        outs = [ca.vertcat(*defects), x_end / xs, g_point]
+        if model.interval_constraints is not None:
+            outs.append(model.interval_constraints(u))
+        F = ca.Function("interval", [Xk, Xc, Uk, h], outs).map(N)
+
+        V = ca.MX.sym("V", self.layout.size)
+        p = self.layout.split(V)
+        T = p["T"]
+        res = F(p["X"][:, :N], p["Xc"], p["U"], T / N)
+        self.n_point_rows = model.point_constraints.size1_out(0) * len(gpts)
+        g_blocks = {"defect": ca.vec(res[0]), "continuity": ca.vec(res[1] - p["X"][:, 1:]),
+                    "point": ca.vec(res[2])}
+        if model.interval_constraints is not None:
+            g_blocks["interval"] = ca.vec(res[3])
+        if phi_free:
+            g_blocks["goal_velocity"] = model.world_velocity_expr(p["X"][:, N] * xs)
+        self.g_slices = {}
+        off = 0
+        for k, gk in g_blocks.items():
+            self.g_slices[k] = slice(off, off + gk.shape[0])
+            off += gk.shape[0]
+        self.ng = off
+        self._nlp = {"x": V, "f": T, "g": ca.vertcat(*g_blocks.values())}
+        self._solvers = {}
+
+    def solver(self, options: dict) -> ca.Function:
+        """The (cached) IPOPT solver for these options."""
+        key = repr(sorted(options.items()))
+        if key not in self._solvers:
+            self._solvers[key] = ca.nlpsol("omniplan", "ipopt", self._nlp, options)
+        return self._solvers[key]
+
+    # ------------------------------------------------------------------- bounds
+    def bounds(self, x_start, x_goal, margins, field=None, T_bounds=(1e-3, 1e3), v_goal=None):
+        """Variable and constraint bounds for boundary states, margins and field bounds.
+
+        Parameters
+        ----------
+        x_start, x_goal : ndarray, shape (nx,)
+            Physical boundary states (the goal's heading and velocity ignored when the heading is free).
+        margins : planner.problem.Margins
+        field : tuple ((x_min, x_max), (y_min, y_max)) or None
+        T_bounds : tuple of float
+            Bounds on the duration [s].
+        v_goal : ndarray, shape (3,), optional
+            Goal world velocity (needed with a free heading).
+
+        Returns
+        -------
+        dict with ``lbx``, ``ubx``, ``lbg``, ``ubg``
+        """
+        m, L = self.model, self.layout
+        nx, N = L.nx, L.N
+        xs = m.x_scale
+        big = np.array([np.inf, np.inf, np.inf, 1.5, 1.5, 1.5])
+        if field is not None:
+            big[0] = big[1] = np.inf
+        lo_x = np.tile(-big[:, None], (1, N + 1))
+        hi_x = np.tile(big[:, None], (1, N + 1))
+        lo_c = np.tile(-big[:, None], (1, L.d * N))
+        hi_c = np.tile(big[:, None], (1, L.d * N))
+        if field is not None:
+            for i, (lo, hi) in enumerate(field):
+                lo_x[i], hi_x[i], lo_c[i], hi_c[i] = lo, hi, lo, hi
+        lo_x[:, 0] = hi_x[:, 0] = np.asarray(x_start) / xs
+        goal = np.asarray(x_goal) / xs
+        fixed = [0, 1] + ([] if self.phi_free else [2]) + ([3, 4, 5] if not (self.phi_free and m.__class__.__name__ == "EOMModel") else [])
+        for i in fixed:
+            lo_x[i, N] = hi_x[i, N] = goal[i]
+        ub_u = np.tile((m.control_bound(margins) / m.u_scale)[:, None], (1, N))
+        lbx = L.join(T=T_bounds[0], X=lo_x, Xc=lo_c, U=-ub_u)
+        ubx = L.join(T=T_bounds[1], X=hi_x, Xc=hi_c, U=ub_u)
+        lbg = np.zeros(self.ng)
+        ubg = np.zeros(self.ng)
+        sp = self.g_slices["point"]
+        pm = np.tile(m.point_margins(margins), self.n_point_rows // len(m.point_margins(margins)) * N)
+        lbg[sp], ubg[sp] = -np.inf, 1.0 - pm
+        if "interval" in self.g_slices:
+            si = self.g_slices["interval"]
+            im = np.tile(m.interval_margins(margins), N)
+            lbg[si], ubg[si] = -np.inf, 1.0 - im
+        if "goal_velocity" in self.g_slices:
+            sg = self.g_slices["goal_velocity"]
+            lbg[sg] = ubg[sg] = np.asarray(v_goal, float)
+        return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+
+    # --------------------------------------------------------------- guesses
+    def node_times(self, T: float):
+        """Times of the mesh points (N+1,) and of the collocation points (d*N,) for duration ``T``."""
+        N, d = self.layout.N, self.layout.d
+        h = T / N
+        tk = np.arange(N + 1) * h
+        tc = (np.arange(N)[:, None] * h + self.method.tau[None, 1:] * h).ravel()
+        return tk, tc
+
+    def guess(self, T: float, state_at, control_on) -> np.ndarray:
+        """Initial guess from functions of time.
+
+        Parameters
+        ----------
+        T : float
+            Duration guess [s].
+        state_at : callable
+            ``t (n,) -> states (n, nx)`` physical.
+        control_on : callable
+            ``t_mid (N,) -> controls (N, nu)`` physical, evaluated at interval midpoints.
+        """
+        m = self.model
+        tk, tc = self.node_times(T)
+        N = self.layout.N
+        tm = (np.arange(N) + 0.5) * T / N
+        U = np.clip(control_on(tm) / m.u_scale, -1.0, 1.0)
+        return self.layout.join(T=T, X=(state_at(tk) / m.x_scale).T, Xc=(state_at(tc) / m.x_scale).T, U=U.T)
+
+    def unpack(self, V) -> dict:
+        """Physical ``T``, ``X`` (N+1, nx), ``Xc`` (dN, nx), ``U`` (N, nu) from a solution vector."""
+        p = self.layout.split(np.asarray(V).ravel())
+        m = self.model
+        return {"T": float(p["T"][0, 0]), "X": p["X"].T * m.x_scale, "Xc": p["Xc"].T * m.x_scale,
+                "U": p["U"].T * m.u_scale}
