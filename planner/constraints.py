@@ -112,9 +112,21 @@ class EOMModel(PlanningModel):
         E = ca.SX.sym("E", 3)
         w = x[3:6]
         vb = ca.mtimes(ca.DM(robot.wheel_to_body), w)
+        # The Velocity Cone A v_body <= b with v_body = r B^-T w: composed with the state map its
+        # rows are axis-aligned (|w_i| <= u), so on the collocation variables they are imposed as
+        # simple bounds, derived here from the cone's own (A, b).
         A_v, b_v = velocity_cone(robot).inequalities()
-        rows = [ca.mtimes(ca.DM(A_v / b_v[:, None]), vb)]
-        self._kinds = ["wheel_speed"] * len(b_v)
+        M = (A_v / b_v[:, None]) @ robot.wheel_to_body
+        self.state_box = np.full(6, np.inf)
+        for row in M:
+            nz = np.flatnonzero(np.abs(row) > 1e-9 * np.abs(row).max())
+            if len(nz) != 1:
+                raise AssertionError("velocity cone rows are not axis-aligned in wheel speeds")
+            i = nz[0]
+            self.state_box[3 + i] = min(self.state_box[3 + i], 1.0 / abs(row[i]))   # = u [rad/s]
+        self.velocity_rows = ca.Function("g_velocity", [x, E], [ca.mtimes(ca.DM(A_v / b_v[:, None]), vb)])
+        rows = []
+        self._kinds = []
         if cset.traction:
             wdot = robot.dynamics(x, E)[3:6]
             dvb = ca.mtimes(ca.DM(robot.wheel_to_body), wdot)
@@ -122,8 +134,15 @@ class EOMModel(PlanningModel):
             A_n, b_n = no_slip_cone(robot).inequalities()
             rows.append(ca.mtimes(ca.DM(A_n / b_n[:, None]), a_body))
             self._kinds += ["traction"] * len(b_n)
-        self.point_constraints = ca.Function("g_point", [x, E], [ca.vertcat(*rows)])
+        self.point_constraints = ca.Function("g_point", [x, E], [ca.vertcat(*rows) if rows else ca.SX(0, 1)])
         self.interval_constraints = None
+
+    def box_margins(self, margins) -> np.ndarray:
+        """Fraction kept of each :attr:`state_box` entry."""
+        return np.array([1, 1, 1] + [1.0 - margins.wheel_speed] * 3)
+
+    def velocity_margins(self, margins) -> np.ndarray:
+        return np.full(6, margins.wheel_speed)
 
     def point_margins(self, margins) -> np.ndarray:
         """Per-row margins of :attr:`point_constraints`."""
@@ -172,6 +191,8 @@ class ConeModel(PlanningModel):
         a = ca.SX.sym("a", 3)
         self.dynamics = ca.Function("f_kin", [x, a], [ca.vertcat(x[3:6], a)], ["state", "u"], ["state_dot"])
         A_v, b_v = vinv.polygon(facets)
+        self.state_box = np.full(6, np.inf)
+        self.velocity_rows = None
         self.point_constraints = ca.Function("g_point", [x, a], [ca.mtimes(ca.DM(A_v / b_v[:, None]), x[3:6])])
         A_a, b_a = ainv.polygon(facets)
         self.interval_constraints = ca.Function("g_int", [a], [ca.mtimes(ca.DM(A_a / b_a[:, None]), a)])
@@ -179,6 +200,9 @@ class ConeModel(PlanningModel):
 
     def point_margins(self, margins) -> np.ndarray:
         return np.full(self._nv, margins.wheel_speed)
+
+    def box_margins(self, margins) -> np.ndarray:
+        return np.ones(6)
 
     def interval_margins(self, margins) -> np.ndarray:
         return np.full(self._na, margins.friction)

@@ -74,7 +74,7 @@ class SolverOptions:
 
     def ipopt(self) -> dict:
         """The ``nlpsol`` options dict."""
-        return {"expand": True, "print_time": False,
+        return {"print_time": False,
                 "ipopt": {"max_iter": self.max_iter, "tol": self.tol, "print_level": self.print_level,
                           "sb": "yes", "linear_solver": self.linear_solver,
                           "acceptable_tol": 1e-6, "acceptable_iter": 10}}
@@ -178,8 +178,11 @@ class _Attempt:
         self.iterations = int(stats.get("iter_count", 0))
         self.intervals = nlp.layout.N
         N, d = nlp.layout.N, nlp.layout.d
-        times = np.linspace(0.0, self.T, N + 1)
+        H = np.maximum(self.values["H"], 0.0)
+        times = np.concatenate([[0.0], np.cumsum(H)])
         self.times = times
+        self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
+        self.ppi = options.check_factor * (d + 1) + 1
         robot = problem.robot
         ppi = options.check_factor * (d + 1) + 1
         U = self.values["U"]
@@ -198,12 +201,12 @@ class _Attempt:
         return self.success and self.check.verified
 
 
-def _interp_guess(nlp: NLP, prev: _Attempt):
+def _interp_guess(nlp: NLP, prev: _Attempt, alpha):
     """Guess for ``nlp`` (a finer mesh) from a previous solution."""
     P = prev.values
     T = P["T"]
     Nprev = prev.intervals
-    tk_prev, tc_prev = prev.nlp.node_times(T)
+    tk_prev, tc_prev = prev.nlp.node_times(T, prev.alpha)
     t_all = np.concatenate([tk_prev, tc_prev])
     X_all = np.vstack([P["X"], P["Xc"]])
     order = np.argsort(t_all, kind="stable")
@@ -213,10 +216,35 @@ def _interp_guess(nlp: NLP, prev: _Attempt):
         return np.column_stack([np.interp(t, t_all, X_all[:, i]) for i in range(X_all.shape[1])])
 
     def control_on(tm):
-        k = np.clip((tm / T * Nprev).astype(int), 0, Nprev - 1)
+        k = np.clip(np.searchsorted(prev.times, tm, side="right") - 1, 0, Nprev - 1)
         return P["U"][k]
 
-    return nlp.guess(T, state_at, control_on)
+    return nlp.guess(T, state_at, control_on, alpha)
+
+
+def refine_mesh(att: _Attempt, robot) -> np.ndarray:
+    """New mesh fractions: halve the intervals where the ZOH control costs time.
+
+    An interval is split when a state-dependent limit (traction or wheel speed) is active in it
+    (>= 0.98 of the limit) and varies across it (the held control can use the limit only at one
+    point of the interval), or when the control switches there (a jump of more than 20 % of its
+    range to a neighbour). When nothing is flagged, every interval is split.
+    """
+    sim, N, ppi = att.sim, att.intervals, att.ppi
+    r_t = np.abs(sim.traction_N).max(axis=1) / robot.traction_limit_N
+    r_w = np.abs(sim.states[:, 3:]).max(axis=1) / robot.wheel_speed_limit_rad_s
+    r = np.maximum(r_t, r_w).reshape(N, ppi)
+    flagged = (r.max(axis=1) >= 0.98) & (np.ptp(r, axis=1) > 0.005)
+    U = att.values["U"] / att.nlp.model.u_scale
+    jump = np.abs(np.diff(U, axis=0)).max(axis=1) > 0.4
+    flagged[1:] |= jump
+    flagged[:-1] |= jump
+    if not flagged.any():
+        flagged[:] = True
+    alpha = []
+    for a, f in zip(att.alpha, flagged):
+        alpha += [a / 2, a / 2] if f else [a]
+    return np.array(alpha)
 
 
 def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Collocation | None = None,
@@ -271,14 +299,14 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
     notes = []
     opts = options.ipopt()
 
-    def run(meth: Collocation, T: float, amplitude: float = 0.0, warm: _Attempt | None = None):
+    def run(meth: Collocation, T: float, amplitude: float = 0.0, warm: _Attempt | None = None, alpha=None):
         nlp = transcription_for(problem, meth, cset)
         model = nlp.model
         x_start = model.boundary_state(start.pose, start.velocity)
         x_goal = model.boundary_state(p1, goal.velocity)
-        b = nlp.bounds(x_start, x_goal, ps.margins, problem.field, (1e-3, 50 * T + 10), goal.velocity)
+        b = nlp.bounds(x_start, x_goal, ps.margins, problem.field, (1e-3, 50 * T + 10), goal.velocity, alpha)
         if warm is not None:
-            x0 = _interp_guess(nlp, warm)
+            x0 = _interp_guess(nlp, warm, b["p"])
         else:
             scale = T / cubic.duration_s if cubic.duration_s > 0 else 1.0
             tt = np.linspace(0, cubic.duration_s, 801)
@@ -293,7 +321,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
             def control_on(tm, U=U, s=s):
                 return np.column_stack([np.interp(tm, s.t, U[:, i]) for i in range(U.shape[1])])
 
-            x0 = nlp.guess(T, state_at, control_on)
+            x0 = nlp.guess(T, state_at, control_on, b["p"])
         solver = nlp.solver(opts)
         sol = solver(x0=x0, **b)
         return _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start)
@@ -319,9 +347,13 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
     history = [(best.intervals, best.T)]
     change = math.nan
     if best.success and refine:
-        while best.intervals * 2 <= options.max_intervals:
-            meth = Collocation(best.intervals * 2, method.degree, method.scheme)
-            nxt = run(meth, best.T, warm=best)
+        while True:
+            alpha = refine_mesh(best, problem.robot)
+            if len(alpha) > options.max_intervals:
+                notes.append(f"refinement stopped at the {options.max_intervals}-interval cap")
+                break
+            meth = Collocation(len(alpha), method.degree, method.scheme)
+            nxt = run(meth, best.T, warm=best, alpha=alpha)
             if not nxt.success:
                 notes.append(f"refinement to {meth.intervals} intervals did not converge ({nxt.status}); "
                              f"kept {best.intervals}")
@@ -334,8 +366,6 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
             best = nxt
             if change < options.mesh_tolerance:
                 break
-        else:
-            pass
     if best.success and not math.isnan(change) and change >= options.mesh_tolerance:
         notes.append(f"mesh change {100 * change:.2f} % still above {100 * options.mesh_tolerance:.1f} % "
                      f"at {best.intervals} intervals")
@@ -351,8 +381,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
     if cset.dynamic:
         volts = U
     else:
-        ppi = options.check_factor * (method.degree + 1) + 1
-        volts = sim.voltages_V[::ppi]
+        volts = sim.voltages_V[::best.ppi]
     return PlanResult(
         problem.name, status, cset.name, best.T, best.times, volts, sim.t_s, sim.states, sim.accelerations,
         sim.traction_N, sim.voltages_V, best.check, time.perf_counter() - t0, best.iterations,

@@ -86,15 +86,19 @@ class Collocation:
 
 
 class _Layout:
-    """Offsets of the decision vector ``V = [T, X (nx x N+1), Xc (nx x dN), U (nu x N)]`` (column-major)."""
+    """Offsets of the decision vector ``V = [H (1 x N), X (nx x N+1), Xc (nx x dN), U (nu x N)]``.
+
+    ``H`` holds the interval lengths [s] (kept equal by constraints, so that no single variable
+    couples every interval: the KKT matrix stays banded); matrices are stored column-major.
+    """
 
     def __init__(self, nx, nu, N, d):
         self.nx, self.nu, self.N, self.d = nx, nu, N, d
-        self.sizes = {"T": 1, "X": nx * (N + 1), "Xc": nx * d * N, "U": nu * N}
-        self.shapes = {"T": (1, 1), "X": (nx, N + 1), "Xc": (nx, d * N), "U": (nu, N)}
+        self.sizes = {"H": N, "X": nx * (N + 1), "Xc": nx * d * N, "U": nu * N}
+        self.shapes = {"H": (1, N), "X": (nx, N + 1), "Xc": (nx, d * N), "U": (nu, N)}
         off = 0
         self.slices = {}
-        for k in ("T", "X", "Xc", "U"):
+        for k in ("H", "X", "Xc", "U"):
             self.slices[k] = slice(off, off + self.sizes[k])
             off += self.sizes[k]
         self.size = off
@@ -109,10 +113,11 @@ class _Layout:
         return out
 
     def join(self, **parts) -> np.ndarray:
-        """Numeric ``V`` from ``T`` and the matrices ``X``, ``Xc``, ``U`` (shapes as in :attr:`shapes`)."""
+        """Numeric ``V`` from ``H`` and the matrices ``X``, ``Xc``, ``U`` (shapes as in :attr:`shapes`)."""
         V = np.zeros(self.size)
         for k, s in self.slices.items():
-            V[s] = np.asarray(parts[k], float).reshape(self.shapes[k]).ravel(order="F")
+            V[s] = np.broadcast_to(np.asarray(parts[k], float), self.shapes[k]).ravel(order="F") \
+                if np.ndim(parts[k]) == 0 else np.asarray(parts[k], float).reshape(self.shapes[k]).ravel(order="F")
         return V
 
 
@@ -149,17 +154,24 @@ class NLP:
         outs = [ca.vertcat(*defects), x_end / xs, g_point]
         if model.interval_constraints is not None:
             outs.append(model.interval_constraints(u))
+        # the interval end is not a decision variable with Legendre points: its velocity rows too
+        self.end_velocity_rows = method.checks_end_separately and model.velocity_rows is not None
+        if self.end_velocity_rows:
+            outs.append(model.velocity_rows(x_end, u))
         F = ca.Function("interval", [Xk, Xc, Uk, h], outs).map(N)
 
         V = ca.MX.sym("V", self.layout.size)
+        alpha = ca.MX.sym("alpha", 1, N)      # mesh: interval k has length T * alpha_k
         p = self.layout.split(V)
-        T = p["T"]
-        res = F(p["X"][:, :N], p["Xc"], p["U"], T / N)
+        H = p["H"]
+        res = F(p["X"][:, :N], p["Xc"], p["U"], H)
         self.n_point_rows = model.point_constraints.size1_out(0) * len(gpts)
         g_blocks = {"defect": ca.vec(res[0]), "continuity": ca.vec(res[1] - p["X"][:, 1:]),
-                    "point": ca.vec(res[2])}
+                    "mesh": ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01), "point": ca.vec(res[2])}
         if model.interval_constraints is not None:
             g_blocks["interval"] = ca.vec(res[3])
+        if self.end_velocity_rows:
+            g_blocks["end_velocity"] = ca.vec(res[-1])
         if phi_free:
             g_blocks["goal_velocity"] = model.world_velocity_expr(p["X"][:, N] * xs)
         self.g_slices = {}
@@ -168,7 +180,7 @@ class NLP:
             self.g_slices[k] = slice(off, off + gk.shape[0])
             off += gk.shape[0]
         self.ng = off
-        self._nlp = {"x": V, "f": T, "g": ca.vertcat(*g_blocks.values())}
+        self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g_blocks.values())}
         self._solvers = {}
 
     def solver(self, options: dict) -> ca.Function:
@@ -179,7 +191,7 @@ class NLP:
         return self._solvers[key]
 
     # ------------------------------------------------------------------- bounds
-    def bounds(self, x_start, x_goal, margins, field=None, T_bounds=(1e-3, 1e3), v_goal=None):
+    def bounds(self, x_start, x_goal, margins, field=None, T_bounds=(1e-3, 1e3), v_goal=None, alpha=None):
         """Variable and constraint bounds for boundary states, margins and field bounds.
 
         Parameters
@@ -192,6 +204,8 @@ class NLP:
             Bounds on the duration [s].
         v_goal : ndarray, shape (3,), optional
             Goal world velocity (needed with a free heading).
+        alpha : ndarray, shape (N,), optional
+            Mesh fractions (sum 1); uniform by default.
 
         Returns
         -------
@@ -200,9 +214,8 @@ class NLP:
         m, L = self.model, self.layout
         nx, N = L.nx, L.N
         xs = m.x_scale
-        big = np.array([np.inf, np.inf, np.inf, 1.5, 1.5, 1.5])
-        if field is not None:
-            big[0] = big[1] = np.inf
+        box = m.state_box * m.box_margins(margins) / xs
+        big = np.where(np.isfinite(box), box, np.array([np.inf] * 3 + [2.0] * 3))
         lo_x = np.tile(-big[:, None], (1, N + 1))
         hi_x = np.tile(big[:, None], (1, N + 1))
         lo_c = np.tile(-big[:, None], (1, L.d * N))
@@ -216,13 +229,19 @@ class NLP:
         for i in fixed:
             lo_x[i, N] = hi_x[i, N] = goal[i]
         ub_u = np.tile((m.control_bound(margins) / m.u_scale)[:, None], (1, N))
-        lbx = L.join(T=T_bounds[0], X=lo_x, Xc=lo_c, U=-ub_u)
-        ubx = L.join(T=T_bounds[1], X=hi_x, Xc=hi_c, U=ub_u)
+        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
+        lbx = L.join(H=T_bounds[0] * alpha, X=lo_x, Xc=lo_c, U=-ub_u)
+        ubx = L.join(H=T_bounds[1] * alpha, X=hi_x, Xc=hi_c, U=ub_u)
         lbg = np.zeros(self.ng)
         ubg = np.zeros(self.ng)
         sp = self.g_slices["point"]
-        pm = np.tile(m.point_margins(margins), self.n_point_rows // len(m.point_margins(margins)) * N)
-        lbg[sp], ubg[sp] = -np.inf, 1.0 - pm
+        pmr = m.point_margins(margins)
+        if len(pmr):
+            pm = np.tile(pmr, self.n_point_rows // len(pmr) * N)
+            lbg[sp], ubg[sp] = -np.inf, 1.0 - pm
+        if "end_velocity" in self.g_slices:
+            se = self.g_slices["end_velocity"]
+            lbg[se], ubg[se] = -np.inf, 1.0 - np.tile(m.velocity_margins(margins), N)
         if "interval" in self.g_slices:
             si = self.g_slices["interval"]
             im = np.tile(m.interval_margins(margins), N)
@@ -230,18 +249,22 @@ class NLP:
         if "goal_velocity" in self.g_slices:
             sg = self.g_slices["goal_velocity"]
             lbg[sg] = ubg[sg] = np.asarray(v_goal, float)
-        return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": alpha}
+
+    def uniform(self) -> np.ndarray:
+        """Uniform mesh fractions, shape (N,)."""
+        return np.full(self.layout.N, 1.0 / self.layout.N)
 
     # --------------------------------------------------------------- guesses
-    def node_times(self, T: float):
+    def node_times(self, T: float, alpha=None):
         """Times of the mesh points (N+1,) and of the collocation points (d*N,) for duration ``T``."""
-        N, d = self.layout.N, self.layout.d
-        h = T / N
-        tk = np.arange(N + 1) * h
-        tc = (np.arange(N)[:, None] * h + self.method.tau[None, 1:] * h).ravel()
+        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
+        h = T * alpha
+        tk = np.concatenate([[0.0], np.cumsum(h)])
+        tc = (tk[:-1, None] + self.method.tau[None, 1:] * h[:, None]).ravel()
         return tk, tc
 
-    def guess(self, T: float, state_at, control_on) -> np.ndarray:
+    def guess(self, T: float, state_at, control_on, alpha=None) -> np.ndarray:
         """Initial guess from functions of time.
 
         Parameters
@@ -252,17 +275,20 @@ class NLP:
             ``t (n,) -> states (n, nx)`` physical.
         control_on : callable
             ``t_mid (N,) -> controls (N, nu)`` physical, evaluated at interval midpoints.
+        alpha : ndarray, shape (N,), optional
+            Mesh fractions.
         """
         m = self.model
-        tk, tc = self.node_times(T)
-        N = self.layout.N
-        tm = (np.arange(N) + 0.5) * T / N
+        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
+        tk, tc = self.node_times(T, alpha)
+        tm = 0.5 * (tk[:-1] + tk[1:])
         U = np.clip(control_on(tm) / m.u_scale, -1.0, 1.0)
-        return self.layout.join(T=T, X=(state_at(tk) / m.x_scale).T, Xc=(state_at(tc) / m.x_scale).T, U=U.T)
+        return self.layout.join(H=T * alpha, X=(state_at(tk) / m.x_scale).T, Xc=(state_at(tc) / m.x_scale).T,
+                                U=U.T)
 
     def unpack(self, V) -> dict:
         """Physical ``T``, ``X`` (N+1, nx), ``Xc`` (dN, nx), ``U`` (N, nu) from a solution vector."""
         p = self.layout.split(np.asarray(V).ravel())
         m = self.model
-        return {"T": float(p["T"][0, 0]), "X": p["X"].T * m.x_scale, "Xc": p["Xc"].T * m.x_scale,
+        return {"T": float(p["H"].sum()), "H": p["H"].ravel(), "X": p["X"].T * m.x_scale, "Xc": p["Xc"].T * m.x_scale,
                 "U": p["U"].T * m.u_scale}

@@ -102,8 +102,8 @@ def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interv
     ``x0`` is ``(x, y, phi, xdot, ydot, phidot)``; the returned states are converted to
     ``(x, y, phi, w1, w2, w3)`` and the voltages are those the EOM needs (inverse dynamics).
     """
-    from .check import body_quantities
     from .baselines import Samples
+    from .check import body_quantities
 
     p, v = np.asarray(x0[:3], float), np.asarray(x0[3:], float)
     ts, P, Vv, A = [], [], [], []
