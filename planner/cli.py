@@ -139,6 +139,10 @@ def _cmd_solve(args):
     problem = load_problem(args.problem)
     if args.constraints:
         problem = problem.with_planner(constraints=args.constraints)
+    if args.out:
+        from .output import ensure_writable
+
+        ensure_writable(args.out, args.force)
     rep: dict = {"problem": problem.name}
     lines = []
     base = None
@@ -168,6 +172,60 @@ def _cmd_solve(args):
         lines.append(f"wrote {args.out}")
     _emit(args, rep, "\n".join(lines))
     return code
+
+
+# ---------------------------------------------------------------------------- bench
+
+
+def _cmd_bench(args):
+    from pathlib import Path
+
+    from .bench import run_bench
+
+    root = Path(__file__).resolve().parents[1]
+    paths = args.problems or sorted((root / "problems").glob("*.yaml"))
+    robot = args.robot or (root / "models" / "ou_phase6.yaml")
+    if args.out:
+        from .output import ensure_writable
+
+        ensure_writable(args.out, args.force)
+    rep = run_bench(paths, args.random, args.seed, robot, progress=not args.no_progress)
+    a = rep["aggregate"]
+    lines = [f"{'problem':28s} {'cubic':>7s} {'cubic@cones':>11s} {'cones':>7s} {'full':>7s} {'speedup':>7s} "
+             f"{'verified':>8s} {'solve':>6s}"]
+
+    def f(v, fmt="7.3f"):
+        return format(v, fmt) if isinstance(v, (int, float)) and not isinstance(v, bool) else "      -"
+
+    for r in rep["rows"]:
+        if r.get("skipped"):
+            lines.append(f"{r['problem']:28s} skipped: {r['reason']}")
+            continue
+        lines.append(f"{r['problem']:28s} {f(r.get('cubic_duration_s'))} {f(r.get('cubic_cone_duration_s'), '11.3f')} "
+                     f"{f(r.get('cones_duration_s'))} {f(r.get('full_duration_s'))} {f(r.get('speedup'))} "
+                     f"{str(r.get('verified')):>8s} {f(r.get('full_solve_time_s'), '6.2f')}")
+    lines.append(f"{a['verified']}/{a['solved']} verified (success rate {a['success_rate']:.3f}), "
+                 f"{a['skipped']} skipped; "
+                 f"speedup over the cubic at the cones' limits: median {a['median_speedup']:.3f}, "
+                 f"min {a['min_speedup']:.3f}; full solve time median {a['median_solve_time_s']:.2f} s, "
+                 f"max {a['max_solve_time_s']:.2f} s; wall {rep['wall_time_s']:.1f} s "
+                 f"(mesh {a['mesh']['intervals']} x degree {a['mesh']['degree']}, 1 start)")
+    if args.out:
+        import json
+
+        from .output import atomic_directory
+
+        with atomic_directory(args.out, args.force) as tmp:
+            (tmp / "bench.json").write_text(json.dumps(_jsonable(rep), indent=2) + "\n")
+            try:
+                from .plotting import write_bench_plot
+            except ImportError:  # pragma: no cover - plotting is part of the package
+                write_bench_plot = None
+            if write_bench_plot is not None:
+                write_bench_plot(rep["rows"], tmp / "bench.png")
+        lines.append(f"wrote {args.out}")
+    _emit(args, rep, "\n".join(lines))
+    return 0
 
 
 # ---------------------------------------------------------------------------- main
@@ -200,6 +258,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--export-rate", type=float, metavar="HZ", help="also write setpoints.csv at HZ")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.set_defaults(func=_cmd_solve)
+
+    b = sub.add_parser("bench", help="optimal vs cubic durations over shipped and random problems")
+    b.add_argument("problems", nargs="*", help="problem files (default: every problems/*.yaml)")
+    b.add_argument("--random", type=int, default=50, metavar="N", help="random problems to add (default 50)")
+    b.add_argument("--seed", type=int, default=0, help="seed of the random problems (default 0)")
+    b.add_argument("--robot", help="robot of the random problems (default models/ou_phase6.yaml)")
+    b.add_argument("--out", metavar="DIR", help="write bench.json and bench.png into DIR")
+    b.add_argument("--force", action="store_true", help="overwrite an existing --out DIR")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    b.set_defaults(func=_cmd_bench)
     return p
 
 

@@ -101,6 +101,8 @@ class PlanningModel:
 class EOMModel(PlanningModel):
     """The coupled EOM (20): ``x = (x, y, phi, w1, w2, w3)``, ``u = E`` [V]."""
 
+    world_velocity_in_state = False
+
     def __init__(self, robot: Robot, cset: ConstraintSet):
         self.robot = robot
         self.cset = cset
@@ -178,6 +180,8 @@ class EOMModel(PlanningModel):
 
 class ConeModel(PlanningModel):
     """The paper's planning view: ``x = (x, y, phi, xdot, ydot, phidot)`` world, ``u`` = world acceleration."""
+
+    world_velocity_in_state = True
 
     def __init__(self, robot: Robot, cset: ConstraintSet, facets: int = 16):
         self.robot = robot

@@ -392,6 +392,7 @@ def _side_view(ax, cone: LinearCone, info: dict, edges: bool = True, half: bool 
                    label=f"rotation-invariant cone: {info['rot']} + {ll['slope']:.4g} {info['trans']}"
                          f" = {ll['intercept']:.4g}")
     c.set_gid("invariant")
+    ax.margins(0.08)
     ax.set_xlabel(info["axes"][1])
     ax.set_ylabel(info["axes"][2])
     ax.grid(alpha=0.3)
@@ -609,8 +610,11 @@ def plot_speed_accel(motions, robot: Robot | None = None, v_max_m_s: float | Non
     motions : dict of str to motion, or a motion, or a list of motions
     robot : Robot, optional
         Adds the cones' limits at zero rotation (``D'`` of the Velocity Cone; the smaller ``D'``
-        of the No-Slip and Dynamics cones), and for a rotating motion the rotation-dependent
-        limit of the rotation-invariant cone along it (dotted).
+        of the No-Slip and Dynamics cones), the exact polytope's translational extremes (at the
+        best heading without rotation, and anywhere), and for a rotating kinematic motion (or a
+        plan under the cone constraints) the rotation-dependent limit of the rotation-invariant
+        cone along it (dotted). A plan under the full dynamics is held to the exact limits, not
+        to the rotation-invariant cones, and may pass ``D'`` at favourable headings.
     v_max_m_s, a_max_m_s2 : float, optional
         A baseline's own limits (e.g. Table III's 0.8 m/s and 1.2 m/s^2).
     n : int
@@ -620,12 +624,13 @@ def plot_speed_accel(motions, robot: Robot | None = None, v_max_m_s: float | Non
     -------
     Figure
         Two axes (speed, acceleration); the limits are horizontal lines with gids ``"limit"``
-        (the given ones) and ``"cone limit"``.
+        (the given ones), ``"cone limit"`` (``D'``) and ``"polytope limit"``; the dotted
+        rotation-dependent limits have the gid ``"rotating limit"``.
     """
     motions = _as_motions(motions)
     robot = _robot_of(robot, motions)
     limits = Limits.for_robot(robot) if robot is not None else None
-    fig = Figure(figsize=(10, 7.5), layout="constrained")
+    fig = Figure(figsize=(12, 7.5), layout="constrained")
     ax_v, ax_a = fig.subplots(2, 1, sharex=True)
     for k, (label, m) in enumerate(motions.items()):
         color = _COLORS[k % len(_COLORS)]
@@ -634,26 +639,36 @@ def plot_speed_accel(motions, robot: Robot | None = None, v_max_m_s: float | Non
         lv.set_gid(f"speed:{label}")
         (la,) = ax_a.plot(s.t, s.accel_m_s2, color=color, lw=2, label=label)
         la.set_gid(f"accel:{label}")
-        if limits is not None and np.abs(s.velocity[:, 2]).max() > 1e-9:
-            ax_v.plot(s.t, limits.velocity.limit(s.velocity[:, 2]), color=color, ls=":", lw=1.2,
+        # the rotation-dependent limits of the rotation-invariant cones bind kinematic plans and the
+        # planner's cone constraints; a plan under the full dynamics is held to the exact limits instead
+        held = not _is_plan(m) or getattr(m, "constraints", "") == "cones"
+        if held and limits is not None and np.abs(s.velocity[:, 2]).max() > 1e-9:
+            ax_v.plot(s.t, limits.velocity.limit(s.velocity[:, 2]), color=color, ls=":", lw=1.2, gid="rotating limit",
                       label=f"{label}: Velocity Cone limit at its $\\dot{{\\phi}}$")
-        if limits is not None and np.abs(s.acceleration[:, 2]).max() > 1e-9:
+        if held and limits is not None and np.abs(s.acceleration[:, 2]).max() > 1e-9:
             ax_a.plot(s.t, limits.acceleration.limit(s.acceleration[:, 2]), color=color, ls=":", lw=1.2,
-                      label=f"{label}: acceleration cone limit at its $\\ddot{{\\phi}}$")
+                      gid="rotating limit", label=f"{label}: acceleration cone limit at its $\\ddot{{\\phi}}$")
     if v_max_m_s is not None:
         ax_v.axhline(v_max_m_s, color="k", ls="--", lw=1.2, label=f"$v_{{max}}$ = {v_max_m_s:.4g} m/s").set_gid("limit")
     if a_max_m_s2 is not None:
         ax_a.axhline(a_max_m_s2, color="k", ls="--", lw=1.2,
                      label=f"$a_{{max}}$ = {a_max_m_s2:.4g} m/s$^2$").set_gid("limit")
     if limits is not None:
-        ax_v.axhline(limits.velocity.radius, color="tab:red", ls="-.", lw=1.2,
-                     label=f"Velocity Cone D' = {limits.velocity.radius:.4g} m/s ($\\dot{{\\phi}}$ = 0)"
-                     ).set_gid("cone limit")
-        which = ("No-Slip" if no_slip_cone(robot).translational_max <= dynamics_cone(robot).translational_max
-                 else "Dynamics")
-        ax_a.axhline(limits.acceleration.radius, color="tab:red", ls="-.", lw=1.2,
-                     label=f"{which} Cone D' = {limits.acceleration.radius:.4g} m/s$^2$ ($\\ddot{{\\phi}}$ = 0)"
-                     ).set_gid("cone limit")
+        ns, dy = no_slip_cone(robot), dynamics_cone(robot)
+        acc = ns if ns.translational_max <= dy.translational_max else dy
+        which = "No-Slip" if acc is ns else "Dynamics"
+        for ax, cone, name, unit, rot in ((ax_v, velocity_cone(robot), "Velocity", "m/s", "\\dot{\\phi}"),
+                                          (ax_a, acc, which, "m/s$^2$", "\\ddot{\\phi}")):
+            d = cone.translational_max
+            ax.axhline(d, color="tab:red", ls="-.", lw=1.2,
+                       label=f"{name} Cone D' = {d:.4g} {unit} (every heading, ${rot}$ = 0)").set_gid("cone limit")
+            hexagon = cone_section(cone, 0.0)
+            best = float(np.hypot(hexagon[:, 0], hexagon[:, 1]).max())
+            ax.axhline(best, color="0.5", ls=":", lw=1.0, gid="polytope limit",
+                       label=f"exact polytope: {best:.4g} {unit} at the best heading, ${rot}$ = 0")
+            top = float(np.hypot(cone.vertices[:, 0], cone.vertices[:, 1]).max())
+            ax.axhline(top, color="0.5", ls="--", lw=0.8, gid="polytope limit",
+                       label=f"exact polytope: {top:.4g} {unit} at most (best heading, rotating)")
     ax_v.set_ylabel("speed $|(\\dot{x}_w, \\dot{y}_w)|$ [m/s]")
     ax_v.set_title("Speed (Figure 17a)")
     ax_a.set_ylabel("acceleration $|(\\ddot{x}_w, \\ddot{y}_w)|$ [m/s$^2$]")
@@ -662,7 +677,7 @@ def plot_speed_accel(motions, robot: Robot | None = None, v_max_m_s: float | Non
     for ax in (ax_v, ax_a):
         ax.set_ylim(0.0, 1.1 * ax.get_ylim()[1])
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 

@@ -54,14 +54,17 @@ Chosen by a stated criterion from the robot's own model (:meth:`ControllerGains.
 
 * wheel loop: the PI loop on the *translational* mode of (20) (modal inertia ``k1 - k2``,
   the heavier one: planar translation at ``phidot = 0``) has the closed-loop characteristic
-  polynomial ``s^2 + 2 zeta w_n s + w_n^2`` with ``w_n = 60 rad/s`` and ``zeta = 1``
-  (critically damped, about 9 times the open-loop pole ``(k3 + k_lr k_M k_E)/(k1 - k2)``
-  = 6.7 rad/s and 1/17 of the 1 kHz sampling rate). The rotational mode (``k1 + 2 k2``)
-  gets ``w_n = 103 rad/s``, ``zeta = 0.62``. For Table I: ``K_p,w = 3.44 V s/rad``,
-  ``K_i,w = 110 V/rad``;
+  polynomial ``s^2 + 2 zeta w_n s + w_n^2`` with ``w_n = 60 rad/s`` (about 9 times the
+  open-loop pole ``(k3 + k_lr k_M k_E)/(k1 - k2) = 6.7 rad/s``) and ``zeta = 2.5``: the
+  smallest damping (in steps of 0.5) for which the whole cascade's step response overshoots
+  by less than 5 % (4.9 %; :func:`translational_response`). A step of commanded acceleration
+  then overshoots by less than 5 %, so a plan that keeps 5 % of the no-slip cone in reserve
+  does not slip through its own controller (``zeta = 1`` overshoots by 18 %). For Table I:
+  ``K_p,w = 8.92 V s/rad``, ``K_i,w = 109 V/rad`` (closed-loop poles 13 and 275 rad/s; the
+  rotational mode ``k1 + 2 k2``: 12 and 874 rad/s);
 * pose loop: with an ideal velocity loop each axis is ``s^2 + K_p s + K_i``; critically
-  damped at one tenth of the wheel-loop bandwidth: ``K_p = 12 1/s``, ``K_i = 36 1/s^2``
-  on ``x``, ``y`` and ``phi``.
+  damped at one tenth of the wheel-loop bandwidth, ``w_p = 6 rad/s``: ``K_p = 12 1/s``,
+  ``K_i = 36 1/s^2`` on ``x``, ``y`` and ``phi``.
 
 Override any of them in the robot file's ``controller:`` section (:data:`CONTROLLER_KEYS`).
 """
@@ -74,13 +77,13 @@ import math
 import numpy as np
 
 from .baselines import Samples
-from .errors import PlannerError, ProblemFileError
+from .errors import InfeasibleProblem, PlannerError, ProblemFileError
 from .model import Robot, rotation
 
 #: Keys accepted in a robot file's ``controller:`` section, with their meaning.
 CONTROLLER_KEYS = {
     "wheel_bandwidth": "w_n of the wheel PI loop's translational mode [rad/s] (default 60)",
-    "wheel_damping": "zeta of the wheel PI loop's translational mode (default 1)",
+    "wheel_damping": "zeta of the wheel PI loop's translational mode (default 2.5)",
     "pose_bandwidth": "w_n of each pose PI loop with an ideal velocity loop [rad/s] (default 6)",
     "pose_damping": "zeta of each pose PI loop (default 1)",
     "wheel_kp": "wheel loop proportional gain [V s/rad] (overrides the design)",
@@ -145,7 +148,7 @@ class ControllerGains:
             raise SimulationError(f"voltage_feedforward must be in [0, 1], got {self.voltage_feedforward}")
 
     @classmethod
-    def design(cls, robot: Robot, wheel_bandwidth_rad_s: float = 60.0, wheel_damping: float = 1.0,
+    def design(cls, robot: Robot, wheel_bandwidth_rad_s: float = 60.0, wheel_damping: float = 2.5,
                pose_bandwidth_rad_s: float = 6.0, pose_damping: float = 1.0,
                voltage_feedforward: float = 0.0) -> "ControllerGains":
         """Gains by pole placement (the documented default criterion).
@@ -206,7 +209,7 @@ class ControllerGains:
             if key in m and not isinstance(m[key], (int, float)):
                 raise ProblemFileError(path, f"controller.{key}", f"expected one number, got {m[key]!r}")
         try:
-            base = cls.design(robot, m.get("wheel_bandwidth", 60.0), m.get("wheel_damping", 1.0),
+            base = cls.design(robot, m.get("wheel_bandwidth", 60.0), m.get("wheel_damping", 2.5),
                               m.get("pose_bandwidth", 6.0), m.get("pose_damping", 1.0),
                               m.get("voltage_feedforward", 0.0))
             return dataclasses.replace(
@@ -250,7 +253,8 @@ class SimulationSettings:
     substeps : int
         Plant integration steps per control period.
     settle_s : float
-        Time simulated after the reference ends (holding its final pose) [s].
+        Time simulated after the reference ends [s]; the reference then goes on at its final
+        velocity (a rest-to-rest motion holds its final pose).
     slip : bool
         Model wheel slip (``False``: every wheel rolls, whatever traction that needs).
     kinetic_friction : float or None
@@ -338,6 +342,37 @@ class CircleReference:
         return Samples(t, pose, vel, acc)
 
 
+def translational_response(robot: Robot, gains: ControllerGains, s):
+    """Closed-loop transfer ``G(s)`` from commanded to actual position of one translational axis.
+
+    The linear model of the cascade at ``phidot = 0`` without saturation, slip or delay: the
+    wheel loop on the translational mode ``(k1 - k2) wdot = (k_lr k_M/n) E - (k3 + k_lr k_M k_E) w``
+    gives ``H = b K/(s + a + b K)``, ``K = K_p,w + K_i,w/s``; the pose loop with velocity
+    feed-forward gives ``G = H (s + C)/(s + H C)``, ``C = K_p + K_i/s``. ``|G(j w)| - 1`` is the
+    relative radial error of a circle tracked at ``w`` rad/s in steady state.
+
+    Parameters
+    ----------
+    robot : Robot
+    gains : ControllerGains
+        (Voltage feed-forward is ignored: the model is the paper's controller.)
+    s : complex or ndarray of complex
+        Laplace variable [1/s].
+
+    Returns
+    -------
+    complex or ndarray of complex
+    """
+    g = robot.k_lr * robot.torque_constant_N_m_A
+    J = robot.k1 - robot.k2
+    a, b = (robot.k3 + g * robot.back_emf_V_s_rad) / J, g / (robot.gear_ratio * J)
+    s = np.asarray(s, complex)
+    K = gains.wheel_kp_V_s_rad + gains.wheel_ki_V_rad / s
+    H = b * K / (s + a + b * K)
+    C = gains.pose_kp_1_s[0] + gains.pose_ki_1_s2[0] / s
+    return H * (s + C) / (s + H * C)
+
+
 # ----------------------------------------------------------------------------- plant
 
 
@@ -347,33 +382,36 @@ class StepOutput:
 
     Attributes
     ----------
-    pose, v_body, w : ndarray, shape (3,)
+    pose, v_body, w : 3-tuples of float
         The new state: world pose, body velocity, wheel speeds.
-    slipping, direction : ndarray, shape (3,)
+    slipping, direction : 3-tuples
         Contact modes for the next step (a slipping wheel whose ``s_i`` crossed zero rolls again).
-    traction_N : ndarray, shape (3,)
-        Traction at the start of the step.
-    slip_velocity_m_s : ndarray, shape (3,)
+    traction_N : 3-tuple of float
+        Traction at the start of the step [N].
+    slip_velocity_m_s : 3-tuple of float
         Slip velocity at the start of the step.
-    slipped : ndarray of bool, shape (3,)
+    slipped : 3-tuple of bool
         Wheels in kinetic friction during the step.
-    slip_power_W : ndarray, shape (3,)
+    slip_power_W : 3-tuple of float
         Mean power dissipated by each slipping wheel over the step.
     """
 
-    pose: np.ndarray
-    v_body: np.ndarray
-    w: np.ndarray
-    slipping: np.ndarray
-    direction: np.ndarray
-    traction_N: np.ndarray
-    slip_velocity_m_s: np.ndarray
-    slipped: np.ndarray
-    slip_power_W: np.ndarray
+    pose: tuple
+    v_body: tuple
+    w: tuple
+    slipping: tuple
+    direction: tuple
+    traction_N: tuple
+    slip_velocity_m_s: tuple
+    slipped: tuple
+    slip_power_W: tuple
 
 
 class SlipPlant:
     """The robot with wheel slip (module docstring): body velocity and wheel speeds apart.
+
+    The per-step arithmetic works on Python floats (3-vectors as tuples): a closed loop is
+    sequential, and for 3-vectors plain floats are several times faster than NumPy calls.
 
     Parameters
     ----------
@@ -388,53 +426,119 @@ class SlipPlant:
         self.robot = robot
         n = robot.gear_ratio
         self.r = robot.wheel_radius_m
+        #: wheel + rotor inertia reflected to the wheel axis, ``J_m n^2 + J_L`` [kg m^2]
         self.Jw = robot.motor_inertia_kg_m2 * n**2 + robot.wheel_inertia_kg_m2
+        #: damping at the wheel axis, ``c_m n^2 + c_L`` [N m s]
         self.cw = robot.motor_damping_N_m_s * n**2 + robot.wheel_damping_N_m_s
         self.gE = n * robot.k_lr * robot.torque_constant_N_m_A          # [N m / V] at the wheel
         self.kEn = robot.back_emf_V_s_rad * n                             # [V s / rad] of wheel speed
-        self.B = robot.B
         self.BT = robot.B.T.copy()
         self.Minv_B = np.linalg.inv(robot.mass_matrix) @ robot.B
+        #: ``A = (r^2/J_w) I + B^T M^-1 B``: ``ds/dt = b - A T``
         self.A = (self.r**2 / self.Jw) * np.eye(3) + self.BT @ self.Minv_B
         self.A_inv = np.linalg.inv(self.A)
         self.static_N = robot.traction_limit_N
         mu_k = robot.friction if kinetic_friction is None else float(kinetic_friction)
         self.kinetic_N = mu_k * robot.mass_kg * robot.gravity_m_s2 / 3.0
         self.slip = bool(slip)
+        self._BT = tuple(map(tuple, self.BT.tolist()))
+        self._MB = tuple(map(tuple, self.Minv_B.tolist()))
+        self._Ai = tuple(map(tuple, self.A_inv.tolist()))
+        self._A = tuple(map(tuple, self.A.tolist()))
 
-    # -- pieces of the model
+    # -- pieces of the model (NumPy, for inspection and tests)
     def slip_velocity(self, v_body, w):
         """Slip velocities ``s = r w - B^T v`` [m/s], shape (..., 3)."""
-        return self.r * np.asarray(w, float) - np.asarray(v_body, float) @ self.B
+        return self.r * np.asarray(w, float) - np.asarray(v_body, float) @ self.BT.T
 
-    def wheel_torque(self, w, E):
-        """Motor torque reflected to the wheel axis minus damping [N m], shape (..., 3)."""
-        return self.gE * (np.asarray(E, float) - self.kEn * np.asarray(w, float)) - self.cw * np.asarray(w, float)
+    def state_derivative(self, state, E):
+        """``state_dot`` for the model's 6-state ``(x, y, phi, w1, w2, w3)`` with every wheel rolling.
 
-    def contact(self, v_body, w, E, slipping, direction):
-        """Traction [N], shape (3,), for given contact modes.
+        The body velocity is ``r B^-T w`` (no slip). Compare with :meth:`Robot.f`.
 
         Parameters
         ----------
-        v_body, w, E : ndarray, shape (3,)
-        slipping : ndarray of bool, shape (3,)
-            Wheels in kinetic friction.
-        direction : ndarray, shape (3,)
-            ``sign(s_i)`` of the slipping wheels.
-        """
-        tau = self.wheel_torque(w, E)
-        pd = v_body[2]
-        b = (self.r / self.Jw) * tau + pd * (self.BT @ np.array([-v_body[1], v_body[0], 0.0]))
-        if not slipping.any():
-            return self.A_inv @ b
-        T = np.where(slipping, self.kinetic_N * direction, 0.0)
-        K = ~slipping
-        if K.any():
-            rhs = b[K] - self.A[np.ix_(K, slipping)] @ T[slipping]
-            T[K] = np.linalg.solve(self.A[np.ix_(K, K)], rhs)
-        return T
+        state : array_like, shape (6,)
+        E : array_like, shape (3,)
+            Voltages [V].
 
-    def modes(self, v_body, w, E, slipping, direction):
+        Returns
+        -------
+        state_dot : ndarray, shape (6,)
+        v_dot : ndarray, shape (3,)
+            ``d/dt v_body`` from the body equation (equal to ``r B^-T w_dot`` when rolling).
+        T : ndarray, shape (3,)
+            Traction [N] of the stick system.
+        """
+        state = np.asarray(state, float)
+        v = tuple(self.robot.body_velocity(state[3:]).tolist())
+        w = tuple(state[3:].tolist())
+        posed, vd, wd, T = self.derivative(float(state[2]), v, w, tuple(np.asarray(E, float).tolist()),
+                                           (False,) * 3, (0.0,) * 3)
+        return np.array(posed + wd), np.array(vd), np.array(T)
+
+    # -- the fast scalar core
+    def _tau(self, w, E):
+        gE, kEn, cw = self.gE, self.kEn, self.cw
+        return (gE * (E[0] - kEn * w[0]) - cw * w[0], gE * (E[1] - kEn * w[1]) - cw * w[1],
+                gE * (E[2] - kEn * w[2]) - cw * w[2])
+
+    def contact(self, v, w, E, slipping, direction):
+        """Traction [N] (3-tuple) in given contact modes.
+
+        Parameters
+        ----------
+        v, w, E : 3-tuples of float
+            Body velocity, wheel speeds [rad/s], voltages [V].
+        slipping : 3-tuple of bool
+            Wheels in kinetic friction.
+        direction : 3-tuple of float
+            ``sign(s_i)`` of the slipping wheels.
+
+        Returns
+        -------
+        T : 3-tuple of float
+        tau : 3-tuple of float
+            Motor torque minus damping at each wheel axis [N m].
+        """
+        tau = self._tau(w, E)
+        q = self.r / self.Jw
+        pd, s0, s1 = v[2], -v[1], v[0]
+        BT = self._BT
+        b0 = q * tau[0] + pd * (BT[0][0] * s0 + BT[0][1] * s1)
+        b1 = q * tau[1] + pd * (BT[1][0] * s0 + BT[1][1] * s1)
+        b2 = q * tau[2] + pd * (BT[2][0] * s0 + BT[2][1] * s1)
+        if not (slipping[0] or slipping[1] or slipping[2]):
+            Ai = self._Ai
+            return ((Ai[0][0] * b0 + Ai[0][1] * b1 + Ai[0][2] * b2,
+                     Ai[1][0] * b0 + Ai[1][1] * b1 + Ai[1][2] * b2,
+                     Ai[2][0] * b0 + Ai[2][1] * b1 + Ai[2][2] * b2), tau)
+        fk = self.kinetic_N
+        T = [fk * direction[i] if slipping[i] else 0.0 for i in range(3)]
+        A = self._A
+        rhs = [b0, b1, b2]
+        K = [i for i in range(3) if not slipping[i]]
+        for i in K:
+            rhs[i] -= sum(A[i][j] * T[j] for j in range(3) if slipping[j])
+        self._solve_sub(K, rhs, T)
+        return tuple(T), tau
+
+    def _solve_sub(self, K, rhs, out):
+        """Solve ``A_KK x = rhs_K`` into ``out[K]`` (K has 0, 1 or 2 indices here)."""
+        A = self._A
+        if len(K) == 1:
+            i = K[0]
+            out[i] = rhs[i] / A[i][i]
+        elif len(K) == 2:
+            i, j = K
+            det = A[i][i] * A[j][j] - A[i][j] * A[j][i]
+            out[i] = (A[j][j] * rhs[i] - A[i][j] * rhs[j]) / det
+            out[j] = (A[i][i] * rhs[j] - A[j][i] * rhs[i]) / det
+        elif len(K) == 3:
+            Ai = self._Ai
+            out[:] = [Ai[m][0] * rhs[0] + Ai[m][1] * rhs[1] + Ai[m][2] * rhs[2] for m in range(3)]
+
+    def modes(self, v, w, E, slipping, direction):
         """Contact modes at a state: which wheels slip and their friction directions.
 
         Wheels slipping keep slipping; of the rolling ones, the wheel that needs the largest
@@ -443,87 +547,105 @@ class SlipPlant:
 
         Returns
         -------
-        slipping : ndarray of bool, shape (3,)
-        direction : ndarray, shape (3,)
-        T : ndarray, shape (3,)
+        slipping : 3-tuple of bool
+        direction : 3-tuple of float
+        T : 3-tuple of float
             Traction [N] in those modes.
         """
-        slipping = slipping.copy()
-        direction = direction.copy()
         while True:
-            T = self.contact(v_body, w, E, slipping, direction)
+            T, _ = self.contact(v, w, E, slipping, direction)
             if not self.slip:
                 return slipping, direction, T
-            over = np.where(~slipping, np.abs(T) - self.static_N, -np.inf)
-            i = int(np.argmax(over))
+            over = [(-math.inf if slipping[i] else abs(T[i]) - self.static_N) for i in range(3)]
+            i = max(range(3), key=over.__getitem__)
             if over[i] <= 0:
                 return slipping, direction, T
-            slipping[i] = True
-            direction[i] = 1.0 if T[i] > 0 else -1.0
+            slipping = tuple(True if j == i else slipping[j] for j in range(3))
+            direction = tuple((1.0 if T[i] > 0 else -1.0) if j == i else direction[j] for j in range(3))
 
-    def derivative(self, pose, v_body, w, E, slipping, direction):
-        """Time derivatives ``(pose_dot, v_dot, w_dot)`` and the traction ``T`` in given modes."""
-        T = self.contact(v_body, w, E, slipping, direction)
-        wd = (self.wheel_torque(w, E) - self.r * T) / self.Jw
-        pd = v_body[2]
-        vd = self.Minv_B @ T - pd * np.array([-v_body[1], v_body[0], 0.0])
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        posed = np.array([c * v_body[0] - s * v_body[1], s * v_body[0] + c * v_body[1], pd])
-        return posed, vd, wd, T
-
-    def state_derivative(self, state, E):
-        """``state_dot`` for the model's 6-state ``(x, y, phi, w1, w2, w3)`` with every wheel rolling.
-
-        The body velocity is ``r B^-T w`` (no slip). Compare with :meth:`Robot.f`.
+    def derivative(self, phi, v, w, E, slipping, direction):
+        """Time derivatives in given modes.
 
         Returns
         -------
-        state_dot : ndarray, shape (6,)
-        v_dot : ndarray, shape (3,)
-            ``d/dt v_body`` from the body equation (equal to ``r B^-T w_dot`` when rolling).
-        T : ndarray, shape (3,)
-            Traction [N].
+        pose_dot, v_dot, w_dot, T : 3-tuples of float
         """
-        state = np.asarray(state, float)
-        v = self.robot.body_velocity(state[3:])
-        no = np.zeros(3, bool)
-        posed, vd, wd, T = self.derivative(state[:3], v, state[3:], np.asarray(E, float), no, np.zeros(3))
-        return np.concatenate([posed, wd]), vd, T
+        T, tau = self.contact(v, w, E, slipping, direction)
+        r, Jw, MB = self.r, self.Jw, self._MB
+        wd = ((tau[0] - r * T[0]) / Jw, (tau[1] - r * T[1]) / Jw, (tau[2] - r * T[2]) / Jw)
+        pd = v[2]
+        vd = (MB[0][0] * T[0] + MB[0][1] * T[1] + MB[0][2] * T[2] + pd * v[1],
+              MB[1][0] * T[0] + MB[1][1] * T[1] + MB[1][2] * T[2] - pd * v[0],
+              MB[2][0] * T[0] + MB[2][1] * T[1] + MB[2][2] * T[2])
+        c, s = math.cos(phi), math.sin(phi)
+        return (c * v[0] - s * v[1], s * v[0] + c * v[1], pd), vd, wd, T
 
-    def project(self, v_body, w, rolling):
-        """Put the rolling wheels back on ``s_i = 0`` by the least (kinetic-energy-weighted) contact impulse."""
-        if not rolling.any():
-            return v_body, w
-        s = self.slip_velocity(v_body, w)
-        P = np.zeros(3)
-        P[rolling] = np.linalg.solve(self.A[np.ix_(rolling, rolling)], s[rolling])
-        return v_body + self.Minv_B @ P, w - self.r * P / self.Jw
+    def _slip(self, v, w):
+        r, BT = self.r, self._BT
+        return (r * w[0] - (BT[0][0] * v[0] + BT[0][1] * v[1] + BT[0][2] * v[2]),
+                r * w[1] - (BT[1][0] * v[0] + BT[1][1] * v[1] + BT[1][2] * v[2]),
+                r * w[2] - (BT[2][0] * v[0] + BT[2][1] * v[1] + BT[2][2] * v[2]))
 
-    def step(self, pose, v_body, w, E, slipping, direction, h):
-        """One Heun step of length ``h`` [s] with the modes found at its start.
+    def project(self, v, w, rolling):
+        """Put the rolling wheels back on ``s_i = 0`` by the least (kinetic-energy-weighted) contact impulse.
+
+        The impulse ``P`` changes ``v`` by ``M^-1 B P`` and ``w`` by ``-r P / J_w``, hence ``s`` by
+        ``-A P``: ``P_K = A_KK^-1 s_K`` on the rolling set ``K``.
+        """
+        s = self._slip(v, w)
+        if rolling[0] and rolling[1] and rolling[2]:
+            Ai = self._Ai
+            P = (Ai[0][0] * s[0] + Ai[0][1] * s[1] + Ai[0][2] * s[2],
+                 Ai[1][0] * s[0] + Ai[1][1] * s[1] + Ai[1][2] * s[2],
+                 Ai[2][0] * s[0] + Ai[2][1] * s[1] + Ai[2][2] * s[2])
+        elif not (rolling[0] or rolling[1] or rolling[2]):
+            return v, w
+        else:
+            Pl = [0.0, 0.0, 0.0]
+            self._solve_sub([i for i in range(3) if rolling[i]], list(s), Pl)
+            P = tuple(Pl)
+        MB, q = self._MB, self.r / self.Jw
+        v = (v[0] + MB[0][0] * P[0] + MB[0][1] * P[1] + MB[0][2] * P[2],
+             v[1] + MB[1][0] * P[0] + MB[1][1] * P[1] + MB[1][2] * P[2],
+             v[2] + MB[2][0] * P[0] + MB[2][1] * P[1] + MB[2][2] * P[2])
+        return v, (w[0] - q * P[0], w[1] - q * P[1], w[2] - q * P[2])
+
+    def step(self, pose, v, w, E, slipping, direction, h):
+        """One Heun (RK2) step of length ``h`` [s] with the contact modes found at its start.
+
+        Parameters
+        ----------
+        pose, v, w, E : 3-tuples of float
+            World pose, body velocity, wheel speeds [rad/s], voltages [V].
+        slipping, direction : 3-tuples
+            Modes of the previous step.
+        h : float
+            Step [s].
 
         Returns
         -------
         StepOutput
         """
-        s0 = self.slip_velocity(v_body, w)
-        slipping, direction, T0 = self.modes(v_body, w, E, slipping, direction)
-        p1, v1, w1, _ = self.derivative(pose, v_body, w, E, slipping, direction)
-        pe, ve, we = pose + h * p1, v_body + h * v1, w + h * w1
-        p2, v2, w2, _ = self.derivative(pe, ve, we, E, slipping, direction)
-        pose = pose + 0.5 * h * (p1 + p2)
-        v_body = v_body + 0.5 * h * (v1 + v2)
-        w = w + 0.5 * h * (w1 + w2)
+        s0 = self._slip(v, w)
+        slipping, direction, T0 = self.modes(v, w, E, slipping, direction)
+        p1, v1, w1, _ = self.derivative(pose[2], v, w, E, slipping, direction)
+        ve = (v[0] + h * v1[0], v[1] + h * v1[1], v[2] + h * v1[2])
+        we = (w[0] + h * w1[0], w[1] + h * w1[1], w[2] + h * w1[2])
+        p2, v2, w2, _ = self.derivative(pose[2] + h * p1[2], ve, we, E, slipping, direction)
+        k = 0.5 * h
+        pose = (pose[0] + k * (p1[0] + p2[0]), pose[1] + k * (p1[1] + p2[1]), pose[2] + k * (p1[2] + p2[2]))
+        v = (v[0] + k * (v1[0] + v2[0]), v[1] + k * (v1[1] + v2[1]), v[2] + k * (v1[2] + v2[2]))
+        w = (w[0] + k * (w1[0] + w2[0]), w[1] + k * (w1[1] + w2[1]), w[2] + k * (w1[2] + w2[2]))
         used = slipping
-        power = np.zeros(3)
-        if slipping.any():
-            s1 = self.slip_velocity(v_body, w)
-            power = np.where(slipping, self.kinetic_N * direction * 0.5 * (s0 + s1), 0.0)
-            restick = slipping & (s1 * direction <= 0.0)
-            slipping = slipping & ~restick
-            direction = np.where(slipping, direction, 0.0)
-        v_body, w = self.project(v_body, w, ~slipping)
-        return StepOutput(pose, v_body, w, slipping, direction, T0, s0, used, power)
+        power = (0.0, 0.0, 0.0)
+        if slipping[0] or slipping[1] or slipping[2]:
+            s1 = self._slip(v, w)
+            fk = self.kinetic_N
+            power = tuple(fk * direction[i] * 0.5 * (s0[i] + s1[i]) if slipping[i] else 0.0 for i in range(3))
+            slipping = tuple(slipping[i] and s1[i] * direction[i] > 0.0 for i in range(3))
+            direction = tuple(direction[i] if slipping[i] else 0.0 for i in range(3))
+        v, w = self.project(v, w, (not slipping[0], not slipping[1], not slipping[2]))
+        return StepOutput(pose, v, w, slipping, direction, T0, s0, used, power)
 
 
 # ---------------------------------------------------------------------------- result
@@ -684,8 +806,9 @@ class SimulationResult:
         return "\n".join([
             f"{self.label}: simulated {self.t_s[-1]:.3f} s at {1.0 / self.dt_s:.0f} Hz "
             f"(reference {self.reference_duration_s:.3f} s)",
-            f"  tracking error: RMS {1e3 * self.tracking_error_rms_m:.2f} mm, max {1e3 * self.tracking_error_max_m:.2f} mm, "
-            f"final {1e3 * self.final_position_error_m:.2f} mm; heading max {self.heading_error_max_rad:.4f} rad",
+            f"  tracking error: RMS {1e3 * self.tracking_error_rms_m:.2f} mm, "
+            f"max {1e3 * self.tracking_error_max_m:.2f} mm, final {1e3 * self.final_position_error_m:.2f} mm; "
+            f"heading max {self.heading_error_max_rad:.4f} rad",
             f"  voltage saturation: {self.saturation_time_s:.3f} s (per wheel "
             + ", ".join(f"{v:.3f}" for v in self.saturation_time_per_wheel_s) + " s)",
             "  slip time per wheel: " + ", ".join(f"{v:.3f}" for v in st) + " s; slip energy: "
@@ -720,9 +843,9 @@ def _feedforward(robot: Robot, reference, t: np.ndarray, s: Samples) -> np.ndarr
         k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(volts) - 1)
         E = volts[k].copy()
         after = t >= times[-1]
-        if after.any():  # past the plan: hold the voltage that keeps the final speed
-            w_end, _ = _body_reference(robot, s)
-            E[after] = robot.voltages(w_end[after], np.zeros((int(after.sum()), 3)))
+        if after.any():  # past the plan: the inverse dynamics of the constant-velocity continuation
+            w_ref, wd_ref = _body_reference(robot, s)
+            E[after] = robot.voltages(w_ref[after], wd_ref[after])
         return E
     w, wd = _body_reference(robot, s)
     return robot.voltages(w, wd)
@@ -739,7 +862,8 @@ def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
     reference : object
         Anything with ``duration_s`` [s] and ``sample(t) -> Samples`` (world pose, velocity,
         acceleration); a plan with ``times_s``/``voltages_V`` also offers its feed-forward
-        voltages. After ``duration_s`` the reference holds its final pose at rest.
+        voltages. After ``duration_s`` the reference goes on at its final velocity, without
+        acceleration (a rest-to-rest motion holds its goal pose).
     gains : ControllerGains, optional
         Default: :meth:`ControllerGains.design` of ``robot``.
     settings : SimulationSettings, optional
@@ -768,9 +892,13 @@ def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
     s = reference.sample(t)
     ref_pose = np.array(s.pose, float)
     ref_vel = np.array(s.velocity, float)
-    ref_vel[t > T_ref] = 0.0                     # held at rest after the end
     acc = np.array(s.acceleration, float)
-    acc[t > T_ref] = 0.0
+    after = t > T_ref
+    if after.any():  # constant-velocity continuation past the end
+        end = reference.sample(np.array([T_ref]))
+        ref_vel[after] = end.velocity[0]
+        ref_pose[after] = end.pose[0] + (t[after] - T_ref)[:, None] * end.velocity[0]
+        acc[after] = 0.0
     s = Samples(t, ref_pose, ref_vel, acc)
     if not (np.isfinite(ref_pose).all() and np.isfinite(ref_vel).all()):
         raise SimulationError("the reference has non-finite samples")
@@ -794,58 +922,207 @@ def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
     delay = int(round(settings.pose_delay_s / dt))
     rng = np.random.default_rng(settings.seed)
     std = np.asarray(settings.pose_noise_std, float)
-    noise = rng.standard_normal((n, 3)) * std if std.any() else np.zeros((n, 3))
+    noise = (rng.standard_normal((n, 3)) * std).tolist() if std.any() else None
     e_max = robot.voltage_max_V
-    kpp, kip = np.asarray(gains.pose_kp_1_s, float), np.asarray(gains.pose_ki_1_s2, float)
-    to_wheel = robot.body_to_wheel
+    kpx, kpy, kpf = (float(k) for k in gains.pose_kp_1_s)
+    kix, kiy, kif = (float(k) for k in gains.pose_ki_1_s2)
+    Bw = tuple(map(tuple, robot.body_to_wheel.tolist()))
     h = dt / settings.substeps
+    two_pi = 2.0 * math.pi
 
-    P = np.empty((n, 3))
-    V = np.empty((n, 3))
-    W = np.empty((n, 3))
-    WC = np.empty((n, 3))
-    U = np.empty((n, 3))
-    SAT = np.zeros((n, 3), bool)
-    TR = np.empty((n, 3))
-    SV = np.empty((n, 3))
-    SL = np.zeros((n, 3), bool)
-    PW = np.zeros((n, 3))
-    I_pose = np.zeros(3)
-    slipping = np.zeros(3, bool)
-    direction = np.zeros(3)
+    RP, RV, EF = ref_pose.tolist(), ref_vel.tolist(), E_ff.tolist()
+    P, V, W, WC, U, SAT, TR, SV, SL, PW = ([None] * n for _ in range(10))
+    pose, v, w = tuple(pose.tolist()), tuple(v.tolist()), tuple(w.tolist())
+    Iw = list(I_w.tolist())
+    Ix = Iy = If = 0.0
+    slipping, direction = (False,) * 3, (0.0,) * 3
     for k in range(n):
         P[k] = pose
         c, sn = math.cos(pose[2]), math.sin(pose[2])
         V[k] = (c * v[0] - sn * v[1], sn * v[0] + c * v[1], v[2])
         W[k] = w
-        # outer pose loop on the (delayed, noisy) measurement
-        pm = P[max(k - delay, 0)] + noise[k]
-        e = ref_pose[k] - pm
-        e[2] = (e[2] + math.pi) % (2.0 * math.pi) - math.pi
-        vc = ref_vel[k] + kpp * e + kip * I_pose
+        # outer pose loop on the (delayed, noisy) measurement: v_cmd = v_ref + Kp e + Ki int(e)
+        pm = P[k - delay] if k >= delay else P[0]
+        if noise is not None:
+            z = noise[k]
+            pm = (pm[0] + z[0], pm[1] + z[1], pm[2] + z[2])
+        rp, rv = RP[k], RV[k]
+        ex, ey = rp[0] - pm[0], rp[1] - pm[1]
+        ef = (rp[2] - pm[2] + math.pi) % two_pi - math.pi
+        vx = rv[0] + kpx * ex + kix * Ix
+        vy = rv[1] + kpy * ey + kiy * Iy
+        vf = rv[2] + kpf * ef + kif * If
+        # inverse kinematics at the measured heading: w_cmd = (B^T/r) R^T v_cmd
         cm, sm = math.cos(pm[2]), math.sin(pm[2])
-        vb_cmd = np.array([cm * vc[0] + sm * vc[1], -sm * vc[0] + cm * vc[1], vc[2]])
-        wc = to_wheel @ vb_cmd
+        bx, by = cm * vx + sm * vy, -sm * vx + cm * vy
+        wc = (Bw[0][0] * bx + Bw[0][1] * by + Bw[0][2] * vf,
+              Bw[1][0] * bx + Bw[1][1] * by + Bw[1][2] * vf,
+              Bw[2][0] * bx + Bw[2][1] * by + Bw[2][2] * vf)
         WC[k] = wc
-        # wheel PI loop with saturation and clamping anti-windup
-        ew = wc - w
-        Eu = E_ff[k] + kpw * ew + kiw * I_w
-        E = np.clip(Eu, -e_max, e_max)
-        sat = np.abs(Eu) > e_max
-        SAT[k] = sat
-        U[k] = E
-        I_w += np.where(sat & (ew * Eu > 0), 0.0, ew * dt)
-        if not sat.any():
-            I_pose += e * dt
-        # plant
+        # wheel PI loops, saturation |E| <= e, clamping anti-windup
+        ff = EF[k]
+        E = [0.0, 0.0, 0.0]
+        sat = [False, False, False]
+        for i in range(3):
+            ew = wc[i] - w[i]
+            eu = ff[i] + kpw * ew + kiw * Iw[i]
+            if eu > e_max or eu < -e_max:
+                sat[i] = True
+                E[i] = e_max if eu > 0 else -e_max
+                if ew * eu <= 0:
+                    Iw[i] += ew * dt
+            else:
+                E[i] = eu
+                Iw[i] += ew * dt
+        if not (sat[0] or sat[1] or sat[2]):
+            Ix += ex * dt
+            Iy += ey * dt
+            If += ef * dt
+        E = tuple(E)
+        U[k], SAT[k] = E, tuple(sat)
+        # the plant over one control period
+        slipped = [False, False, False]
+        power = [0.0, 0.0, 0.0]
         for j in range(settings.substeps):
             out = plant.step(pose, v, w, E, slipping, direction, h)
             pose, v, w, slipping, direction = out.pose, out.v_body, out.w, out.slipping, out.direction
             if j == 0:
                 TR[k], SV[k] = out.traction_N, out.slip_velocity_m_s
-            SL[k] |= out.slipped
-            PW[k] += out.slip_power_W / settings.substeps
-        if not (np.isfinite(w).all() and np.isfinite(pose).all() and np.isfinite(v).all()):
+            for i in range(3):
+                slipped[i] = slipped[i] or out.slipped[i]
+                power[i] += out.slip_power_W[i] / settings.substeps
+        SL[k], PW[k] = tuple(slipped), tuple(power)
+        if not (math.isfinite(pose[0] + pose[1] + pose[2]) and math.isfinite(w[0] + w[1] + w[2])):
             raise SimulationError(f"the simulation diverged at t = {t[k]:.4f} s")
-    return SimulationResult(t, ref_pose, ref_vel, P, V, W, WC, U, SAT, TR, SV, SL, PW, dt, T_ref, gains,
-                            settings, e_max, robot.traction_limit_N, label)
+    A = np.array
+    return SimulationResult(t, ref_pose, ref_vel, A(P), A(V), A(W), A(WC), A(U), A(SAT, bool), A(TR), A(SV),
+                            A(SL, bool), A(PW), dt, T_ref, gains, settings, e_max, robot.traction_limit_N, label)
+
+
+# --------------------------------------------------------------------------- problems
+
+
+PLAN_KINDS = ("optimal", "cubic", "trapezoid")
+
+
+def plan_for(problem, plan: str | None = None):
+    """The motion to execute for a problem.
+
+    Parameters
+    ----------
+    problem : planner.problem.Problem
+    plan : {"optimal", "cubic", "trapezoid"} or None
+        ``None``: the problem's tracking reference if it has one, else its baseline kind.
+        ``"optimal"`` runs :func:`planner.solve.solve` (imported only then).
+
+    Returns
+    -------
+    reference : object
+        With ``duration_s`` and ``sample(t)``.
+    kind : str
+        ``"reference"``, ``"optimal"``, ``"cubic"`` or ``"trapezoid"``.
+
+    Raises
+    ------
+    InfeasibleProblem
+        A tracking problem asked for a plan between boundary states, a trapezoid asked for a
+        motion that is not rest to rest, or the planner found no motion.
+    SimulationError
+        An unknown plan kind.
+    """
+    from .baselines import Limits, TrapezoidTrajectory
+    from .pipeline import baseline_motion, cubic_at_limits
+    from .problem import goal_pose_array
+
+    if plan is not None and plan not in PLAN_KINDS:
+        raise SimulationError(f"unknown plan {plan!r}; expected one of {', '.join(PLAN_KINDS)}")
+    if problem.reference is not None:
+        if plan is None:
+            return CircleReference.from_problem(problem.reference), "reference"
+        if problem.start is None or problem.goal is None:
+            raise InfeasibleProblem(f"{problem.name} is a tracking problem (a {problem.reference.kind} reference); "
+                                    f"it has no start and goal to plan a {plan} motion between")
+    kind = plan or problem.baseline.kind
+    if kind == "optimal":
+        from .solve import solve
+
+        result = solve(problem)
+        if not (math.isfinite(result.duration_s) and len(getattr(result, "t_s", [0.0])) > 0):
+            raise InfeasibleProblem(f"{problem.name}: the planner found no motion "
+                                    f"(status {getattr(result.status, 'value', result.status)})")
+        return result, "optimal"
+    if kind == problem.baseline.kind:
+        return baseline_motion(problem), kind
+    b = problem.baseline
+    if kind == "cubic":
+        return cubic_at_limits(problem, b.v_max_m_s, b.a_max_m_s2), "cubic"
+    if problem.start is None or problem.goal is None:
+        raise InfeasibleProblem(f"{problem.name} has no start and goal")
+    if any(abs(x) > 0 for x in (*problem.start.velocity, *problem.goal.velocity)):
+        raise InfeasibleProblem(f"{problem.name}: the trapezoid baseline is rest to rest, "
+                                "but the start or goal velocity is not zero")
+    limits = Limits.for_robot(problem.robot)
+    v = b.v_max_m_s if b.v_max_m_s is not None else limits.velocity.radius
+    a = b.a_max_m_s2 if b.a_max_m_s2 is not None else limits.acceleration.radius
+    return TrapezoidTrajectory(np.array(problem.start.pose), goal_pose_array(problem), float(v), float(a)), "trapezoid"
+
+
+def simulate_problem(problem, plan: str | None = None, gains: ControllerGains | None = None,
+                     settings: SimulationSettings | None = None) -> SimulationResult:
+    """Execute a problem's motion closed loop (:func:`plan_for`, then :func:`simulate`).
+
+    The gains are the robot file's ``controller:`` section (:meth:`ControllerGains.for_problem`)
+    unless given; the robot starts on the motion's initial pose and velocity.
+
+    Returns
+    -------
+    SimulationResult
+        Labelled ``"<problem>: <kind>"``.
+    """
+    reference, kind = plan_for(problem, plan)
+    gains = ControllerGains.for_problem(problem) if gains is None else gains
+    return simulate(problem.robot, reference, gains, settings, label=f"{problem.name}: {kind}")
+
+
+# -------------------------------------------------------------------------------- CLI
+
+
+def register_cli(subparsers) -> None:
+    """Add ``simulate`` to an ``argparse`` subparsers object (``func=`` the handler).
+
+    ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--json] [--plot DIR]``
+    """
+    p = subparsers.add_parser("simulate", help="execute a problem's motion with the paper's controller "
+                                               "(saturation and wheel slip)")
+    p.add_argument("problem", help="problem file (problems/*.yaml)")
+    p.add_argument("--plan", choices=list(PLAN_KINDS),
+                   help="motion to execute (default: the tracking reference, else the problem's baseline kind)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--plot", metavar="DIR", help="write commanded-vs-actual PNGs into DIR")
+    p.set_defaults(func=cli_simulate)
+
+
+def cli_simulate(args) -> int:
+    """Handler of ``omniplan simulate``: prints the figures; returns 0 whatever it observed.
+
+    Errors (bad file, infeasible plan) are raised as :class:`~planner.errors.PlannerError`.
+    """
+    import json
+
+    from .problem import load_problem
+
+    problem = load_problem(args.problem)
+    result = simulate_problem(problem, args.plan)
+    rep = {"problem": problem.name, "plan": result.label.split(": ", 1)[-1], **result.summary()}
+    text = result.describe()
+    if getattr(args, "plot", None):
+        from .sim_plots import write_simulation_plots
+
+        paths = write_simulation_plots(result, args.plot, stem=f"{problem.name}_{rep['plan']}")
+        rep["plots"] = [str(p) for p in paths]
+        text += "\n  plots: " + ", ".join(str(p) for p in paths)
+    if getattr(args, "json", False):
+        print(json.dumps(rep))
+    else:
+        print(text)
+    return 0

@@ -177,7 +177,7 @@ class _Attempt:
         self.status = str(stats.get("return_status"))
         self.iterations = int(stats.get("iter_count", 0))
         self.intervals = nlp.layout.N
-        N, d = nlp.layout.N, nlp.layout.d
+        d = nlp.layout.d
         H = np.maximum(self.values["H"], 0.0)
         times = np.concatenate([[0.0], np.cumsum(H)])
         self.times = times
@@ -242,7 +242,7 @@ def refine_mesh(att: _Attempt, robot) -> np.ndarray:
     if not flagged.any():
         flagged[:] = True
     alpha = []
-    for a, f in zip(att.alpha, flagged):
+    for a, f in zip(att.alpha, flagged, strict=True):
         alpha += [a / 2, a / 2] if f else [a]
     return np.array(alpha)
 
@@ -299,12 +299,14 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
     notes = []
     opts = options.ipopt()
 
-    def run(meth: Collocation, T: float, amplitude: float = 0.0, warm: _Attempt | None = None, alpha=None):
+    def run(meth: Collocation, T: float, amplitude: float = 0.0, warm: _Attempt | None = None, alpha=None,
+            margins=None):
         nlp = transcription_for(problem, meth, cset)
         model = nlp.model
         x_start = model.boundary_state(start.pose, start.velocity)
         x_goal = model.boundary_state(p1, goal.velocity)
-        b = nlp.bounds(x_start, x_goal, ps.margins, problem.field, (1e-3, 50 * T + 10), goal.velocity, alpha)
+        margins = ps.margins if margins is None else margins
+        b = nlp.bounds(x_start, x_goal, margins, problem.field, (1e-3, 50 * T + 10), goal.velocity, alpha)
         if warm is not None:
             x0 = _interp_guess(nlp, warm, b["p"])
         else:
@@ -324,7 +326,42 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
             x0 = nlp.guess(T, state_at, control_on, b["p"])
         solver = nlp.solver(opts)
         sol = solver(x0=x0, **b)
-        return _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start)
+        att = _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start)
+        att.margins = margins
+        att.alpha_used = b["p"]
+        return att
+
+    def backed_off(att: _Attempt) -> _Attempt:
+        """Re-solve with the limits the check found exceeded between grid points tightened.
+
+        The collocation enforces limits at its points only; a limit may be crossed slightly in
+        between. Each round tightens the offending margin by the excess found (plus 0.1 %),
+        warm-started from the attempt; at most three rounds.
+        """
+        for _ in range(3):
+            if not att.success or att.check.verified:
+                return att
+            c, m = att.check, att.margins
+            tol = options.tolerances.ratio
+            over = {"traction": c.max_traction_ratio, "wheel_speed": c.max_wheel_speed_ratio}
+            if not any(over[k] > tol for k in over if k in cset.checked_limits):
+                return att  # fails on something a margin cannot fix
+            new = m
+            for name, field in (("traction", "friction"), ("wheel_speed", "wheel_speed")):
+                if name in cset.checked_limits and over[name] > tol:
+                    allowed = 1.0 - getattr(m, field)
+                    kept = 1.0 - getattr(ps.margins, field)
+                    excess = over[name] / kept
+                    new = dataclasses.replace(new, **{field: 1.0 - allowed / excess + 0.001})
+            notes.append(f"back-off: re-solved {att.intervals} intervals with margins {new} "
+                         f"(check found traction {c.max_traction_ratio:.4f}, "
+                         f"wheel speed {c.max_wheel_speed_ratio:.4f})")
+            nxt = run(Collocation(att.intervals, method.degree, method.scheme), att.T, warm=att,
+                      alpha=att.alpha_used, margins=new)
+            if not nxt.success:
+                return att
+            att = nxt
+        return att
 
     # multi-start on the first mesh
     amps = orientation_offsets(starts)
@@ -342,7 +379,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
     first_mesh = [a for a in attempts if a.success and a.intervals == attempts[0].intervals]
     start_durations = tuple(sorted(a.T for a in first_mesh))
     pool = [a for a in converged if a.check.verified] or converged or attempts
-    best = min(pool, key=lambda a: (not a.success, a.T))
+    best = backed_off(min(pool, key=lambda a: (not a.success, a.T)))
 
     history = [(best.intervals, best.T)]
     change = math.nan
@@ -353,7 +390,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
                 notes.append(f"refinement stopped at the {options.max_intervals}-interval cap")
                 break
             meth = Collocation(len(alpha), method.degree, method.scheme)
-            nxt = run(meth, best.T, warm=best, alpha=alpha)
+            nxt = backed_off(run(meth, best.T, warm=best, alpha=alpha))
             if not nxt.success:
                 notes.append(f"refinement to {meth.intervals} intervals did not converge ({nxt.status}); "
                              f"kept {best.intervals}")
@@ -391,14 +428,14 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
 
 
 def relaxation_lower_bound(problem: Problem) -> float:
-    """Duration [s] of the point-mass relaxation: the fastest motion of a point mass with the
-    largest translational speed (``4 r u / 3``) and acceleration (``2 mu g / 3``) of the whole
-    polytopes, as a bang-coast-bang time between the boundary velocities (a lower bound for ``full``).
+    """Lower bound [s] for ``full``: a point mass with the largest translational speed
+    (``4 r u / 3``) and acceleration (``2 mu g / 3``) of the whole Velocity and No-Slip polytopes
+    (see :func:`planner.bounds.point_mass_lower_bound`).
     """
+    from .bounds import point_mass_lower_bound
+
     robot = problem.robot
     vmax = float(np.hypot(*velocity_cone(robot).vertices[:, :2].T).max())
     amax = float(np.hypot(*no_slip_cone(robot).vertices[:, :2].T).max())
-    from .bounds import point_mass_min_time
-
-    return point_mass_min_time(np.array(problem.start.pose[:2]), np.array(problem.start.velocity[:2]),
-                               np.array(problem.goal.pose[:2]), np.array(problem.goal.velocity[:2]), vmax, amax)
+    return point_mass_lower_bound(problem.start.pose[:2], problem.start.velocity[:2],
+                                  problem.goal.pose[:2], problem.goal.velocity[:2], vmax, amax)

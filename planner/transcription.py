@@ -167,7 +167,8 @@ class NLP:
         res = F(p["X"][:, :N], p["Xc"], p["U"], H)
         self.n_point_rows = model.point_constraints.size1_out(0) * len(gpts)
         g_blocks = {"defect": ca.vec(res[0]), "continuity": ca.vec(res[1] - p["X"][:, 1:]),
-                    "mesh": ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01), "point": ca.vec(res[2])}
+                    "mesh": ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01),
+                    "point": ca.vec(res[2])}
         if model.interval_constraints is not None:
             g_blocks["interval"] = ca.vec(res[3])
         if self.end_velocity_rows:
@@ -212,7 +213,7 @@ class NLP:
         dict with ``lbx``, ``ubx``, ``lbg``, ``ubg``
         """
         m, L = self.model, self.layout
-        nx, N = L.nx, L.N
+        N = L.N
         xs = m.x_scale
         box = m.state_box * m.box_margins(margins) / xs
         big = np.where(np.isfinite(box), box, np.array([np.inf] * 3 + [2.0] * 3))
@@ -225,7 +226,9 @@ class NLP:
                 lo_x[i], hi_x[i], lo_c[i], hi_c[i] = lo, hi, lo, hi
         lo_x[:, 0] = hi_x[:, 0] = np.asarray(x_start) / xs
         goal = np.asarray(x_goal) / xs
-        fixed = [0, 1] + ([] if self.phi_free else [2]) + ([3, 4, 5] if not (self.phi_free and m.__class__.__name__ == "EOMModel") else [])
+        # the goal velocity is a bound unless it depends on a free heading (wheel speeds in the state)
+        velocity_bound = not (self.phi_free and not m.world_velocity_in_state)
+        fixed = [0, 1] + ([] if self.phi_free else [2]) + ([3, 4, 5] if velocity_bound else [])
         for i in fixed:
             lo_x[i, N] = hi_x[i, N] = goal[i]
         ub_u = np.tile((m.control_bound(margins) / m.u_scale)[:, None], (1, N))
