@@ -859,38 +859,46 @@ def _num(row: dict, key: str) -> float:
 def plot_bench(rows: list) -> Figure:
     """Optimal against cubic durations of a set of problems (one point per problem and planner).
 
+    The main comparison is with the cubic at the cones' own limits (the same limits the
+    planner's cone constraints use); the problem's own cubic (e.g. Table III's, at 0.8 m/s and
+    1.2 m/s^2) is added in grey.
+
     Parameters
     ----------
     rows : list of dict
         Keys ``problem``, ``cubic_duration_s`` (the problem's own cubic), ``cubic_cone_duration_s``
         (the cubic at the cones' own limits), ``cones_duration_s`` and ``full_duration_s`` (the
-        optimal motion under the cone constraints and under the full dynamics) and ``verified``.
-        Missing or non-finite durations are skipped; unverified optimal motions are drawn hollow.
+        optimal motion under the cone constraints and under the full dynamics) and ``verified``
+        (of the full solve; ``cones_verified``, when present, for the cone solve). Missing or
+        non-finite durations are skipped; unverified optimal motions are drawn hollow.
 
     Returns
     -------
     Figure
-        One axes with up to four scatter collections (gids ``"full:verified"``,
-        ``"full:unverified"``, ``"cones:verified"``, ``"cones:unverified"``) and the diagonal
-        (gid ``"diagonal"``).
+        One axes with the scatter collections (gids ``"full:verified"``, ``"full:unverified"``,
+        ``"cones:verified"``, ``"cones:unverified"``, ``"own:verified"``, ``"own:unverified"``)
+        and the diagonal (gid ``"diagonal"``).
     """
     fig = Figure(figsize=(7.5, 7), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
-    series = (("full", "cubic_duration_s", "full_duration_s", "o", "tab:blue",
-               "optimal (full dynamics) vs the problem's cubic"),
-              ("cones", "cubic_cone_duration_s", "cones_duration_s", "s", "tab:orange",
-               "optimal (cone constraints) vs cubic at the cones' limits"))
+    series = (("full", "cubic_cone_duration_s", "full_duration_s", "verified", "o", "tab:blue", 55,
+               "optimal (full dynamics) vs cubic at the cones' limits"),
+              ("cones", "cubic_cone_duration_s", "cones_duration_s", "cones_verified", "s", "tab:orange", 45,
+               "optimal (cone constraints) vs cubic at the cones' limits"),
+              ("own", "cubic_duration_s", "full_duration_s", "verified", "D", "0.55", 25,
+               "optimal (full dynamics) vs the problem's own cubic"))
     hi = 0.0
-    for name, xk, yk, marker, color, label in series:
+    for name, xk, yk, vk, marker, color, size, label in series:
         for ok in (True, False):
-            pts = [(_num(r, xk), _num(r, yk), r.get("problem", "")) for r in rows if bool(r.get("verified")) == ok]
+            pts = [(_num(r, xk), _num(r, yk), r.get("problem", "")) for r in rows
+                   if bool(r.get(vk, r.get("verified"))) == ok]
             pts = [p for p in pts if not (math.isnan(p[0]) or math.isnan(p[1]))]
             if not pts:
                 continue
             x = np.array([p[0] for p in pts])
             y = np.array([p[1] for p in pts])
             hi = max(hi, x.max(), y.max())
-            sc = ax.scatter(x, y, marker=marker, s=55, zorder=3,
+            sc = ax.scatter(x, y, marker=marker, s=size, zorder=3,
                             facecolors=color if ok else "none", edgecolors=color, linewidths=1.5,
                             label=label + ("" if ok else " (NOT verified)"))
             sc.set_gid(f"{name}:{'verified' if ok else 'unverified'}")

@@ -40,6 +40,8 @@ class Verification:
         The limits the constraint set promises (``"voltage"``, ``"traction"``, ``"wheel_speed"``).
     reasons : tuple of str
         Why ``verified`` is false (empty when true).
+    field_violation_m : float
+        Largest excursion outside the problem's field bounds [m] (0 inside or without bounds).
     """
 
     verified: bool
@@ -54,6 +56,7 @@ class Verification:
     integrator: str
     checked_limits: tuple = ("voltage", "traction", "wheel_speed")
     reasons: tuple = ()
+    field_violation_m: float = 0.0
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""

@@ -194,7 +194,7 @@ class _Attempt:
             integrator = "exact (piecewise-constant accelerations)"
         g = problem.goal
         self.check = verify(robot, self.sim, g.pose, g.velocity, g.phi_free, cset.checked_limits,
-                            options.tolerances, integrator)
+                            options.tolerances, integrator, problem.field)
 
     @property
     def verified(self):

@@ -126,7 +126,8 @@ def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interv
 
 
 def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: bool,
-           checked_limits: tuple, tol: Tolerances = Tolerances(), integrator: str = "") -> Verification:
+           checked_limits: tuple, tol: Tolerances = Tolerances(), integrator: str = "",
+           field=None) -> Verification:
     """The verdict on a re-simulated plan.
 
     Parameters
@@ -139,6 +140,8 @@ def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: 
         Goal world velocity.
     checked_limits : tuple of str
         Limits that must hold (``voltage``, ``traction``, ``wheel_speed``); all are reported.
+    field : tuple ((x_min, x_max), (y_min, y_max)), optional
+        Field bounds [m]; the largest excursion outside must stay within ``tol.position_m``.
     """
     rv = float(np.abs(sim.voltages_V).max() / robot.voltage_max_V) if len(sim.t_s) else 0.0
     rt = float(np.abs(sim.traction_N).max() / robot.traction_limit_N) if len(sim.t_s) else 0.0
@@ -151,7 +154,14 @@ def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: 
     e_phi = 0.0 if phi_free else float(abs(xf[2] - gp[2]))
     e_vel = float(np.hypot(*(v_end[:2] - gv[:2])))
     e_om = float(abs(v_end[2] - gv[2]))
+    field_violation = 0.0
+    if field is not None and len(sim.t_s):
+        for i, (lo, hi) in enumerate(field):
+            field_violation = max(field_violation, float(np.max(lo - sim.states[:, i])),
+                                  float(np.max(sim.states[:, i] - hi)))
     reasons = []
+    if field_violation > tol.position_m:
+        reasons.append(f"leaves the field by {field_violation:.3g} m")
     for name, r in (("voltage", rv), ("traction", rt), ("wheel_speed", rw)):
         if name in checked_limits and r > tol.ratio:
             reasons.append(f"{name} ratio {r:.4f} > {tol.ratio}")
@@ -161,4 +171,4 @@ def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: 
         if not e <= lim:
             reasons.append(f"goal {name} error {e:.3g} {unit} > {lim:g} {unit}")
     return Verification(not reasons, rv, rt, rw, e_pos, e_phi, e_vel, e_om, len(sim.t_s), integrator,
-                        tuple(checked_limits), tuple(reasons))
+                        tuple(checked_limits), tuple(reasons), max(field_violation, 0.0))
