@@ -9,12 +9,19 @@ __version__ = "0.1.0"
 from .baselines import CubicTrajectory, Limits, Samples, TrapezoidTrajectory, minimum_time_cubic
 from .check import ConeVerdict, MotionCheck, check_motion
 from .cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
+from .constraints import CONES, FULL, NO_SLIP_OFF, ConstraintSet, constraint_set
 from .errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
 from .model import Robot, rotation
 from .pipeline import baseline_motion, cubic_at_limits
-from .problem import BoundaryState, Problem, load_problem, load_robot
+from .problem import BoundaryState, Margins, Problem, load_problem, load_robot
+from .result import PlanResult, Status, Verification
+from .solve import SolverOptions, relaxation_lower_bound, solve
+from .transcription import Collocation
+from .verify import Tolerances
 
 __all__ = [
+    "CONES", "FULL", "NO_SLIP_OFF", "Collocation", "ConstraintSet", "Margins", "PlanResult", "SolverOptions",
+    "Status", "Tolerances", "Verification", "constraint_set", "relaxation_lower_bound", "solve",
     "BoundaryState", "ConeVerdict", "CubicTrajectory", "InfeasibleProblem", "Limits", "LinearCone",
     "ModelError", "MotionCheck", "PlannerError", "Problem", "ProblemFileError", "Robot",
     "RotationInvariantCone", "Samples", "TrapezoidTrajectory", "baseline_motion", "check_motion",

@@ -170,6 +170,17 @@ def _cmd_solve(args):
         write_solution(args.out, rep, result, problem, force=args.force,
                        export_rate_hz=getattr(args, "export_rate", None))
         lines.append(f"wrote {args.out}")
+    if args.plot:
+        from .plotting import write_solution_plots
+
+        motions = {}
+        if base is not None:
+            motions[f"{base.kind} baseline"] = base
+        if result is not None and len(result.t_s) > 1:
+            motions[f"optimal ({result.constraints})"] = result
+        paths = write_solution_plots(problem, motions, args.plot)
+        rep["plots"] = [str(p) for p in paths]
+        lines.append("plots: " + ", ".join(str(p) for p in paths))
     _emit(args, rep, "\n".join(lines))
     return code
 
@@ -256,6 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="write summary.json and trajectory.csv into DIR")
     s.add_argument("--force", action="store_true", help="overwrite an existing --out DIR")
     s.add_argument("--export-rate", type=float, metavar="HZ", help="also write setpoints.csv at HZ")
+    s.add_argument("--plot", metavar="DIR", help="write path, speed/acceleration, cone and actuator figures (PNG)")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.set_defaults(func=_cmd_solve)
 
@@ -269,6 +281,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     b.add_argument("--json", action="store_true", help="one JSON object on stdout")
     b.set_defaults(func=_cmd_bench)
+
+    from .simulation import register_cli
+
+    register_cli(sub)
     return p
 
 

@@ -840,7 +840,7 @@ def _feedforward(robot: Robot, reference, t: np.ndarray, s: Samples) -> np.ndarr
     volts = getattr(reference, "voltages_V", None)
     if times is not None and volts is not None and len(volts):
         times, volts = np.asarray(times, float), np.asarray(volts, float)
-        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(volts) - 1)
+        k = np.clip(np.searchsorted(times, t + 1e-9, side="right") - 1, 0, len(volts) - 1)  # float-noise safe
         E = volts[k].copy()
         after = t >= times[-1]
         if after.any():  # past the plan: the inverse dynamics of the constant-velocity continuation
@@ -916,7 +916,7 @@ def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
     v = robot.body_velocity(w)
     kpw, kiw = gains.wheel_kp_V_s_rad, gains.wheel_ki_V_rad
     # bumpless start: the wheel integrators hold the voltage that keeps the initial wheel speeds
-    I_w = (robot.voltages(w, np.zeros(3)) - E_ff[0]) / kiw if kiw > 0 else np.zeros(3)
+    I_w = (1.0 - ff) * robot.voltages(w, np.zeros(3)) / kiw if kiw > 0 else np.zeros(3)
 
     plant = SlipPlant(robot, settings.kinetic_friction, settings.slip)
     delay = int(round(settings.pose_delay_s / dt))
@@ -1072,7 +1072,8 @@ def simulate_problem(problem, plan: str | None = None, gains: ControllerGains | 
     """Execute a problem's motion closed loop (:func:`plan_for`, then :func:`simulate`).
 
     The gains are the robot file's ``controller:`` section (:meth:`ControllerGains.for_problem`)
-    unless given; the robot starts on the motion's initial pose and velocity.
+    unless given; the robot starts on the motion's initial pose and velocity. A tracking
+    reference is simulated over its own duration (``settle_s = 0``) unless ``settings`` say otherwise.
 
     Returns
     -------
@@ -1081,6 +1082,8 @@ def simulate_problem(problem, plan: str | None = None, gains: ControllerGains | 
     """
     reference, kind = plan_for(problem, plan)
     gains = ControllerGains.for_problem(problem) if gains is None else gains
+    if settings is None and kind == "reference":
+        settings = SimulationSettings(settle_s=0.0)  # a tracking problem is its reference's duration
     return simulate(problem.robot, reference, gains, settings, label=f"{problem.name}: {kind}")
 
 
