@@ -2,6 +2,9 @@
 
 Implements Wu, Williams & Lew (2006), "Velocity and Acceleration Cones for Kinematic and
 Dynamic Constraints on Omni-Directional Mobile Robots", and a direct-collocation planner.
+
+The planner's entry point is :func:`planner.solve.solve` (``from planner.solve import solve``);
+the module keeps its name, so it is not re-exported here under the same name.
 """
 
 __version__ = "0.1.0"
@@ -15,13 +18,13 @@ from .model import Robot, rotation
 from .pipeline import baseline_motion, cubic_at_limits
 from .problem import BoundaryState, Margins, Problem, load_problem, load_robot
 from .result import PlanResult, Status, Verification
-from .solve import SolverOptions, relaxation_lower_bound, solve
+from .solve import SolverOptions, relaxation_lower_bound
 from .transcription import Collocation
 from .verify import Tolerances
 
 __all__ = [
     "CONES", "FULL", "NO_SLIP_OFF", "Collocation", "ConstraintSet", "Margins", "PlanResult", "SolverOptions",
-    "Status", "Tolerances", "Verification", "constraint_set", "relaxation_lower_bound", "solve",
+    "Status", "Tolerances", "Verification", "constraint_set", "relaxation_lower_bound",
     "BoundaryState", "ConeVerdict", "CubicTrajectory", "InfeasibleProblem", "Limits", "LinearCone",
     "ModelError", "MotionCheck", "PlannerError", "Problem", "ProblemFileError", "Robot",
     "RotationInvariantCone", "Samples", "TrapezoidTrajectory", "baseline_motion", "check_motion",

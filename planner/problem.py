@@ -11,11 +11,11 @@ import dataclasses
 import difflib
 import math
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, model_validator
 
 from .errors import ModelError, ProblemFileError
 from .model import Robot
@@ -30,106 +30,121 @@ class _Strict(BaseModel):
 Positive = Field(gt=0)
 NonNegative = Field(ge=0)
 
+# Strict scalar types: no silent coercion of booleans or strings into numbers (``mass: true``,
+# ``mass: "2"``), nor of numbers into booleans or integers; an int is still a valid float.
+Num = Annotated[float, Strict()]
+Int = Annotated[int, Strict()]
+Bool = Annotated[bool, Strict()]
+Str = Annotated[str, Strict()]
+
+
+def _at(key: str, message: str) -> ValueError:
+    """A model-validator error located at the sub-key ``key`` (see :func:`_first_error`)."""
+    return ValueError(f"@{key}@ {message}")
+
 
 class _Body(_Strict):
-    mass: float = Field(gt=0, description="m [kg]")
-    inertia: float = Field(gt=0, description="J [kg m^2]")
-    wheel_distance: float = Field(gt=0, description="L [m]")
+    mass: Num = Field(gt=0, description="m [kg]")
+    inertia: Num = Field(gt=0, description="J [kg m^2]")
+    wheel_distance: Num = Field(gt=0, description="L [m]")
 
 
 class _Wheel(_Strict):
-    radius: float = Field(gt=0, description="r [m]")
-    inertia: float = Field(ge=0, description="J_L [kg m^2]")
-    damping: float = Field(0.0, ge=0, description="c_L [N m s]")
+    radius: Num = Field(gt=0, description="r [m]")
+    inertia: Num = Field(ge=0, description="J_L [kg m^2]")
+    damping: Num = Field(0.0, ge=0, description="c_L [N m s]")
 
 
 class _Motor(_Strict):
-    inertia: float = Field(ge=0, description="J_m [kg m^2]")
-    damping: float = Field(0.0, ge=0, description="c_m [N m s]")
-    gear_ratio: float = Field(gt=0, description="n")
-    resistance: float = Field(gt=0, description="R [ohm]")
-    torque_constant: float = Field(gt=0, description="k_M [N m/A]")
-    back_emf_constant: float = Field(gt=0, description="k_E [V s/rad]")
-    voltage_max: float = Field(gt=0, description="e [V]")
-    wheel_speed_max: float | None = Field(None, gt=0, description="u [rad/s]")
+    inertia: Num = Field(ge=0, description="J_m [kg m^2]")
+    damping: Num = Field(0.0, ge=0, description="c_m [N m s]")
+    gear_ratio: Num = Field(gt=0, description="n")
+    resistance: Num = Field(gt=0, description="R [ohm]")
+    torque_constant: Num = Field(gt=0, description="k_M [N m/A]")
+    back_emf_constant: Num = Field(gt=0, description="k_E [V s/rad]")
+    voltage_max: Num = Field(gt=0, description="e [V]")
+    wheel_speed_max: Num | None = Field(None, gt=0, description="u [rad/s]")
 
 
 class _Ground(_Strict):
-    friction: float = Field(gt=0, le=2, description="mu")
-    gravity: float = Field(9.81, gt=0, description="g [m/s^2]")
+    friction: Num = Field(gt=0, le=2, description="mu")
+    gravity: Num = Field(9.81, gt=0, description="g [m/s^2]")
 
 
 class RobotFile(_Strict):
     """Schema of ``models/*.yaml``."""
 
-    name: str = "robot"
+    name: Str = "robot"
     body: _Body
     wheel: _Wheel
     motor: _Motor
     ground: _Ground
-    controller: dict[str, float | list[float]] | None = None
+    controller: dict[Str, Num | list[Num]] | None = None
 
 
 class _State(_Strict):
-    x: float = 0.0
-    y: float = 0.0
-    phi: float | Literal["free"] | None = None
-    phi_deg: float | None = None
-    speed: float | None = Field(None, ge=0)
-    heading: float | None = None
-    heading_deg: float | None = None
-    vx: float | None = None
-    vy: float | None = None
-    omega: float = 0.0
+    x: Num = 0.0
+    y: Num = 0.0
+    phi: Num | Literal["free"] | None = None
+    phi_deg: Num | None = None
+    speed: Num | None = Field(None, ge=0)
+    heading: Num | None = None
+    heading_deg: Num | None = None
+    vx: Num | None = None
+    vy: Num | None = None
+    omega: Num = 0.0
 
     @model_validator(mode="after")
     def _one_way_each(self):
         if self.phi is not None and self.phi_deg is not None:
-            raise ValueError("give phi or phi_deg, not both")
+            raise _at("phi_deg", "give phi or phi_deg, not both")
         if self.heading is not None and self.heading_deg is not None:
-            raise ValueError("give heading or heading_deg, not both")
+            raise _at("heading_deg", "give heading or heading_deg, not both")
         polar = self.speed is not None or self.heading is not None or self.heading_deg is not None
         cartesian = self.vx is not None or self.vy is not None
         if polar and cartesian:
-            raise ValueError("give speed/heading or vx/vy, not both")
+            raise _at("vx" if self.vx is not None else "vy",
+                      "give speed/heading or vx/vy, not both")
         if (self.heading is not None or self.heading_deg is not None) and self.speed is None:
-            raise ValueError("heading given without speed")
+            raise _at("heading" if self.heading is not None else "heading_deg",
+                      "heading given without speed; add speed [m/s] (the heading is the direction of "
+                      "the velocity) or remove the heading")
         return self
 
 
 class _Baseline(_Strict):
     kind: Literal["cubic", "trapezoid"] = "cubic"
-    v_max: float | None = Field(None, gt=0, description="[m/s]; default: the Velocity Cone's D'")
-    a_max: float | None = Field(None, gt=0, description="[m/s^2]; default: the No-Slip Cone's D'")
+    v_max: Num | None = Field(None, gt=0, description="[m/s]; default: the Velocity Cone's D'")
+    a_max: Num | None = Field(None, gt=0, description="[m/s^2]; default: the No-Slip Cone's D'")
 
 
 class _Margins(_Strict):
-    voltage: float = Field(0.0, ge=0, lt=1)
-    friction: float = Field(0.0, ge=0, lt=1)
-    wheel_speed: float = Field(0.0, ge=0, lt=1)
+    voltage: Num = Field(0.0, ge=0, lt=1)
+    friction: Num = Field(0.0, ge=0, lt=1)
+    wheel_speed: Num = Field(0.0, ge=0, lt=1)
 
 
 class _Planner(_Strict):
     constraints: Literal["full", "cones", "no_slip_off"] = "full"
-    intervals: int = Field(40, ge=4, le=2000)
-    degree: int = Field(3, ge=1, le=9)
+    intervals: Int = Field(40, ge=4, le=2000)
+    degree: Int = Field(3, ge=1, le=9)
     scheme: Literal["radau", "legendre"] = "radau"
-    starts: int = Field(3, ge=1, le=20)
-    facets: int = Field(16, ge=8, le=512)
-    refine: bool = True
+    starts: Int = Field(3, ge=1, le=20)
+    facets: Int = Field(16, ge=8, le=512)
+    refine: Bool = True
     margins: _Margins = _Margins()
 
 
 class _Field(_Strict):
-    x: tuple[float, float]
-    y: tuple[float, float]
+    x: tuple[Num, Num]
+    y: tuple[Num, Num]
 
     @model_validator(mode="after")
     def _ordered(self):
         for k in ("x", "y"):
             lo, hi = getattr(self, k)
             if not lo < hi:
-                raise ValueError(f"field.{k} must be [min, max] with min < max, got [{lo}, {hi}]")
+                raise _at(k, f"expected [min, max] with min < max, got [{lo}, {hi}]")
         return self
 
 
@@ -139,19 +154,19 @@ class _Expect(_Strict):
 
 class _Reference(_Strict):
     kind: Literal["circle"]
-    center: tuple[float, float]
-    radius: float = Field(gt=0)
-    rate: float = Field(description="[rad/s]")
-    phi: float = 0.0
-    revolutions: float = Field(1.0, gt=0)
+    center: tuple[Num, Num]
+    radius: Num = Field(gt=0)
+    rate: Num = Field(description="[rad/s]")
+    phi: Num = 0.0
+    revolutions: Num = Field(1.0, gt=0)
 
 
 class ProblemFile(_Strict):
     """Schema of ``problems/*.yaml``."""
 
-    name: str
-    description: str = ""
-    robot: str
+    name: Str
+    description: Str = ""
+    robot: Str
     start: _State | None = None
     goal: _State | None = None
     baseline: _Baseline = _Baseline()
@@ -163,9 +178,11 @@ class ProblemFile(_Strict):
     @model_validator(mode="after")
     def _has_boundaries(self):
         if self.reference is None and (self.start is None or self.goal is None):
-            raise ValueError("a problem needs start and goal (or a tracking reference)")
+            raise _at("start" if self.start is None else "goal",
+                      "required field is missing: a problem needs start and goal (or a tracking reference)")
         if self.start is not None and self.start.phi == "free":
-            raise ValueError("start.phi cannot be free")
+            raise _at("start.phi", "the start heading cannot be free (only goal.phi may be 'free'); "
+                                   "give a number [rad] or phi_deg")
         return self
 
 
@@ -285,72 +302,184 @@ class Problem:
 # ------------------------------------------------------------------------------ loading
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    duplicate = key in seen
+                    seen.add(key)
+                except TypeError:  # unhashable: the base class reports it
+                    continue
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"duplicate key {key!r} (each key may appear once per mapping)", key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
+
+
 def _read_yaml(path: Path) -> object:
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ProblemFileError(str(path), "", "file not found") from None
-    except OSError as exc:
-        raise ProblemFileError(str(path), "", f"cannot read: {exc.strerror}") from None
+    except IsADirectoryError:
+        raise ProblemFileError(str(path), "", "is a folder, expected a YAML file") from None
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(str(path), "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    except (OSError, ValueError) as exc:
+        raise ProblemFileError(str(path), "", f"cannot read: {getattr(exc, 'strerror', None) or exc}") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
-        raise ProblemFileError(str(path), "", f"YAML syntax error at {where}{problem}") from None
+        kind = "YAML error" if "duplicate key" in problem else "YAML syntax error"
+        raise ProblemFileError(str(path), "", f"{kind} at {where}{problem}") from None
+    except RecursionError:
+        raise ProblemFileError(str(path), "", "YAML nested too deeply") from None
+
+
+def _submodel(ann) -> type[BaseModel] | None:
+    for cand in (ann, *getattr(ann, "__args__", ())):
+        if isinstance(cand, type) and issubclass(cand, BaseModel):
+            return cand
+    return None
+
+
+def _field_at(model: type[BaseModel], loc: tuple):
+    """``(schema model, FieldInfo)`` of the field at ``loc`` (a cleaned key path), or ``(model, None)``."""
+    cls, info = model, None
+    for i, key in enumerate(loc):
+        if cls is None or not isinstance(key, str):
+            return None, None
+        info = cls.model_fields.get(key)
+        if info is None:
+            return cls, None
+        if i < len(loc) - 1:
+            cls = _submodel(info.annotation)
+    return cls, info
 
 
 def _fields_at(model: type[BaseModel], loc: tuple) -> list[str]:
-    """Field names allowed at ``loc`` (a pydantic error location) within ``model``."""
+    """Field names allowed at ``loc`` (a cleaned key path) within ``model``."""
     cls = model
     for key in loc:
-        if not isinstance(key, str) or not (isinstance(cls, type) and issubclass(cls, BaseModel)):
+        if cls is None or not isinstance(key, str) or key not in cls.model_fields:
             return []
-        info = cls.model_fields.get(key)
-        if info is None:
-            return []
-        ann = info.annotation
-        nxt = None
-        for cand in (ann, *getattr(ann, "__args__", ())):
-            if isinstance(cand, type) and issubclass(cand, BaseModel):
-                nxt = cand
-        cls = nxt
-    if isinstance(cls, type) and issubclass(cls, BaseModel):
-        return list(cls.model_fields)
-    return []
+        cls = _submodel(cls.model_fields[key].annotation)
+    return list(cls.model_fields) if cls is not None else []
 
 
-def _first_error(path: Path, model: type[BaseModel], exc: ValidationError) -> ProblemFileError:
+def _data_loc(data: object, loc: tuple, keep_last: bool) -> tuple:
+    """The part of a pydantic error location that are real keys of ``data``.
+
+    Pydantic inserts the names of union members and validators (``float``, ``list[float]``,
+    ``literal['free']``, ``function-after[...]``) into its locations; they are dropped by walking
+    the data. ``keep_last`` keeps a final key absent from the data (a missing field).
+    """
+    out, cur = [], data
+    for i, key in enumerate(loc):
+        if isinstance(cur, dict) and key in cur:
+            out.append(key)
+            cur = cur[key]
+        elif isinstance(cur, (list, tuple)) and isinstance(key, int) and 0 <= key < len(cur):
+            out.append(key)
+            cur = cur[key]
+        elif keep_last and i == len(loc) - 1:
+            out.append(key)
+        # else: a union member's or validator's name; the data stays where it is
+    return tuple(out)
+
+
+def _dotted(loc: tuple) -> str:
+    s = ""
+    for p in loc:
+        s += f"[{p}]" if isinstance(p, int) else (f".{p}" if s else str(p))
+    return s
+
+
+def _describe(value: object) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, bool):
+        return f"the boolean {value!r}"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _first_error(path: Path, model: type[BaseModel], exc: ValidationError, data: object = None) -> ProblemFileError:
+    # group the branches of a union (same key path) into one error
+    groups: dict = {}
+    for err in exc.errors():
+        keep_last = err["type"] in ("missing", "extra_forbidden")
+        loc = _data_loc(data, tuple(err["loc"]), keep_last) if data is not None else tuple(err["loc"])
+        groups.setdefault(loc, []).append(err)
     # an unknown key usually explains a 'missing' one (a typo): report it first
-    errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
-    err = errors[0]
-    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("function-", "literal"))))
-    loc = tuple(p for p in loc if p not in ("float", "str", "int"))
-    dotted = ".".join(str(p) for p in loc)
+    items = sorted(groups.items(), key=lambda kv: kv[1][0]["type"] != "extra_forbidden")
+    loc, errs = items[0]
+    err = errs[0]
+    msg = err["msg"].removeprefix("Value error, ")
+    if msg.startswith("@") and "@ " in msg:  # a model validator naming its sub-key
+        sub, msg = msg[1:].split("@ ", 1)
+        loc = loc + tuple(sub.split("."))
+    dotted = _dotted(loc)
     if err["type"] == "extra_forbidden":
         allowed = _fields_at(model, loc[:-1])
         hint = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         reason = "unknown key" + (f"; did you mean '{hint[0]}'?" if hint else
                                   f"; allowed keys: {', '.join(allowed)}" if allowed else "")
     elif err["type"] == "missing":
-        reason = "required field is missing"
+        _, info = _field_at(model, loc)
+        reason = "required field is missing" + (f" (expected {info.description})" if info is not None
+                                                and info.description else "")
+    elif err["type"] in ("model_type", "model_attributes_type", "dict_type"):
+        allowed = _fields_at(model, loc)
+        reason = f"expected a mapping of keys, got {_describe(err.get('input'))}" + (
+            f" (keys: {', '.join(allowed)})" if allowed else "")
+    elif err["type"] == "invalid_key":
+        reason = f"keys must be strings, got {_describe(err.get('input'))}"
     else:
-        reason = err["msg"].removeprefix("Value error, ")
-        if "input" in err and err["type"] not in ("model_type",):
-            reason += f" (got {err['input']!r})"
-    if len(errors) > 1:
-        reason += f" [and {len(errors) - 1} more error(s)]"
+        msgs = []
+        for e in errs:
+            m = e["msg"].removeprefix("Value error, ")
+            if m not in msgs:
+                msgs.append(m)
+        reason = " or ".join(msgs) if len(msgs) > 1 else msg
+        if len(msgs) > 1:
+            reason = "expected one of: " + "; ".join(m.removeprefix("Input should be ") for m in msgs)
+        if "input" in err and not isinstance(err["input"], dict):
+            reason += f" (got {_describe(err['input'])})"
+        _, info = _field_at(model, loc)
+        if info is not None and info.description:
+            reason += f"; {loc[-1]} is {info.description}"
+    if len(items) > 1:
+        reason += f" [and {len(items) - 1} more error(s)]"
     return ProblemFileError(str(path), dotted, reason)
 
 
 def _validate(path: Path, model: type[BaseModel], data: object) -> BaseModel:
+    keys = ", ".join(model.model_fields)
+    if data is None:
+        raise ProblemFileError(str(path), "", f"the file is empty; expected a mapping with keys {keys}")
     if not isinstance(data, dict):
-        raise ProblemFileError(str(path), "", f"expected a mapping of keys at the top level, got {type(data).__name__}")
+        raise ProblemFileError(str(path), "", f"expected a mapping of keys at the top level ({keys}), "
+                                              f"got {_describe(data)}")
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise _first_error(path, model, exc) from None
+        raise _first_error(path, model, exc, data) from None
 
 
 def robot_from_spec(spec: RobotFile) -> Robot:
@@ -416,11 +545,19 @@ def load_problem(path) -> Problem:
     """
     path = Path(path)
     spec = _validate(path, ProblemFile, _read_yaml(path))
-    robot_path = (path.parent / spec.robot).resolve()
-    if not robot_path.is_file():
-        raise ProblemFileError(str(path), "robot", f"robot file {spec.robot!r} does not exist "
+    try:
+        robot_path = (path.parent / spec.robot).resolve()
+        exists = robot_path.is_file()
+    except (OSError, ValueError) as exc:
+        raise ProblemFileError(str(path), "robot", f"not a usable path {spec.robot!r}: {exc}") from None
+    if not spec.robot.strip() or not exists:
+        what = "is a folder, not a robot file" if robot_path.is_dir() else "does not exist"
+        raise ProblemFileError(str(path), "robot", f"robot file {spec.robot!r} {what} "
                                                    f"(looked for {robot_path})")
-    robot = load_robot(robot_path)
+    try:
+        robot = load_robot(robot_path)
+    except ProblemFileError as exc:  # name the robot file, and say which problem uses it
+        raise ProblemFileError(exc.path, exc.field, f"{exc.reason} (robot file of problem {path})") from None
     if spec.baseline.kind == "trapezoid" and spec.start is not None:
         for which, st in (("start", spec.start), ("goal", spec.goal)):
             if (st.speed or 0) != 0 or (st.vx or 0) != 0 or (st.vy or 0) != 0 or st.omega != 0:
