@@ -902,9 +902,10 @@ def plot_bench(rows: list) -> Figure:
                             facecolors=color if ok else "none", edgecolors=color, linewidths=1.5,
                             label=label + ("" if ok else " (NOT verified)"))
             sc.set_gid(f"{name}:{'verified' if ok else 'unverified'}")
-            if name == "full":
+            if name == "full":  # label the named problems; random ones would only clutter
                 for xi, yi, txt in pts:
-                    ax.annotate(str(txt), (xi, yi), xytext=(5, 4), textcoords="offset points", fontsize=7)
+                    if not str(txt).startswith("random_"):
+                        ax.annotate(str(txt), (xi, yi), xytext=(5, 4), textcoords="offset points", fontsize=7)
     hi = 1.05 * hi if hi > 0 else 1.0
     (d,) = ax.plot([0, hi], [0, hi], color="k", lw=1, label="equal duration")
     d.set_gid("diagonal")

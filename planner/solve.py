@@ -251,8 +251,26 @@ def refine_mesh(att: _Attempt, robot) -> np.ndarray:
     return np.array(alpha)
 
 
+def _guess_from_result(nlp: NLP, result: PlanResult, alpha):
+    """Initial guess for ``nlp`` from a previous plan (a re-solve with new boundary conditions)."""
+    t, X = result.t_s, result.states
+    if not nlp.model.cset.dynamic:  # the cone model's state holds the world velocity
+        X = np.column_stack([X[:, :3], result.robot.world_velocity(X[:, 2], X[:, 3:])])
+    U = result.controls if result.controls is not None else result.voltages_V
+
+    def state_at(tt):
+        return np.column_stack([np.interp(tt, t, X[:, i]) for i in range(X.shape[1])])
+
+    def control_on(tm):
+        k = np.clip(np.searchsorted(result.times_s, tm, side="right") - 1, 0, len(U) - 1)
+        return U[k]
+
+    return nlp.guess(result.duration_s, state_at, control_on, alpha)
+
+
 def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Collocation | None = None,
-          starts: int | None = None, refine: bool | None = None) -> PlanResult:
+          starts: int | None = None, refine: bool | None = None,
+          warm_start: PlanResult | None = None) -> PlanResult:
     """Plan the fastest motion of ``problem`` and verify it independently.
 
     Parameters
@@ -265,6 +283,9 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         Multi-start count (default: the problem's ``planner.starts``).
     refine : bool, optional
         Mesh refinement on/off (default: the problem's ``planner.refine``).
+    warm_start : PlanResult, optional
+        A previous plan (same robot and constraint set) to start from instead of the cubic and
+        the multi-start: the fast path for re-planning when only the boundary conditions change.
 
     Returns
     -------
@@ -304,7 +325,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
     opts = options.ipopt()
 
     def run(meth: Collocation, T: float, amplitude: float = 0.0, warm: _Attempt | None = None, alpha=None,
-            margins=None):
+            margins=None, previous: PlanResult | None = None):
         nlp = transcription_for(problem, meth, cset)
         model = nlp.model
         x_start = model.boundary_state(start.pose, start.velocity)
@@ -313,6 +334,8 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         b = nlp.bounds(x_start, x_goal, margins, problem.field, (1e-3, 50 * T + 10), goal.velocity, alpha)
         if warm is not None:
             x0 = _interp_guess(nlp, warm, b["p"])
+        elif previous is not None:
+            x0 = _guess_from_result(nlp, previous, b["p"])
         else:
             scale = T / cubic.duration_s if cubic.duration_s > 0 else 1.0
             tt = np.linspace(0, cubic.duration_s, 801)
@@ -328,7 +351,11 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
                 return np.column_stack([np.interp(tm, s.t, U[:, i]) for i in range(U.shape[1])])
 
             x0 = nlp.guess(T, state_at, control_on, b["p"])
-        solver = nlp.solver(opts)
+        if previous is not None:  # near the solution already: start the barrier low
+            warm_opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}
+            solver = nlp.solver(warm_opts)
+        else:
+            solver = nlp.solver(opts)
         sol = solver(x0=x0, **b)
         att = _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start)
         att.margins = margins
@@ -367,9 +394,16 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
             att = nxt
         return att
 
-    # multi-start on the first mesh
+    # multi-start on the first mesh (or one start from a previous plan)
     amps = orientation_offsets(starts)
-    attempts = [run(method, T_guess, a) for a in amps]
+    usable = (warm_start is not None and warm_start.constraints == cset.name and warm_start.robot == problem.robot
+              and warm_start.duration_s > 0 and len(warm_start.t_s) > 1)
+    if usable:
+        method = Collocation(warm_start.intervals, warm_start.degree, warm_start.scheme)
+        attempts = [run(method, warm_start.duration_s, previous=warm_start)]
+        notes.append("warm-started from a previous plan")
+    else:
+        attempts = [run(method, T_guess, a) for a in amps]
     converged = [a for a in attempts if a.success]
     if not converged:
         notes.append(f"no start converged from the cubic guess (T = {T_guess:.3f} s); tried 1.5x duration guess")
