@@ -46,6 +46,20 @@ class Samples:
         return np.hypot(self.acceleration[:, 0], self.acceleration[:, 1])
 
 
+class PeakMixin:
+    """Peak speed and acceleration of any motion with a ``samples()`` method."""
+
+    @property
+    def peak_speed_m_s(self) -> float:
+        """Largest translational speed [m/s] over :meth:`samples`."""
+        return float(self.samples().speed_m_s.max())
+
+    @property
+    def peak_accel_m_s2(self) -> float:
+        """Largest translational acceleration norm [m/s^2] over :meth:`samples`."""
+        return float(self.samples().accel_m_s2.max())
+
+
 @dataclasses.dataclass(frozen=True)
 class Limits:
     """Planning limits of a kinematic baseline.
@@ -92,7 +106,7 @@ class Limits:
 
 
 @dataclasses.dataclass(frozen=True)
-class CubicTrajectory:
+class CubicTrajectory(PeakMixin):
     """Per-axis cubic polynomial of Section 6.1 matching pose and velocity at both ends.
 
     Attributes
@@ -132,16 +146,6 @@ class CubicTrajectory:
     def samples(self, n: int = 2001) -> Samples:
         """``n`` evenly spaced samples over the whole motion."""
         return self.sample(np.linspace(0.0, self.duration_s, n))
-
-    @property
-    def peak_speed_m_s(self) -> float:
-        """Largest translational speed [m/s]."""
-        return float(self.samples().speed_m_s.max())
-
-    @property
-    def peak_accel_m_s2(self) -> float:
-        """Largest translational acceleration norm [m/s^2]."""
-        return float(self.samples().accel_m_s2.max())
 
 
 def minimum_time_cubic(pose0, vel0, pose1, vel1, limits: Limits, grid_points: int = 2001,

@@ -7,7 +7,7 @@ import enum
 
 import numpy as np
 
-from .baselines import Samples
+from .baselines import PeakMixin, Samples
 
 
 class Status(str, enum.Enum):
@@ -67,7 +67,7 @@ class Verification:
 
 
 @dataclasses.dataclass(frozen=True)
-class PlanResult:
+class PlanResult(PeakMixin):
     """A time-optimal plan, its solver statistics and its independent check.
 
     Attributes
@@ -153,16 +153,6 @@ class PlanResult:
     def verified(self) -> bool:
         """True only when the independent check passed."""
         return self.status is Status.VERIFIED
-
-    @property
-    def peak_speed_m_s(self) -> float:
-        """Largest translational speed on the check grid [m/s]."""
-        return float(self.samples().speed_m_s.max())
-
-    @property
-    def peak_accel_m_s2(self) -> float:
-        """Largest translational acceleration norm on the check grid [m/s^2]."""
-        return float(self.samples().accel_m_s2.max())
 
     def samples(self) -> Samples:
         """The dense re-simulated trajectory as world-frame samples."""
