@@ -143,6 +143,11 @@ def _cmd_solve(args):
         from .output import ensure_writable
 
         ensure_writable(args.out, args.force)
+    if args.method in ("optimal", "both"):
+        from .constraints import constraint_set
+        from .solve import check_boundaries
+
+        check_boundaries(problem, constraint_set(problem.planner.constraints))  # before the cubic's vaguer error
     rep: dict = {"problem": problem.name}
     lines = []
     base = None
@@ -164,12 +169,14 @@ def _cmd_solve(args):
             lines.append(f"speedup over the baseline: {rep['speedup']:.3f}x")
         if not result.verified:
             code = 3
-    if args.out:
+    if args.out and code == 0:  # a failed run (no verified plan) leaves no folder
         from .output import write_solution
 
         write_solution(args.out, rep, result, problem, force=args.force,
                        export_rate_hz=getattr(args, "export_rate", None))
         lines.append(f"wrote {args.out}")
+    elif args.out:
+        lines.append(f"no verified plan: {args.out} not written")
     if args.plot:
         from .plotting import write_solution_plots
 

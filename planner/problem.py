@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -324,6 +325,14 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+# YAML 1.1 (PyYAML) reads ``1e-3`` -- an exponent without a dot -- as a string; read it as a
+# number, as YAML 1.2 does (the strict schema would otherwise reject it as "not a number").
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
 def _read_yaml(path: Path) -> object:
     try:
         text = path.read_text(encoding="utf-8")
@@ -426,8 +435,11 @@ def _first_error(path: Path, model: type[BaseModel], exc: ValidationError, data:
         keep_last = err["type"] in ("missing", "extra_forbidden")
         loc = _data_loc(data, tuple(err["loc"]), keep_last) if data is not None else tuple(err["loc"])
         groups.setdefault(loc, []).append(err)
-    # an unknown key usually explains a 'missing' one (a typo): report it first
-    items = sorted(groups.items(), key=lambda kv: kv[1][0]["type"] != "extra_forbidden")
+    # an unknown key usually explains a 'missing' one (a typo): report it first; a union branch
+    # rejecting a whole list or mapping is less telling than the error inside it
+    items = sorted(groups.items(), key=lambda kv: (kv[1][0]["type"] != "extra_forbidden",
+                                                   isinstance(kv[1][0].get("input"), (list, dict))
+                                                   and kv[1][0]["type"] != "missing"))
     loc, errs = items[0]
     err = errs[0]
     msg = err["msg"].removeprefix("Value error, ")
@@ -440,6 +452,8 @@ def _first_error(path: Path, model: type[BaseModel], exc: ValidationError, data:
         hint = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         reason = "unknown key" + (f"; did you mean '{hint[0]}'?" if hint else
                                   f"; allowed keys: {', '.join(allowed)}" if allowed else "")
+    elif err["type"] == "missing" and isinstance(loc[-1], int):
+        reason = f"too few items: item [{loc[-1]}] is missing"
     elif err["type"] == "missing":
         _, info = _field_at(model, loc)
         reason = "required field is missing" + (f" (expected {info.description})" if info is not None
@@ -545,12 +559,15 @@ def load_problem(path) -> Problem:
     """
     path = Path(path)
     spec = _validate(path, ProblemFile, _read_yaml(path))
+    if not spec.robot.strip():
+        raise ProblemFileError(str(path), "robot", "is empty; expected the path of a robot file (models/*.yaml), "
+                                                   "relative to the problem file")
     try:
         robot_path = (path.parent / spec.robot).resolve()
         exists = robot_path.is_file()
     except (OSError, ValueError) as exc:
         raise ProblemFileError(str(path), "robot", f"not a usable path {spec.robot!r}: {exc}") from None
-    if not spec.robot.strip() or not exists:
+    if not exists:
         what = "is a folder, not a robot file" if robot_path.is_dir() else "does not exist"
         raise ProblemFileError(str(path), "robot", f"robot file {spec.robot!r} {what} "
                                                    f"(looked for {robot_path})")

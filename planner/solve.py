@@ -124,9 +124,10 @@ def check_boundaries(problem: Problem, cset: ConstraintSet) -> None:
     Raises
     ------
     InfeasibleProblem
-        A start or goal velocity outside the Velocity Cone (exact polytope at its heading for the
-        dynamic sets; the rotation-invariant cone for ``cones``), with the margins kept in reserve,
-        or a field bound that excludes the start or goal.
+        A start or goal velocity outside the Velocity Cone (exact polytope at its heading, or at the
+        best heading when it is free, for the dynamic sets; the inscribed polygon of the
+        rotation-invariant cone for ``cones``), with the margins kept in reserve, or a field bound
+        that excludes the start or goal.
     """
     robot = problem.robot
     m = problem.planner.margins
@@ -134,12 +135,17 @@ def check_boundaries(problem: Problem, cset: ConstraintSet) -> None:
     for which, b in (("start", problem.start), ("goal", problem.goal)):
         v = np.asarray(b.velocity, float)
         if cset.dynamic and not b.phi_free:
-            vb = robot.wheel_speeds_from_world(b.pose[2], v) * robot.wheel_radius_m
-            ratio = float(vc.ratio(robot.body_velocity(vb / robot.wheel_radius_m)))
+            ratio = float(vc.ratio(robot.body_velocity(robot.wheel_speeds_from_world(b.pose[2], v))))
             cone = "Velocity Cone (exact polytope at its heading)"
-        else:
-            ratio = 1.0 - float(vc.invariant.margin(v))
-            cone = "rotation-invariant Velocity Cone"
+        elif cset.dynamic:  # free heading: the polytope at the best heading
+            phis = np.linspace(0.0, 2.0 * np.pi, 721)
+            w = robot.wheel_speeds_from_world(phis, np.broadcast_to(v, (len(phis), 3)))
+            ratio = float(vc.ratio(robot.body_velocity(w)).min())
+            cone = "Velocity Cone (exact polytope at the best heading)"
+        else:  # the polygon the cones model imposes
+            A, bb = vc.invariant.polygon(problem.planner.facets)
+            ratio = float(np.max(A @ v / bb))
+            cone = f"rotation-invariant Velocity Cone ({problem.planner.facets}-facet inscribed polygon)"
         allowed = 1.0 - m.wheel_speed
         if ratio > allowed + 1e-12:
             raise InfeasibleProblem(

@@ -385,7 +385,9 @@ def parallel_map(fn: Callable, items: Iterable, workers: int = 2, progress: bool
         The progress bar's label.
     mp_context : str or None
         Start method of the workers (``"spawn"``: fresh interpreters, safe in notebooks and with
-        threaded libraries; ``None``: the platform default).
+        threaded libraries; ``None``: the platform default). With ``"spawn"`` a *script* that
+        calls this must do so under ``if __name__ == "__main__":`` (the workers import the main
+        module); notebooks and test runners need nothing.
 
     Returns
     -------

@@ -19,7 +19,10 @@ def test_every_problem_loads(path):
     p = load_problem(path)
     assert p.name
     if p.start is not None:
-        assert baseline_motion(p).duration_s >= 0
+        try:
+            assert baseline_motion(p).duration_s >= 0
+        except InfeasibleProblem:
+            assert p.expect == "infeasible", f"{path.name}: its baseline is infeasible but expect is {p.expect}"
 
 
 @pytest.mark.parametrize("path", BOUNDARY, ids=lambda p: p.stem)
