@@ -3,7 +3,8 @@
 * cold: Table III ``full`` on the reference mesh (100 intervals, degree 3, one start, no
   refinement), from loading the model to a verified result, in a fresh process;
 * re-solve: the same NLP (cached per robot and mesh) with only the boundary conditions changed
-  (goal moved by up to 0.3 m), warm-started from the first plan (``solve(..., warm_start=)``);
+  (goal moved by up to 0.3 m), warm-started from the first plan (``solve(..., warm_start=)``),
+  with ``SolverOptions(expand=True)``;
 * the user's run: ``solve(table3)`` with the default multi-start and refinement.
 
 Run: ``python benchmarks/speed.py [--repeat N] [--json]``.
@@ -51,10 +52,11 @@ def resolve(repeat: int) -> dict:
 
     from planner.collocation_defaults import REFERENCE_MESH
     from planner.problem import BoundaryState, load_problem
-    from planner.solve import solve
+    from planner.solve import SolverOptions, solve
 
     p = load_problem(ROOT / "problems" / "table3.yaml")
-    first = solve(p, method=REFERENCE_MESH, starts=1, refine=False)  # builds and caches the NLP
+    opts = SolverOptions(expand=True)  # re-planning: pay the SX expansion once, evaluate faster after
+    first = solve(p, opts, method=REFERENCE_MESH, starts=1, refine=False)  # builds and caches the NLP
     rng = np.random.default_rng(1)
     times, iters, ok = [], [], []
     for _ in range(repeat):
@@ -62,7 +64,7 @@ def resolve(repeat: int) -> dict:
         q = p.replace(goal=BoundaryState((g.pose[0] + rng.uniform(-0.3, 0.3), g.pose[1] + rng.uniform(-0.3, 0.3),
                                           g.pose[2]), g.velocity))
         t = time.perf_counter()
-        r = solve(q, method=REFERENCE_MESH, starts=1, refine=False, warm_start=first)
+        r = solve(q, opts, method=REFERENCE_MESH, starts=1, refine=False, warm_start=first)
         times.append(time.perf_counter() - t)
         iters.append(r.iterations)
         ok.append(r.verified)

@@ -200,7 +200,8 @@ def _cmd_bench(args):
 
     from .bench import run_bench
 
-    root = Path(__file__).resolve().parents[1]
+    # defaults: the project folder's problems/ and models/ (the current folder's, else the checkout's)
+    root = Path.cwd() if (Path.cwd() / "problems").is_dir() else Path(__file__).resolve().parents[1]
     paths = args.problems or sorted((root / "problems").glob("*.yaml"))
     robot = args.robot or (root / "models" / "ou_phase6.yaml")
     if args.out:
@@ -279,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_solve)
 
     b = sub.add_parser("bench", help="optimal vs cubic durations over shipped and random problems")
-    b.add_argument("problems", nargs="*", help="problem files (default: every problems/*.yaml)")
+    b.add_argument("problems", nargs="*", help="problem files (default: every problems/*.yaml of the current folder)")
     b.add_argument("--random", type=int, default=50, metavar="N", help="random problems to add (default 50)")
     b.add_argument("--seed", type=int, default=0, help="seed of the random problems (default 0)")
     b.add_argument("--robot", help="robot of the random problems (default models/ou_phase6.yaml)")

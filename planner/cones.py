@@ -134,6 +134,20 @@ class LinearCone:
         shift = Gi @ self.offset
         return np.vstack([Gi, -Gi]), np.concatenate([1.0 + shift, 1.0 - shift])
 
+    def two_sided(self):
+        """The same set as ``lo <= M x <= hi`` (the cube's rows paired: half the rows of ``A x <= b``).
+
+        Returns
+        -------
+        M : ndarray, shape (3, 3)
+            Rows 0-2 of ``A``.
+        lo, hi : ndarray, shape (3,)
+            ``-b[3:6]`` and ``b[0:3]``.
+        """
+        A, b = self.inequalities()
+        assert np.allclose(A[3:], -A[:3])
+        return A[:3], -b[3:], b[:3]
+
     @property
     def A(self) -> np.ndarray:
         """``A`` of :meth:`inequalities`, shape (6, 3)."""

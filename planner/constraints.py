@@ -102,6 +102,8 @@ class EOMModel(PlanningModel):
     """The coupled EOM (20): ``x = (x, y, phi, w1, w2, w3)``, ``u = E`` [V]."""
 
     world_velocity_in_state = False
+    #: point constraints are two-sided: ``-(1 - margin) <= g <= 1 - margin``
+    point_two_sided = True
 
     def __init__(self, robot: Robot, cset: ConstraintSet):
         self.robot = robot
@@ -133,9 +135,11 @@ class EOMModel(PlanningModel):
             wdot = robot.dynamics(x, E)[3:6]
             dvb = ca.mtimes(ca.DM(robot.wheel_to_body), wdot)
             a_body = dvb + vb[2] * ca.mtimes(ca.DM(S_MATRIX), vb)       # R^T a_world
-            A_n, b_n = no_slip_cone(robot).inequalities()
-            rows.append(ca.mtimes(ca.DM(A_n / b_n[:, None]), a_body))
-            self._kinds += ["traction"] * len(b_n)
+            # the cone's A x <= b, its rows paired into lo <= M x <= hi (half the inequalities)
+            M_n, lo_n, hi_n = no_slip_cone(robot).two_sided()
+            assert np.allclose(lo_n, -hi_n)
+            rows.append(ca.mtimes(ca.DM(M_n / hi_n[:, None]), a_body))
+            self._kinds += ["traction"] * len(hi_n)
         self.point_constraints = ca.Function("g_point", [x, E], [ca.vertcat(*rows) if rows else ca.SX(0, 1)])
         self.interval_constraints = None
 
@@ -182,6 +186,7 @@ class ConeModel(PlanningModel):
     """The paper's planning view: ``x = (x, y, phi, xdot, ydot, phidot)`` world, ``u`` = world acceleration."""
 
     world_velocity_in_state = True
+    point_two_sided = False
 
     def __init__(self, robot: Robot, cset: ConstraintSet, facets: int = 16):
         self.robot = robot

@@ -54,6 +54,10 @@ class SolverOptions:
         IPOPT's linear solver (``mumps`` ships with CasADi).
     mumps_pivot_order : int
         MUMPS ordering; 0 (AMD) measured ~30 % faster than the default on these banded KKT systems.
+    expand : bool
+        Expand the NLP to CasADi SX before solving: building takes ~1 s longer (100 intervals)
+        but each IPOPT iteration evaluates ~2x faster; worth it when one mesh is re-solved many
+        times (re-planning with new boundary conditions), not for a single solve.
     mesh_tolerance : float
         Relative duration change between meshes that ends refinement (0.005 = 0.5 %).
     max_intervals : int
@@ -70,6 +74,7 @@ class SolverOptions:
     print_level: int = 0
     linear_solver: str = "mumps"
     mumps_pivot_order: int = 0
+    expand: bool = False
     mesh_tolerance: float = 0.005
     max_intervals: int = 320
     check_factor: int = 10
@@ -77,7 +82,7 @@ class SolverOptions:
 
     def ipopt(self) -> dict:
         """The ``nlpsol`` options dict."""
-        return {"print_time": False,
+        return {"print_time": False, "expand": self.expand,
                 "ipopt": {"max_iter": self.max_iter, "tol": self.tol, "print_level": self.print_level,
                           "sb": "yes", "linear_solver": self.linear_solver,
                           "mumps_pivot_order": self.mumps_pivot_order,
@@ -320,12 +325,17 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
             and np.allclose(goal.velocity, 0, atol=1e-12)):
         return _zero_motion(problem, cset, t0)
 
-    try:
-        cubic = cubic_at_limits(problem.replace(goal=dataclasses.replace(goal, pose=tuple(p1))))
-    except InfeasibleProblem:
-        dist = float(np.hypot(*(p1 - p0)[:2])) + 0.1 * abs(p1[2] - p0[2])
-        cubic = CubicTrajectory.through(p0, start.velocity, p1, goal.velocity, max(1.0, 2 * dist))
-    T_guess = max(cubic.duration_s, 0.05)
+    _cubic = []
+
+    def cubic_guess() -> CubicTrajectory:
+        """The cubic at the cones' limits (the first guess), computed only when needed."""
+        if not _cubic:
+            try:
+                _cubic.append(cubic_at_limits(problem.replace(goal=dataclasses.replace(goal, pose=tuple(p1)))))
+            except InfeasibleProblem:
+                dist = float(np.hypot(*(p1 - p0)[:2])) + 0.1 * abs(p1[2] - p0[2])
+                _cubic.append(CubicTrajectory.through(p0, start.velocity, p1, goal.velocity, max(1.0, 2 * dist)))
+        return _cubic[0]
 
     notes = []
     opts = options.ipopt()
@@ -343,6 +353,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         elif previous is not None:
             x0 = _guess_from_result(nlp, previous, b["p"])
         else:
+            cubic = cubic_guess()
             scale = T / cubic.duration_s if cubic.duration_s > 0 else 1.0
             tt = np.linspace(0, cubic.duration_s, 801)
             s = cubic.sample(tt)
@@ -409,9 +420,11 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         attempts = [run(method, warm_start.duration_s, previous=warm_start)]
         notes.append("warm-started from a previous plan")
     else:
+        T_guess = max(cubic_guess().duration_s, 0.05)
         attempts = [run(method, T_guess, a) for a in amps]
     converged = [a for a in attempts if a.success]
     if not converged:
+        T_guess = max(cubic_guess().duration_s, 0.05)
         notes.append(f"no start converged from the cubic guess (T = {T_guess:.3f} s); tried 1.5x duration guess")
         attempts += [run(method, 1.5 * T_guess, a) for a in amps[:2]]
         converged = [a for a in attempts if a.success]

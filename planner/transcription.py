@@ -241,7 +241,7 @@ class NLP:
         pmr = m.point_margins(margins)
         if len(pmr):
             pm = np.tile(pmr, self.n_point_rows // len(pmr) * N)
-            lbg[sp], ubg[sp] = -np.inf, 1.0 - pm
+            lbg[sp], ubg[sp] = (-(1.0 - pm) if m.point_two_sided else -np.inf), 1.0 - pm
         if "end_velocity" in self.g_slices:
             se = self.g_slices["end_velocity"]
             lbg[se], ubg[se] = -np.inf, 1.0 - np.tile(m.velocity_margins(margins), N)
