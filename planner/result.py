@@ -118,6 +118,9 @@ class PlanResult(PeakMixin):
         [m/s^2, m/s^2, rad/s^2] (``cones``).
     control_kind : str
         ``"voltage"`` or ``"acceleration"``.
+    solver_state : dict or None
+        The NLP's primal-dual solution (internal: lets ``solve(..., warm_start=result)`` restart
+        IPOPT from it when the mesh is the same).
     """
 
     problem_name: str
@@ -148,6 +151,7 @@ class PlanResult(PeakMixin):
     kind: str = "optimal"
     controls: np.ndarray | None = None
     control_kind: str = "voltage"
+    solver_state: dict | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @property
     def verified(self) -> bool:

@@ -368,15 +368,27 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
                 return np.column_stack([np.interp(tm, s.t, U[:, i]) for i in range(U.shape[1])])
 
             x0 = nlp.guess(T, state_at, control_on, b["p"])
-        if previous is not None:  # near the solution already: start the barrier low
+        duals = {}
+        state = None if previous is None else previous.solver_state
+        if state is not None and state.get("nlp") == id(nlp) and np.allclose(state["alpha"], b["p"]):
+            # the same NLP: start from the previous primal-dual point with a small barrier
+            x0 = state["x"]
+            duals = {"lam_x0": state["lam_x"], "lam_g0": state["lam_g"]}
+            warm_opts = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes", "mu_init": 1e-5,
+                                           "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                                           "warm_start_slack_bound_push": 1e-9}}
+            solver = nlp.solver(warm_opts)
+        elif previous is not None:  # near the solution already: start the barrier low
             warm_opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}
             solver = nlp.solver(warm_opts)
         else:
             solver = nlp.solver(opts)
-        sol = solver(x0=x0, **b)
+        sol = solver(x0=x0, **b, **duals)
         att = _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start)
         att.margins = margins
         att.alpha_used = b["p"]
+        att.solver_state = {"nlp": id(nlp), "alpha": np.asarray(b["p"]), "x": np.asarray(sol["x"]).ravel(),
+                            "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
         return att
 
     def backed_off(att: _Attempt) -> _Attempt:
@@ -417,7 +429,8 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
               and warm_start.duration_s > 0 and len(warm_start.t_s) > 1)
     if usable:
         method = Collocation(warm_start.intervals, warm_start.degree, warm_start.scheme)
-        attempts = [run(method, warm_start.duration_s, previous=warm_start)]
+        prev_alpha = np.diff(warm_start.times_s) / warm_start.duration_s  # the previous plan's own mesh
+        attempts = [run(method, warm_start.duration_s, previous=warm_start, alpha=prev_alpha)]
         notes.append("warm-started from a previous plan")
     else:
         T_guess = max(cubic_guess().duration_s, 0.05)
@@ -481,7 +494,8 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         sim.traction_N, sim.voltages_V, best.check, time.perf_counter() - t0, best.iterations,
         best.intervals, method.degree, method.scheme, len(attempts), len(converged), start_durations,
         0.0 if math.isnan(change) else float(change), tuple(history), best.status, problem.robot, tuple(notes),
-        kind="optimal", controls=U, control_kind="voltage" if cset.dynamic else "acceleration")
+        kind="optimal", controls=U, control_kind="voltage" if cset.dynamic else "acceleration",
+        solver_state=getattr(best, "solver_state", None))
 
 
 def relaxation_lower_bound(problem: Problem) -> float:

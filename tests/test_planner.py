@@ -192,3 +192,16 @@ def test_zero_motion_has_zero_duration(table3):
 def test_solver_options_are_their_own_object():
     o = SolverOptions(max_iter=7, print_level=0)
     assert o.ipopt()["ipopt"]["max_iter"] == 7
+
+
+def test_warm_started_resolve_matches_a_cold_solve(full40, table3):
+    """Re-planning from a previous plan (same mesh, new goal) reaches the same optimum as from the cubic."""
+    g = table3.goal
+    moved = table3.replace(goal=BoundaryState((g.pose[0] - 0.2, g.pose[1] + 0.1, g.pose[2]), g.velocity))
+    cold = solve(moved, method=COARSE, starts=1, refine=False)
+    warm = solve(moved, method=COARSE, starts=1, refine=False, warm_start=full40)
+    assert cold.verified and warm.verified
+    assert "warm-started from a previous plan" in warm.notes
+    assert warm.duration_s == pytest.approx(cold.duration_s, rel=5e-3)
+    # and it really is the moved goal that was reached
+    assert np.hypot(*(warm.states[-1, :2] - np.array(moved.goal.pose[:2]))) < 2e-3
