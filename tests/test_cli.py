@@ -115,3 +115,52 @@ def test_problem_unknown_key_and_bad_value(capsys, tmp_path):
 def test_bad_arguments_exit_2(capsys):
     rc, _, err = run(capsys, "solve", ROOT / "problems" / "table3.yaml", "--method", "fastest")
     assert rc == 2 and "invalid choice" in err
+
+
+FAST_PROBLEM = """name: fast
+robot: {robot}
+start: {{x: 0.95, y: 0.05, phi: 0.5235987755982988}}
+goal: {{x: 0.05, y: 0.9, phi: 0.5235987755982988}}
+baseline: {{kind: trapezoid, v_max: 1.0, a_max: 1.2}}
+planner: {{intervals: 30, starts: 1, refine: false}}
+"""
+
+
+def test_solve_out_files_reproduce_the_plan(capsys, tmp_path):
+    """trajectory.csv: re-simulating its held voltages from the start state reaches the goal."""
+    import numpy as np
+
+    from planner.problem import load_problem
+
+    prob = tmp_path / "fast.yaml"
+    prob.write_text(FAST_PROBLEM.format(robot=MODEL))
+    out = tmp_path / "out"
+    rc, stdout, _ = run(capsys, "solve", prob, "--out", out, "--export-rate", "200", "--json")
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary == json.loads(stdout)  # summary.json is the --json object
+    opt = summary["optimal"]
+    assert opt["verified"] and opt["intervals"] == 30
+    assert summary["speedup"] == pytest.approx(summary["baseline"]["duration_s"] / opt["duration_s"])
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header == ["t", "x", "y", "phi", "vx", "vy", "omega", "w1", "w2", "w3", "E1", "E2", "E3", "T1", "T2", "T3"]
+    rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert np.all(np.diff(rows[:, 0]) > 0) and rows[-1, 0] == pytest.approx(opt["duration_s"])
+    p = load_problem(prob)
+    robot = p.robot
+    x0 = rows[0, [1, 2, 3, 7, 8, 9]]
+    t, X, _ = robot.simulate(x0, rows[:, 0], rows[:-1, 10:13], t_eval=rows[:, 0])
+    assert np.hypot(*(X[-1, :2] - np.array(p.goal.pose[:2]))) < 2e-3
+    assert np.abs(X[-1, 3:]).max() < 0.05  # at rest (rad/s)
+    # the traction column obeys the limit the plan promises
+    assert np.abs(rows[:, 13:16]).max() <= 1.005 * robot.traction_limit_N
+    # setpoints at 200 Hz
+    sp = np.loadtxt(out / "setpoints.csv", delimiter=",", skiprows=1)
+    assert np.allclose(np.diff(sp[:, 0]), 1 / 200)
+    np.testing.assert_allclose(robot.wheel_speeds(sp[:, 1:4]), sp[:, 4:7], atol=1e-9)
+    # an existing folder is refused without --force (exit 2, untouched), replaced with it
+    before = (out / "summary.json").read_text()
+    rc, _, err = run(capsys, "solve", prob, "--out", out)
+    assert rc == 2 and "--force" in err and (out / "summary.json").read_text() == before
+    rc, _, _ = run(capsys, "solve", prob, "--out", out, "--force", "--method", "cubic")
+    assert rc == 0 and not (out / "trajectory.csv").exists()
