@@ -27,14 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from planner.cones import velocity_cone
+from planner.errors import InfeasibleProblem
+from planner.problem import BoundaryState, Problem, load_robot
+from planner.solve import solve
+from planner.transcription import Collocation
 
-from planner.cones import velocity_cone  # noqa: E402
-from planner.errors import InfeasibleProblem  # noqa: E402
-from planner.problem import BoundaryState, Problem, load_robot  # noqa: E402
-from planner.solve import solve  # noqa: E402
-from planner.transcription import Collocation  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 MESH = Collocation(30, 3)
 
