@@ -405,7 +405,17 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
             tol = options.tolerances.ratio
             over = {"traction": c.max_traction_ratio, "wheel_speed": c.max_wheel_speed_ratio}
             if not any(over[k] > tol for k in over if k in cset.checked_limits):
-                return att  # fails on something a margin cannot fix
+                # not a limit crossed between points: the mesh is too coarse for the dynamics
+                # (the re-simulation drifts from the collocation polynomials); halve every interval once
+                if any(r.startswith("goal") for r in c.reasons) and att.intervals * 2 <= options.max_intervals:
+                    finer = Collocation(att.intervals * 2, method.degree, method.scheme)
+                    alpha = np.repeat(att.alpha_used / 2, 2)
+                    nxt = run(finer, att.T, warm=att, alpha=alpha, margins=att.margins)
+                    notes.append(f"goal missed on re-simulation ({'; '.join(c.reasons)}): re-solved on "
+                                 f"{finer.intervals} intervals")
+                    if nxt.success and nxt.check.verified:
+                        return nxt
+                return att
             new = m
             for name, field in (("traction", "friction"), ("wheel_speed", "wheel_speed")):
                 if name in cset.checked_limits and over[name] > tol:
