@@ -18,11 +18,13 @@ from .model import Robot, rotation
 from .pipeline import baseline_motion, cubic_at_limits
 from .problem import BoundaryState, Margins, Problem, load_problem, load_robot
 from .result import PlanResult, Status, Verification
+from .simulation import ControllerGains, SimulationResult, SimulationSettings, simulate, simulate_problem
 from .solve import SolverOptions, relaxation_lower_bound
 from .transcription import Collocation
 from .verify import Tolerances
 
 __all__ = [
+    "ControllerGains", "SimulationResult", "SimulationSettings", "simulate", "simulate_problem",
     "CONES", "FULL", "NO_SLIP_OFF", "Collocation", "ConstraintSet", "Margins", "PlanResult", "SolverOptions",
     "Status", "Tolerances", "Verification", "constraint_set", "relaxation_lower_bound",
     "BoundaryState", "ConeVerdict", "CubicTrajectory", "InfeasibleProblem", "Limits", "LinearCone",
