@@ -1,11 +1,18 @@
 """Shared fixtures: the shipped robot and problems, loaded through the project's own loader."""
 
+import os
 from pathlib import Path
 
 import matplotlib
 import pytest
+from hypothesis import settings
 
 matplotlib.use("Agg")
+
+# CI explores the same examples every run (no flaky red builds); locally hypothesis varies them
+settings.register_profile("ci", derandomize=True, database=None)
+if os.environ.get("CI") or os.environ.get("OMNIPLAN_CI"):
+    settings.load_profile("ci")
 
 from planner.problem import load_problem, load_robot, problem_paths  # noqa: E402
 
