@@ -4,7 +4,7 @@
   refinement), from loading the model to a verified result, in a fresh process;
 * re-solve: the same NLP (cached per robot and mesh) with only the boundary conditions changed
   (goal moved by up to 0.3 m), warm-started from the first plan (``solve(..., warm_start=)``),
-  with ``SolverOptions(expand=True)``;
+  with ``SolverOptions(expand=True, check_integrator="cvodes")``;
 * the user's run: ``solve(table3)`` with the default multi-start and refinement.
 
 Run: ``python benchmarks/speed.py [--repeat N] [--json]``.
@@ -55,7 +55,8 @@ def resolve(repeat: int) -> dict:
     from planner.solve import SolverOptions, solve
 
     p = load_problem(ROOT / "problems" / "table3.yaml")
-    opts = SolverOptions(expand=True)  # re-planning: pay the SX expansion once, evaluate faster after
+    # re-planning: pay the SX expansion once, evaluate faster after; the faster check integrator
+    opts = SolverOptions(expand=True, check_integrator="cvodes")
     first = solve(p, opts, method=REFERENCE_MESH, starts=1, refine=False)  # builds and caches the NLP
     rng = np.random.default_rng(1)
     times, iters, ok = [], [], []

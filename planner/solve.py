@@ -35,7 +35,7 @@ from .pipeline import cubic_at_limits
 from .problem import Problem
 from .result import PlanResult, Status, Verification
 from .transcription import NLP, Collocation
-from .verify import Tolerances, resimulate_accelerations, resimulate_voltages, verify
+from .verify import INTEGRATORS, Tolerances, resimulate_accelerations, resimulate_voltages, verify
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,6 +58,9 @@ class SolverOptions:
         Expand the NLP to CasADi SX before solving: building takes ~1 s longer (100 intervals)
         but each IPOPT iteration evaluates ~2x faster; worth it when one mesh is re-solved many
         times (re-planning with new boundary conditions), not for a single solve.
+    check_integrator : str
+        Integrator of the verification: ``"scipy"`` (``solve_ivp`` DOP853, default) or
+        ``"cvodes"`` (CasADi's CVODES, about 5x faster; agrees with scipy to ~1e-7 on Table III).
     mesh_tolerance : float
         Relative duration change between meshes that ends refinement (0.005 = 0.5 %).
     max_intervals : int
@@ -75,6 +78,7 @@ class SolverOptions:
     linear_solver: str = "mumps"
     mumps_pivot_order: int = 0
     expand: bool = False
+    check_integrator: str = "scipy"
     mesh_tolerance: float = 0.005
     max_intervals: int = 320
     check_factor: int = 10
@@ -202,8 +206,8 @@ class _Attempt:
         ppi = options.check_factor * (d + 1) + 1
         U = self.values["U"]
         if cset.dynamic:
-            self.sim = resimulate_voltages(robot, x_start, times, U, ppi)
-            integrator = "scipy solve_ivp DOP853, rtol=atol=1e-10"
+            self.sim = resimulate_voltages(robot, x_start, times, U, ppi, options.check_integrator)
+            integrator = INTEGRATORS[options.check_integrator]
         else:
             self.sim = resimulate_accelerations(robot, x_start, times, U, ppi)
             integrator = "exact (piecewise-constant accelerations)"

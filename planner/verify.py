@@ -65,15 +65,48 @@ def _rhs(robot: Robot):
     return f
 
 
-def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interval: int) -> Resimulation:
-    """Integrate held voltages through the EOM; sample each interval at both ends under its own control."""
+INTEGRATORS = {
+    "scipy": "scipy solve_ivp DOP853, rtol=atol=1e-10",
+    "cvodes": "CasADi CVODES (BDF), rtol=atol=1e-10",
+}
+_CVODES: dict = {}
+
+
+def _cvodes(robot: Robot, points: int):
+    """A CVODES integrator of the EOM over a normalised interval, ``p = (E, h)`` (cached)."""
+    key = (robot, points)
+    if key not in _CVODES:
+        import casadi as ca
+
+        x = ca.SX.sym("x", 6)
+        p = ca.SX.sym("p", 4)
+        _CVODES[key] = ca.integrator("check", "cvodes", {"x": x, "p": p, "ode": p[3] * robot.dynamics(x, p[:3])},
+                                     0.0, list(np.linspace(0.0, 1.0, points)), {"abstol": 1e-10, "reltol": 1e-10})
+    return _CVODES[key]
+
+
+def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interval: int,
+                        integrator: str = "scipy") -> Resimulation:
+    """Integrate held voltages through the EOM; sample each interval at both ends under its own control.
+
+    Parameters
+    ----------
+    integrator : str
+        ``"scipy"`` (``solve_ivp`` DOP853, the default) or ``"cvodes"`` (CasADi's CVODES, ~5x faster:
+        for re-planning loops). Both at rtol = atol = 1e-10.
+    """
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {sorted(INTEGRATORS)}, got {integrator!r}")
     f = _rhs(robot)
+    F = _cvodes(robot, points_per_interval) if integrator == "cvodes" else None
     x = np.asarray(x0, float)
     ts, xs, us = [], [], []
     for k, E in enumerate(np.asarray(voltages_V, float)):
         t0, t1 = times_s[k], times_s[k + 1]
         te = np.linspace(t0, t1, points_per_interval)
-        if t1 > t0:
+        if t1 > t0 and F is not None:
+            X = np.asarray(F(x0=x, p=np.concatenate([E, [t1 - t0]]))["xf"]).T
+        elif t1 > t0:
             sol = solve_ivp(f, (t0, t1), x, method="DOP853", t_eval=te, rtol=1e-10, atol=1e-10, args=(E,))
             if not sol.success:
                 raise RuntimeError(f"re-simulation failed on interval {k}: {sol.message}")

@@ -205,3 +205,15 @@ def test_warm_started_resolve_matches_a_cold_solve(full40, table3):
     assert warm.duration_s == pytest.approx(cold.duration_s, rel=5e-3)
     # and it really is the moved goal that was reached
     assert np.hypot(*(warm.states[-1, :2] - np.array(moved.goal.pose[:2]))) < 2e-3
+
+
+def test_the_two_check_integrators_agree(full40, table3):
+    """scipy's DOP853 and CasADi's CVODES re-simulate the same plan to the same states."""
+    robot = table3.robot
+    x0 = full40.states[0]
+    a = resimulate_voltages(robot, x0, full40.times_s, full40.voltages_V, 41, "scipy")
+    b = resimulate_voltages(robot, x0, full40.times_s, full40.voltages_V, 41, "cvodes")
+    np.testing.assert_allclose(a.states, b.states, atol=1e-6)
+    np.testing.assert_allclose(a.traction_N, b.traction_N, atol=1e-6)
+    with pytest.raises(ValueError, match="integrator"):
+        resimulate_voltages(robot, x0, full40.times_s, full40.voltages_V, 41, "euler")
