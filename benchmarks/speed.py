@@ -5,6 +5,7 @@
 * re-solve: the same NLP (cached per robot and mesh) with only the boundary conditions changed
   (goal moved by up to 0.3 m), warm-started from the first plan (``solve(..., warm_start=)``),
   with ``SolverOptions(expand=True, check_integrator="cvodes")``;
+* the same two on Hermite-Simpson (degree 1, 100 intervals);
 * the user's run: ``solve(table3)`` with the default multi-start and refinement.
 
 Run: ``python benchmarks/speed.py [--repeat N] [--json]``.
@@ -27,19 +28,19 @@ import time, json
 t0 = time.perf_counter()
 from planner.problem import load_problem
 from planner.solve import solve
-from planner.collocation_defaults import REFERENCE_MESH
+from planner.transcription import Collocation
 p = load_problem({path!r})
-r = solve(p, method=REFERENCE_MESH, starts=1, refine=False)
+r = solve(p, method=Collocation(100, {degree}, {scheme!r}), starts=1, refine=False)
 print(json.dumps({{"wall_s": time.perf_counter() - t0, "solve_time_s": r.solve_time_s,
                    "iterations": r.iterations, "verified": r.verified, "duration_s": r.duration_s}}))
 """
 
 
-def cold(repeat: int) -> dict:
+def cold(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
     runs = []
     for _ in range(repeat):
-        out = subprocess.run([sys.executable, "-c", COLD.format(path=str(ROOT / "problems" / "table3.yaml"))],
-                             capture_output=True, text=True, check=True)
+        code = COLD.format(path=str(ROOT / "problems" / "table3.yaml"), degree=degree, scheme=scheme)
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     return {"wall_s_median": statistics.median(r["wall_s"] for r in runs),
             "solve_time_s_median": statistics.median(r["solve_time_s"] for r in runs),
@@ -47,12 +48,14 @@ def cold(repeat: int) -> dict:
             "duration_s": runs[0]["duration_s"]}
 
 
-def resolve(repeat: int) -> dict:
+def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
     import numpy as np
 
-    from planner.collocation_defaults import REFERENCE_MESH
     from planner.problem import BoundaryState, load_problem
     from planner.solve import SolverOptions, solve
+    from planner.transcription import Collocation
+
+    REFERENCE_MESH = Collocation(100, degree, scheme)
 
     p = load_problem(ROOT / "problems" / "table3.yaml")
     # re-planning: pay the SX expansion once, evaluate faster after; the faster check integrator
@@ -90,16 +93,22 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     rep = {"cold_reference_mesh": cold(args.repeat), "resolve_reference_mesh": resolve(5 * args.repeat),
+           "cold_hermite_simpson": cold(args.repeat, 1, "hermite_simpson"),
+           "resolve_hermite_simpson": resolve(5 * args.repeat, 1, "hermite_simpson"),
            "user_run_table3": user_run()}
     if args.json:
         print(json.dumps(rep, indent=2))
     else:
-        c, r, u = rep["cold_reference_mesh"], rep["resolve_reference_mesh"], rep["user_run_table3"]
-        print(f"cold, Table III full, 100 intervals, 1 start: {c['wall_s_median']:.2f} s wall (model to verified), "
-              f"solve {c['solve_time_s_median']:.2f} s, {c['iterations']} iterations, T = {c['duration_s']:.3f} s")
-        print(f"re-solve with new boundary conditions (cached NLP): median {r['resolve_s_median'] * 1e3:.0f} ms, "
-              f"max {r['resolve_s_max'] * 1e3:.0f} ms, median {r['iterations_median']:.0f} iterations, "
-              f"{r['verified']}/{r['runs']} verified")
+        u = rep["user_run_table3"]
+        for name, ck, rk in (("Radau degree 3", "cold_reference_mesh", "resolve_reference_mesh"),
+                             ("Hermite-Simpson", "cold_hermite_simpson", "resolve_hermite_simpson")):
+            c, r = rep[ck], rep[rk]
+            print(f"[{name}] cold, Table III full, 100 intervals, 1 start: {c['wall_s_median']:.2f} s wall "
+                  f"(fresh process, model to verified), solve {c['solve_time_s_median']:.2f} s, "
+                  f"{c['iterations']} iterations, T = {c['duration_s']:.3f} s")
+            print(f"[{name}] re-solve with new boundary conditions (cached NLP): median "
+                  f"{r['resolve_s_median'] * 1e3:.0f} ms, max {r['resolve_s_max'] * 1e3:.0f} ms, median "
+                  f"{r['iterations_median']:.0f} iterations, {r['verified']}/{r['runs']} verified")
         print(f"user run `solve(table3)` (3 starts + refinement): {u['wall_s']:.2f} s, T = {u['duration_s']:.3f} s, "
               f"{u['intervals']} intervals, last mesh change {100 * u['mesh_change']:.2f} %")
     return 0

@@ -129,7 +129,7 @@ class _Planner(_Strict):
     constraints: Literal["full", "cones", "no_slip_off"] = "full"
     intervals: Int = Field(40, ge=4, le=2000)
     degree: Int = Field(3, ge=1, le=9)
-    scheme: Literal["radau", "legendre"] = "radau"
+    scheme: Literal["radau", "legendre", "hermite_simpson"] = "radau"
     starts: Int = Field(3, ge=1, le=20)
     facets: Int = Field(16, ge=8, le=512)
     refine: Bool = True

@@ -20,6 +20,10 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+#: Transcription schemes: Radau and Legendre collocation of any degree, and (as an extra)
+#: separated Hermite-Simpson (degree 1: the midpoint state is the one collocation variable).
+SCHEMES = ("radau", "legendre", "hermite_simpson")
+
 
 @dataclasses.dataclass(frozen=True)
 class Collocation:
@@ -32,7 +36,9 @@ class Collocation:
     degree : int
         Collocation points per interval.
     scheme : str
-        ``"radau"`` (the last point is the interval's end) or ``"legendre"``.
+        ``"radau"`` (the last point is the interval's end), ``"legendre"``, or
+        ``"hermite_simpson"`` (degree 1; Simpson quadrature with a Hermite midpoint, the control
+        held over the interval, limits at both ends and the midpoint: a smaller NLP).
     """
 
     intervals: int = 40
@@ -40,14 +46,18 @@ class Collocation:
     scheme: str = "radau"
 
     def __post_init__(self):
-        if self.scheme not in ("radau", "legendre"):
-            raise ValueError(f"scheme must be 'radau' or 'legendre', got {self.scheme!r}")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
         if self.intervals < 1 or self.degree < 1:
             raise ValueError("intervals and degree must be >= 1")
+        if self.scheme == "hermite_simpson" and self.degree != 1:
+            raise ValueError("hermite_simpson has one midpoint per interval: degree must be 1")
 
     @cached_property
     def tau(self) -> np.ndarray:
         """Normalised collocation times in ``[0, 1]``, shape (degree+1,), with ``tau[0] = 0``."""
+        if self.scheme == "hermite_simpson":
+            return np.array([0.0, 0.5])
         return np.array([0.0] + ca.collocation_points(self.degree, self.scheme))
 
     @cached_property
@@ -70,8 +80,9 @@ class Collocation:
 
     @property
     def checks_end_separately(self) -> bool:
-        """Whether the interval end is an extra constraint point (Legendre) or a collocation point (Radau)."""
-        return self.scheme == "legendre"
+        """Whether the interval end is an extra constraint point (Legendre, Hermite-Simpson) or a
+        collocation point (Radau)."""
+        return self.scheme in ("legendre", "hermite_simpson")
 
     def point_taus(self) -> np.ndarray:
         """Normalised times of the constraint points of an interval."""
@@ -131,7 +142,6 @@ class NLP:
         N, d = method.intervals, method.degree
         nx, nu = model.nx, model.nu
         self.layout = _Layout(nx, nu, N, d)
-        C, D = method.coefficients
         xs = ca.DM(model.x_scale)
         us = ca.DM(model.u_scale)
 
@@ -140,31 +150,40 @@ class NLP:
         Xc = ca.SX.sym("Xc", nx, d)
         Uk = ca.SX.sym("Uk", nu)
         h = ca.SX.sym("h")
+        Xn = ca.SX.sym("Xn", nx)              # the next mesh point (used by Hermite-Simpson)
         pts = [Xk * xs] + [Xc[:, j] * xs for j in range(d)]
         u = Uk * us
-        defects = []
-        for j in range(1, d + 1):
-            xp = sum(C[r, j] * pts[r] for r in range(d + 1))
-            defects.append((xp - h * model.dynamics(pts[j], u)) / xs)
-        x_end = sum(D[r] * pts[r] for r in range(d + 1))
-        gpts = list(pts)
-        if method.checks_end_separately:
-            gpts.append(x_end)
+        if method.scheme == "hermite_simpson":
+            xk, xm, xn = pts[0], pts[1], Xn * xs
+            fk, fm, fn = model.dynamics(xk, u), model.dynamics(xm, u), model.dynamics(xn, u)
+            defects = [(xm - 0.5 * (xk + xn) - h / 8 * (fk - fn)) / xs]      # Hermite midpoint
+            x_end = xk + h / 6 * (fk + 4 * fm + fn)                        # Simpson's rule
+            gpts = [xk, xm, xn]
+        else:
+            C, D = method.coefficients
+            defects = []
+            for j in range(1, d + 1):
+                xp = sum(C[r, j] * pts[r] for r in range(d + 1))
+                defects.append((xp - h * model.dynamics(pts[j], u)) / xs)
+            x_end = sum(D[r] * pts[r] for r in range(d + 1))
+            gpts = list(pts)
+            if method.checks_end_separately:
+                gpts.append(x_end)
         g_point = ca.vertcat(*[model.point_constraints(p, u) for p in gpts])
         outs = [ca.vertcat(*defects), x_end / xs, g_point]
         if model.interval_constraints is not None:
             outs.append(model.interval_constraints(u))
         # the interval end is not a decision variable with Legendre points: its velocity rows too
-        self.end_velocity_rows = method.checks_end_separately and model.velocity_rows is not None
+        self.end_velocity_rows = method.scheme == "legendre" and model.velocity_rows is not None
         if self.end_velocity_rows:
             outs.append(model.velocity_rows(x_end, u))
-        F = ca.Function("interval", [Xk, Xc, Uk, h], outs).map(N)
+        F = ca.Function("interval", [Xk, Xc, Uk, h, Xn], outs).map(N)
 
         V = ca.MX.sym("V", self.layout.size)
         alpha = ca.MX.sym("alpha", 1, N)      # mesh: interval k has length T * alpha_k
         p = self.layout.split(V)
         H = p["H"]
-        res = F(p["X"][:, :N], p["Xc"], p["U"], H)
+        res = F(p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
         self.n_point_rows = model.point_constraints.size1_out(0) * len(gpts)
         g_blocks = {"defect": ca.vec(res[0]), "continuity": ca.vec(res[1] - p["X"][:, 1:]),
                     "mesh": ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01),

@@ -217,3 +217,15 @@ def test_the_two_check_integrators_agree(full40, table3):
     np.testing.assert_allclose(a.traction_N, b.traction_N, atol=1e-6)
     with pytest.raises(ValueError, match="integrator"):
         resimulate_voltages(robot, x0, full40.times_s, full40.voltages_V, 41, "euler")
+
+
+def test_hermite_simpson_agrees_with_radau(full40, table3):
+    """The extra Hermite-Simpson transcription reaches the Radau duration within the mesh tolerance."""
+    hs = solve(table3, method=Collocation(40, 1, "hermite_simpson"), starts=1, refine=False)
+    assert hs.verified
+    assert hs.duration_s == pytest.approx(full40.duration_s, rel=0.005)
+    legendre = solve(table3, method=Collocation(40, 3, "legendre"), starts=1, refine=False)
+    assert legendre.verified
+    assert legendre.duration_s == pytest.approx(full40.duration_s, rel=0.005)
+    with pytest.raises(ValueError, match="degree must be 1"):
+        Collocation(40, 3, "hermite_simpson")
