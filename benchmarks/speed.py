@@ -4,7 +4,9 @@
   refinement), from loading the model to a verified result, in a fresh process;
 * re-solve: the same NLP (cached per robot and mesh) with only the boundary conditions changed
   (goal moved by up to 0.3 m), warm-started from the first plan (``solve(..., warm_start=)``),
-  with ``SolverOptions(expand=True, check_integrator="cvodes")``;
+  with ``SolverOptions(expand=True, check_integrator="cvodes", tol=1e-6)``; each re-solved
+  duration is compared with a cold solve of the same problem (first re-solve builds the warm
+  solver instance: that one-time cost shows in the max);
 * the same two on Hermite-Simpson (degree 1, 100 intervals);
 * the user's run: ``solve(table3)`` with the default multi-start and refinement.
 
@@ -58,11 +60,13 @@ def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
     REFERENCE_MESH = Collocation(100, degree, scheme)
 
     p = load_problem(ROOT / "problems" / "table3.yaml")
-    # re-planning: pay the SX expansion once, evaluate faster after; the faster check integrator
-    opts = SolverOptions(expand=True, check_integrator="cvodes")
+    # re-planning: pay the SX expansion once, evaluate faster after; the faster check integrator;
+    # IPOPT to 1e-6 (the independent check still decides feasibility; the duration is compared
+    # below with a cold solve to the default 1e-8)
+    opts = SolverOptions(expand=True, check_integrator="cvodes", tol=1e-6)
     first = solve(p, opts, method=REFERENCE_MESH, starts=1, refine=False)  # builds and caches the NLP
     rng = np.random.default_rng(1)
-    times, iters, ok = [], [], []
+    times, iters, ok, dT = [], [], [], []
     for _ in range(repeat):
         g = p.goal
         q = p.replace(goal=BoundaryState((g.pose[0] + rng.uniform(-0.3, 0.3), g.pose[1] + rng.uniform(-0.3, 0.3),
@@ -72,8 +76,11 @@ def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
         times.append(time.perf_counter() - t)
         iters.append(r.iterations)
         ok.append(r.verified)
+        tight = solve(q, method=REFERENCE_MESH, starts=1, refine=False)
+        dT.append((r.duration_s - tight.duration_s) / tight.duration_s)
     return {"resolve_s_median": statistics.median(times), "resolve_s_max": max(times),
-            "iterations_median": statistics.median(iters), "verified": sum(ok), "runs": repeat}
+            "iterations_median": statistics.median(iters), "verified": sum(ok), "runs": repeat,
+            "duration_change_vs_cold_min": min(dT), "duration_change_vs_cold_max": max(dT)}
 
 
 def user_run() -> dict:
@@ -108,7 +115,10 @@ def main(argv=None) -> int:
                   f"{c['iterations']} iterations, T = {c['duration_s']:.3f} s")
             print(f"[{name}] re-solve with new boundary conditions (cached NLP): median "
                   f"{r['resolve_s_median'] * 1e3:.0f} ms, max {r['resolve_s_max'] * 1e3:.0f} ms, median "
-                  f"{r['iterations_median']:.0f} iterations, {r['verified']}/{r['runs']} verified")
+                  f"{r['iterations_median']:.0f} iterations, {r['verified']}/{r['runs']} verified, "
+                  f"duration {100 * r['duration_change_vs_cold_min']:+.2f} % to "
+                  f"{100 * r['duration_change_vs_cold_max']:+.2f} % "
+                  f"against a cold solve from the cubic (a different local optimum of a non-convex problem)")
         print(f"user run `solve(table3)` (3 starts + refinement): {u['wall_s']:.2f} s, T = {u['duration_s']:.3f} s, "
               f"{u['intervals']} intervals, last mesh change {100 * u['mesh_change']:.2f} %")
     return 0
