@@ -11,9 +11,11 @@ Multi-start
     ``A = 0, +pi/6, -pi/6, +pi/3, -pi/3, ...`` (:func:`orientation_offsets`). Every converged
     start is verified; the shortest verified one is kept.
 Mesh refinement
-    The kept solution is re-solved on a mesh twice as fine (warm-started from it) until the
-    duration changes by less than ``SolverOptions.mesh_tolerance`` (0.5 %) between successive
-    meshes, or ``max_intervals`` is reached; the last change is reported as the accuracy estimate.
+    The kept solution is re-solved (warm-started from it) on a mesh whose flagged intervals are
+    halved (:func:`refine_mesh`: where a state-dependent limit is active and varies, or the
+    control switches) until the duration changes by less than ``SolverOptions.mesh_tolerance``
+    (0.5 %) between successive meshes, or ``max_intervals`` is reached; the last change is
+    reported as the accuracy estimate.
 Fallbacks
     If no start converges, the ladder tries a 1.5x longer duration guess, then a mesh half as
     fine (refined afterwards); what was tried is in ``result.notes``.
@@ -187,8 +189,13 @@ class _Attempt:
     """One IPOPT solve and its verification."""
 
     def __init__(self, nlp: NLP, sol: dict, stats: dict, problem: Problem, cset: ConstraintSet,
-                 options: SolverOptions, x_start):
+                 options: SolverOptions, x_start, margins, alpha_used):
         self.nlp = nlp
+        self.margins = margins
+        self.alpha_used = np.asarray(alpha_used)
+        #: the primal-dual point, for a warm re-solve on the same NLP
+        self.solver_state = {"nlp": id(nlp), "alpha": self.alpha_used, "x": np.asarray(sol["x"]).ravel(),
+                             "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
         self.values = nlp.unpack(sol["x"])
         self.T = self.values["T"]
         self.success = bool(stats.get("success")) or stats.get("return_status") in (
@@ -201,9 +208,8 @@ class _Attempt:
         times = np.concatenate([[0.0], np.cumsum(H)])
         self.times = times
         self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
-        self.ppi = options.check_factor * (d + 1) + 1
+        self.ppi = ppi = options.check_factor * (d + 1) + 1
         robot = problem.robot
-        ppi = options.check_factor * (d + 1) + 1
         U = self.values["U"]
         if cset.dynamic:
             self.sim = resimulate_voltages(robot, x_start, times, U, ppi, options.check_integrator)
@@ -388,12 +394,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         else:
             solver = nlp.solver(opts)
         sol = solver(x0=x0, **b, **duals)
-        att = _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start)
-        att.margins = margins
-        att.alpha_used = b["p"]
-        att.solver_state = {"nlp": id(nlp), "alpha": np.asarray(b["p"]), "x": np.asarray(sol["x"]).ravel(),
-                            "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
-        return att
+        return _Attempt(nlp, sol, solver.stats(), problem, cset, options, x_start, margins, b["p"])
 
     def backed_off(att: _Attempt) -> _Attempt:
         """Re-solve with the limits the check found exceeded between grid points tightened.
@@ -509,7 +510,7 @@ def solve(problem: Problem, options: SolverOptions = SolverOptions(), method: Co
         best.intervals, method.degree, method.scheme, len(attempts), len(converged), start_durations,
         0.0 if math.isnan(change) else float(change), tuple(history), best.status, problem.robot, tuple(notes),
         kind="optimal", controls=U, control_kind="voltage" if cset.dynamic else "acceleration",
-        solver_state=getattr(best, "solver_state", None))
+        solver_state=best.solver_state)
 
 
 def relaxation_lower_bound(problem: Problem) -> float:

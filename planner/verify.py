@@ -17,7 +17,9 @@ import dataclasses
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .model import Robot
+from .baselines import Samples
+from .check import body_quantities
+from .model import S_MATRIX, Robot, rotation
 from .result import Verification
 
 
@@ -122,8 +124,6 @@ def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interv
     wdot = robot.wheel_accel(w, U)
     vb, dvb = robot.body_velocity(w), robot.body_velocity(wdot)
     T = robot.traction(vb, dvb)
-    from .model import S_MATRIX, rotation
-
     a_body = dvb + vb[:, 2:3] * (vb @ S_MATRIX.T)
     acc = np.einsum("nij,nj->ni", rotation(X[:, 2]), a_body)
     return Resimulation(t, X, U, acc, T, U)
@@ -135,9 +135,6 @@ def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interv
     ``x0`` is ``(x, y, phi, xdot, ydot, phidot)``; the returned states are converted to
     ``(x, y, phi, w1, w2, w3)`` and the voltages are those the EOM needs (inverse dynamics).
     """
-    from .baselines import Samples
-    from .check import body_quantities
-
     p, v = np.asarray(x0[:3], float), np.asarray(x0[3:], float)
     ts, P, Vv, A = [], [], [], []
     for k, a in enumerate(np.asarray(accel, float)):
@@ -150,10 +147,10 @@ def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interv
         A.append(np.repeat(a[None], len(te), 0))
         p, v = P[-1][-1], Vv[-1][-1]
     samples = Samples(np.concatenate(ts), np.concatenate(P), np.concatenate(Vv), np.concatenate(A))
-    v_body, dv_body, a_body = body_quantities(robot, samples)
+    v_body, dv_body, _ = body_quantities(robot, samples)
     w = robot.wheel_speeds(v_body)
     E = robot.voltages(w, robot.wheel_speeds(dv_body))
-    T = a_body @ (robot.B_inv @ robot.mass_matrix).T
+    T = robot.traction(v_body, dv_body)
     return Resimulation(samples.t, np.column_stack([samples.pose, w]), samples.acceleration,
                         samples.acceleration, T, E)
 

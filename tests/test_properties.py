@@ -250,16 +250,24 @@ def _assert_failure_has_reason(r):
     assert r.check.reasons or r.notes, r.describe()
 
 
+def _verified_or_reason(problem, constraints):
+    """The verified plan (its check figures asserted), or ``None`` once a failure's reason is asserted."""
+    r = _solve_or_reason(problem.with_planner(constraints=constraints))
+    if r is None:
+        return None
+    if not r.verified:
+        _assert_failure_has_reason(r)
+        return None
+    _assert_verified_figures(r)
+    return r
+
+
 def _cones_property(problem):
     """``cones``: verified plans pass the check and are never slower than the cubic at the
     polygons' inradii (a motion that is itself feasible for ``cones`` when the heading is kept)."""
-    r = _solve_or_reason(problem.with_planner(constraints="cones"))
+    r = _verified_or_reason(problem, "cones")
     if r is None:
         return
-    if not r.verified:
-        _assert_failure_has_reason(r)
-        return
-    _assert_verified_figures(r)
     c = math.cos(math.pi / 16)
     cubic = cubic_at_limits(problem, c * D_V, c * D_A)
     assert r.duration_s <= cubic.duration_s * (1 + 1e-9), (r.duration_s, cubic.duration_s)
@@ -267,13 +275,9 @@ def _cones_property(problem):
 
 def _full_property(problem):
     """``full``: verified plans pass the check and are never below the point-mass relaxation."""
-    r = _solve_or_reason(problem.with_planner(constraints="full"))
+    r = _verified_or_reason(problem, "full")
     if r is None:
         return
-    if not r.verified:
-        _assert_failure_has_reason(r)
-        return
-    _assert_verified_figures(r)
     assert r.duration_s >= relaxation_lower_bound(problem) * (1 - 1e-9)
 
 
