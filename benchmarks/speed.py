@@ -91,7 +91,7 @@ def user_run() -> dict:
     r = solve(load_problem(ROOT / "problems" / "table3.yaml"))
     return {"wall_s": time.perf_counter() - t, "duration_s": r.duration_s, "verified": r.verified,
             "intervals": r.intervals, "mesh_change": r.mesh_change, "mesh_history": r.mesh_history,
-            "starts_converged": r.starts_converged, "start_durations_s": r.start_durations_s}
+            "starts_converged": r.starts_converged, "start_durations_s": r.solver.start_durations_s}
 
 
 def main(argv=None) -> int:

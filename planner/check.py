@@ -13,7 +13,7 @@ import numpy as np
 
 from .baselines import Samples
 from .cones import dynamics_cone, no_slip_cone, velocity_cone
-from .model import S_MATRIX, Robot, rotation
+from .model import HEADING, Robot, to_body
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,15 +74,26 @@ class MotionCheck:
 def body_quantities(robot: Robot, s: Samples):
     """Body-frame velocity, its derivative and ``R^T a_world`` along a world motion.
 
+    Parameters
+    ----------
+    robot : Robot
+    s : Samples
+        The motion: world velocity and acceleration, shape (n, 3) each, and the heading.
+
     Returns
     -------
-    v_body, dv_body, a_body : ndarray, shape (n, 3)
-        ``R^T v_world``; ``d/dt v_body = R^T a_world - phidot S v_body``; ``R^T a_world``.
+    v_body : ndarray, shape (n, 3)
+        ``R^T v_world`` [m/s, m/s, rad/s].
+    dv_body : ndarray, shape (n, 3)
+        ``d/dt v_body = R^T a_world - phidot S v_body`` [m/s^2, m/s^2, rad/s^2].
+    a_body : ndarray, shape (n, 3)
+        ``R^T a_world`` [m/s^2, m/s^2, rad/s^2].
     """
-    Rt = np.transpose(rotation(s.pose[:, 2]), (0, 2, 1))
-    v_body = np.einsum("nij,nj->ni", Rt, s.velocity)
-    a_body = np.einsum("nij,nj->ni", Rt, s.acceleration)
-    dv_body = a_body - s.velocity[:, 2:3] * (v_body @ S_MATRIX.T)
+    phi = s.pose[:, HEADING]
+    v_body = to_body(phi, s.velocity)
+    a_body = to_body(phi, s.acceleration)
+    # R^T a_world = dv_body + phidot S v_body is affine in dv_body: its value at dv_body = 0 is the rest
+    dv_body = a_body - robot.body_acceleration(v_body, np.zeros_like(v_body))
     return v_body, dv_body, a_body
 
 
@@ -95,22 +106,26 @@ def _verdict(t, invariant_margin, exact_ratio, tol):
 def check_motion(robot: Robot, s: Samples, tol: float = 1e-9) -> MotionCheck:
     """Section 3's conditions for a sampled world motion, against the three cones.
 
-    The dynamics cone's exact test is the state-dependent one: the voltages that the EOM (20)
-    needs for this motion (inverse dynamics at each sample), as a fraction of ``e``.
+    The exact tests: the velocity cone's ratio ``max |w_i| / u``; the dynamics cone's is
+    state-dependent, the voltages the EOM needs for this motion (:meth:`Robot.voltages`, the
+    inverse dynamics at each sample; least-norm traction when N > 3) as a fraction of ``e``; the
+    no-slip cone's is its ratio, the least ``max |T_i| / (mu m g / N)`` that gives ``R^T a_world``.
 
     Parameters
     ----------
     robot : Robot
     s : Samples
-        The motion, densely sampled.
+        The motion, densely sampled (n samples).
     tol : float
         Tolerance on the margins (dimensionless).
+
+    Returns
+    -------
+    MotionCheck
     """
     v_body, dv_body, a_body = body_quantities(robot, s)
     vc, dc, nc = velocity_cone(robot), dynamics_cone(robot), no_slip_cone(robot)
-    w = robot.wheel_speeds(v_body)
-    wdot = robot.wheel_speeds(dv_body)
-    volts = robot.voltages(w, wdot)
+    volts = robot.voltages(v_body, dv_body)
     return MotionCheck(
         velocity_cone=_verdict(s.t, vc.invariant.margin(v_body), vc.ratio(v_body), tol),
         dynamics_cone=_verdict(s.t, dc.invariant.margin(dv_body),

@@ -17,6 +17,7 @@ import numpy as np
 from . import __version__
 from .cones import dynamics_cone, no_slip_cone, velocity_cone
 from .errors import InfeasibleProblem, PlannerError, ProblemFileError
+from .jsonio import jsonable as _jsonable
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,24 +27,6 @@ class _Parser(argparse.ArgumentParser):
 
 class _UsageError(Exception):
     pass
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating,)):
-        return float(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def _emit(args, payload: dict, text: str):
@@ -57,19 +40,29 @@ def _emit(args, payload: dict, text: str):
 
 
 def cones_report(robot) -> dict:
-    """Table II and the three cones of a robot, as a JSON-ready dict."""
+    """Table II and the three cones of a robot with N wheels, as a JSON-ready dict.
+
+    Returns
+    -------
+    dict
+        ``robot``, ``wheels`` (N), ``coefficients`` (Table II; ``None`` unless the paper's three-wheel layout),
+        ``velocity``, ``dynamics`` (zero speed), ``no_slip`` (each: D', P', the limit line, the
+        best zero-rotation translation ``v_best_m_s`` / ``a_best_m_s2``, vertices, ``A``, ``b``)
+        and ``traction_limit_N`` (``mu m g / N``).
+    """
     vc, dc, nc = velocity_cone(robot), dynamics_cone(robot), no_slip_cone(robot)
 
-    def cone(c, trans, rot):
-        return {trans: c.translational_max, rot: c.rotational_max,
+    def cone(c, trans, rot, best):
+        return {trans: c.translational_max, rot: c.rotational_max, best: c.best_translation,
                 "D_prime": c.D_prime, "P_prime": c.P_prime, "limit_line": c.limit_line(),
                 "vertices": c.vertices, "A": c.A, "b": c.b}
 
-    v = cone(vc, "v_max_m_s", "omega_max_rad_s")
+    v = cone(vc, "v_max_m_s", "omega_max_rad_s", "v_best_m_s")
     v["wheel_speed_max_rad_s"] = robot.wheel_speed_limit_rad_s
-    return {"robot": robot.name, "coefficients": robot.coefficients(), "velocity": v,
-            "dynamics": cone(dc, "a_max_m_s2", "alpha_max_rad_s2"),
-            "no_slip": cone(nc, "a_max_m_s2", "alpha_max_rad_s2"),
+    return {"robot": robot.name, "wheels": robot.wheel_count,
+            "coefficients": robot.coefficients() if robot.has_paper_coefficients else None, "velocity": v,
+            "dynamics": cone(dc, "a_max_m_s2", "alpha_max_rad_s2", "a_best_m_s2"),
+            "no_slip": cone(nc, "a_max_m_s2", "alpha_max_rad_s2", "a_best_m_s2"),
             "traction_limit_N": robot.traction_limit_N}
 
 
@@ -79,21 +72,24 @@ def _cmd_cones(args):
     robot = load_robot(args.model)
     rep = cones_report(robot)
     c = rep["coefficients"]
-    lines = [f"robot: {robot.name}",
-             "Table II: k1 = {k1:.4g}, k2 = {k2:.4g}, k3 = {k3:.4g}, k4 = {k4:.4g}".format(**c),
-             "  scaled: k1/(klr kM) = {k1_scaled:.4g}, k2/(klr kM) = {k2_scaled:.4g}, "
-             "k3/(klr kM)+kE = {k3_scaled:.4g}, k4/(klr kM) = {k4_scaled:.4g}".format(**c)]
+    lines = [f"robot: {robot.name} ({rep['wheels']} wheels)"]
+    if c is not None:
+        lines += ["Table II: k1 = {k1:.4g}, k2 = {k2:.4g}, k3 = {k3:.4g}, k4 = {k4:.4g}".format(**c),
+                  "  scaled: k1/(klr kM) = {k1_scaled:.4g}, k2/(klr kM) = {k2_scaled:.4g}, "
+                  "k3/(klr kM)+kE = {k3_scaled:.4g}, k4/(klr kM) = {k4_scaled:.4g}".format(**c)]
     for key, title, tu, ru in (("velocity", "Velocity Cone", "m/s", "rad/s"),
                                ("dynamics", "Dynamics Acceleration Cone (zero speed)", "m/s^2", "rad/s^2"),
                                ("no_slip", "No-Slip Acceleration Cone", "m/s^2", "rad/s^2")):
         d = rep[key]
         t = d.get("v_max_m_s", d.get("a_max_m_s2"))
         r = d.get("omega_max_rad_s", d.get("alpha_max_rad_s2"))
+        best = d.get("v_best_m_s", d.get("a_best_m_s2"))
         ll = d["limit_line"]
         lines.append(f"{title}: D' = {t:.4g} {tu}, P' = {r:.4g} {ru}; "
-                     f"limit line: rot + {ll['slope']:.4g} * trans = {ll['intercept']:.4g}")
+                     f"limit line: rot + {ll['slope']:.4g} * trans = {ll['intercept']:.4g}; "
+                     f"best translation {best:.4g} {tu}")
     lines.append(f"wheel speed limit u = {robot.wheel_speed_limit_rad_s:.4g} rad/s; "
-                 f"traction limit mu m g/3 = {robot.traction_limit_N:.4g} N")
+                 f"traction limit mu m g/N = {robot.traction_limit_N:.4g} N")
     if args.plot:
         from .plotting import write_cone_plots
 

@@ -1,22 +1,29 @@
-"""The Velocity Cone and the two Acceleration Cones (Sections 4-5).
+"""The Velocity Cone and the two Acceleration Cones (Sections 4-5), for robots with N >= 3 wheels.
 
-Each cone is the image of a cube of actuator (or friction) limits under a linear map::
+Each cone is a centrally symmetric polytope in a 3-D velocity or acceleration space, written as
+``|rows (x - offset)| <= 1`` with one row per pair of opposite facets (:class:`LinearCone`):
 
-    x = G c + offset,   |c_i| <= 1
+* :func:`velocity_cone` -- over the body-frame velocity ``v_body = (vx_body, vy_body, omega)``
+  [m/s, m/s, rad/s]: ``{v : |J v| <= r u}``, one row ``J_i / (r u)`` per wheel (2N facets).
+* :func:`no_slip_cone` -- over ``R^T a_world`` [m/s^2, m/s^2, rad/s^2]: the accelerations some
+  traction within ``|T_i| <= mu m g / N`` produces through ``M a = J^T T`` (eq. 8), the zonotope
+  ``M^-1 J^T * box``.
+* :func:`dynamics_cone` -- over ``d/dt v_body`` [m/s^2, m/s^2, rad/s^2]: the image of the voltage box
+  ``|E_i| <= e`` through the EOM (eq. 26-28 for three wheels), at zero speed by default; at a
+  given body velocity the back-EMF, damping and rotation terms shift it (``offset``).
 
-and gives one canonical linear form ``A x <= b`` (:meth:`LinearCone.inequalities`) that the
-planner imposes and the checker evaluates, from the same code.
+A zonotope ``{G c + offset : |c_i| <= 1}`` (G of shape (3, N)) has one pair of facets per plane
+spanned by two of its generators ``g_i, g_j``: normal ``n = g_i x g_j``, support
+``h(n) = sum_k |n . g_k|``; the row is ``n / h(n)`` (:func:`zonotope_rows`). For three wheels the
+zonotopes are parallelepipeds and the rows are those of ``G^-1``.
 
-* :func:`velocity_cone` -- over the body-frame velocity ``v_body = (xdot_m, ydot_m, phidot)``
-  [m/s, m/s, rad/s] of (4), from ``|w_i| <= u``.
-* :func:`dynamics_cone` -- over ``d/dt v_body`` [m/s^2, m/s^2, rad/s^2], from ``|E_i| <= e``
-  through (26)-(28); at zero speed by default, or at a given state (back-EMF and ``k4``).
-* :func:`no_slip_cone` -- over ``R^T a_world`` [m/s^2, m/s^2, rad/s^2], from
-  ``|T_i| <= mu m g / 3`` through (8).
+With this scaling ``max_k |rows_k (x - offset)|`` is the polytope's gauge: the largest actuator
+use as a fraction of its limit, least over the commands that give ``x`` (:meth:`LinearCone.ratio`).
 
-The paper plans with the *rotation-invariant* cone inside each polytope (the largest set
-left unchanged when the polytope turns with the robot): ``|v| / D' + |phidot| / P' <= 1``,
-:class:`RotationInvariantCone`; for a linear planner it is written as an inscribed polygon
+The paper plans with the *rotation-invariant* cone inside each polytope (the largest set left
+unchanged when the polytope turns with the robot): ``|v| / D' + |phidot| / P' <= 1``,
+:class:`RotationInvariantCone`, with ``D'`` the inradius of the zero-rotation section and ``P'``
+the largest pure rotation; for a linear planner it is written as an inscribed polygon
 (:meth:`RotationInvariantCone.polygon`).
 """
 
@@ -28,9 +35,12 @@ from functools import cached_property
 
 import numpy as np
 
-from .model import Robot
+from .model import STATE_DIM, TWIST, Robot
 
+#: The unit cube's vertices, shape (8, 3); for three wheels the cones' vertices are their images, in this order.
 CUBE_VERTICES = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
+#: Relative tolerance of the polytope computations (tight facets, parallel normals, duplicate vertices).
+_TOL = 1e-9
 
 
 def _margin(A, b, x):
@@ -93,74 +103,90 @@ class RotationInvariantCone:
         return np.vstack(rows), np.full(2 * facets, c * self.radius)
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class LinearCone:
-    """A polytope ``{G c + offset : |c_i| <= 1}`` in a 3-D velocity or acceleration space.
+    """A centrally symmetric polytope ``{x : |rows (x - offset)| <= 1}`` in a 3-D space.
 
     Parameters
     ----------
     name : str
         ``"velocity"``, ``"dynamics"`` or ``"no_slip"``.
-    G : ndarray, shape (3, 3)
-        The linear map from the unit cube (invertible).
+    rows : ndarray, shape (h, 3)
+        One row per pair of opposite facets, scaled so that ``max_k |rows_k (x - offset)|`` is
+        the polytope's gauge (:meth:`ratio`). ``A`` of :meth:`inequalities` is ``[rows; -rows]``.
     offset : ndarray, shape (3,)
-        Image of the cube's centre (non-zero for the dynamics cone at a moving state).
+        The centre (non-zero for the dynamics cone at a moving state).
+    G : ndarray, shape (3, N), or None
+        The map from the unit actuator box when the polytope is its image (always for the
+        acceleration cones; for the velocity cone only when it is invertible, N = 3).
     space : str
         What ``x`` is, with units.
     cube : str
-        What the cube's coordinates are, with the unit of one cube half-width.
+        What the box coordinates are, with the unit of one half-width.
+    actuator_limit : float
+        The limit of one actuator: ``u`` [rad/s], ``e`` [V] or ``mu m g / N`` [N].
     """
 
     name: str
-    G: np.ndarray
+    rows: np.ndarray
     offset: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    G: np.ndarray | None = None
     space: str = ""
     cube: str = ""
+    actuator_limit: float = 1.0
 
-    @cached_property
-    def _G_inv(self):
-        return np.linalg.inv(self.G)
+    def __post_init__(self):
+        object.__setattr__(self, "rows", np.asarray(self.rows, float).reshape(-1, 3))
+        object.__setattr__(self, "offset", np.asarray(self.offset, float).reshape(3))
+        if self.G is not None:
+            object.__setattr__(self, "G", np.asarray(self.G, float).reshape(3, -1))
 
+    @classmethod
+    def from_generators(cls, name: str, G, offset=None, **kw) -> "LinearCone":
+        """The zonotope ``{G c + offset : |c_i| <= 1}``, ``G`` of shape (3, N) and rank 3."""
+        return cls(name, zonotope_rows(G), np.zeros(3) if offset is None else offset, G, **kw)
+
+    # ------------------------------------------------------------------ H-representation
     def inequalities(self):
         """The canonical linear form ``A x <= b``.
 
         Returns
         -------
-        A : ndarray, shape (6, 3)
-        b : ndarray, shape (6,)
-            Rows 0-2 bound ``c_i <= 1`` and rows 3-5 bound ``-c_i <= 1``.
+        A : ndarray, shape (2h, 3)
+            ``[rows; -rows]``: row ``k`` and row ``k + h`` are opposite facets.
+        b : ndarray, shape (2h,)
+            ``1 + rows . offset`` and ``1 - rows . offset``.
         """
-        Gi = self._G_inv
-        shift = Gi @ self.offset
-        return np.vstack([Gi, -Gi]), np.concatenate([1.0 + shift, 1.0 - shift])
+        shift = self.rows @ self.offset
+        return np.vstack([self.rows, -self.rows]), np.concatenate([1.0 + shift, 1.0 - shift])
 
     def two_sided(self):
-        """The same set as ``lo <= M x <= hi`` (the cube's rows paired: half the rows of ``A x <= b``).
-
-        Returns
-        -------
-        M : ndarray, shape (3, 3)
-            Rows 0-2 of ``A``.
-        lo, hi : ndarray, shape (3,)
-            ``-b[3:6]`` and ``b[0:3]``.
-        """
-        A, b = self.inequalities()
-        assert np.allclose(A[3:], -A[:3])
-        return A[:3], -b[3:], b[:3]
+        """The same set as ``lo <= M x <= hi``, M (h, 3), lo and hi (h,): half the rows of ``A x <= b``."""
+        shift = self.rows @ self.offset
+        return self.rows.copy(), shift - 1.0, shift + 1.0
 
     @property
     def A(self) -> np.ndarray:
-        """``A`` of :meth:`inequalities`, shape (6, 3)."""
+        """``A`` of :meth:`inequalities`, shape (2h, 3)."""
         return self.inequalities()[0]
 
     @property
     def b(self) -> np.ndarray:
-        """``b`` of :meth:`inequalities`, shape (6,)."""
+        """``b`` of :meth:`inequalities`, shape (2h,)."""
         return self.inequalities()[1]
 
+    # ----------------------------------------------------------------- membership
     def cube_coordinates(self, x):
-        """The cube point ``c`` whose image is ``x``, shape (..., 3) (e.g. wheel speed / u)."""
-        return (np.asarray(x, float) - self.offset) @ self._G_inv.T
+        """Actuator commands as fractions of their limit that give ``x``, shape (..., N).
+
+        The velocity cone: the wheel speeds over ``u`` (exact, any N). An acceleration cone: the
+        box point ``G^-1 (x - offset)`` for N = 3, else the least-2-norm one (its largest entry
+        can exceed :meth:`ratio`, the least largest entry).
+        """
+        d = np.asarray(x, float) - self.offset
+        if self.G is None:
+            return d @ self.rows.T
+        return d @ np.linalg.pinv(self.G).T
 
     def margin(self, x):
         """Signed dimensionless margin ``1 - max_i(a_i . x / b_i)``, shape (...,); negative outside.
@@ -171,47 +197,105 @@ class LinearCone:
         return _margin(A, b, x)
 
     def ratio(self, x):
-        """``max_i |c_i|``, shape (...,): the largest actuator use as a fraction of its limit."""
-        return np.max(np.abs(self.cube_coordinates(x)), axis=-1)
+        """The gauge ``max_k |rows_k (x - offset)|``, shape (...,).
+
+        The largest actuator use as a fraction of its limit: ``max |w_i| / u`` for the velocity
+        cone; for the acceleration cones the least ``max |c_i|`` over the box points ``c`` with
+        ``G c = x - offset`` (for no_slip the least ``max |T_i| / (mu m g / N)`` that produces
+        the acceleration). 1 on the boundary.
+        """
+        d = np.asarray(x, float) - self.offset
+        return np.max(np.abs(d @ self.rows.T), axis=-1)
 
     def contains(self, x, tol: float = 0.0):
-        """Membership test, shape (...,): every ``|c_i| <= 1 + tol``."""
+        """Membership test, shape (...,): :meth:`ratio` ``<= 1 + tol``."""
         return self.ratio(x) <= 1.0 + tol
+
+    def scaled(self, factor: float) -> "LinearCone":
+        """The cone of actuator limits shrunk to ``factor`` of their value (planning margins)."""
+        return dataclasses.replace(self, rows=self.rows / factor,
+                                   G=None if self.G is None else self.G * factor,
+                                   actuator_limit=self.actuator_limit * factor)
+
+    # ----------------------------------------------------------------- V-representation
+    @cached_property
+    def _vertices_and_faces(self):
+        parallelepiped = self.G is not None and self.G.shape[1] == 3
+        return symmetric_polytope(self.rows, self.G if parallelepiped else None)
 
     @property
     def vertices(self) -> np.ndarray:
-        """The 8 vertices, shape (8, 3): images of the cube's vertices (order of ``CUBE_VERTICES``)."""
-        return CUBE_VERTICES @ self.G.T + self.offset
+        """The vertices, shape (k, 3). For three wheels the images of :data:`CUBE_VERTICES`, in that order."""
+        return self._vertices_and_faces[0] + self.offset
 
-    def scaled(self, factor: float) -> "LinearCone":
-        """The cone of a cube shrunk to ``factor`` of its half-width (planning margins)."""
-        return dataclasses.replace(self, G=self.G * factor)
+    @property
+    def faces(self) -> tuple:
+        """Each facet's vertex indices (int arrays) in cyclic order, counter-clockwise seen from
+        outside; one per row of ``A`` (:meth:`inequalities`), in that order."""
+        return self._vertices_and_faces[1]
 
-    def _ray(self, direction):
+    # ------------------------------------------------------------ the paper's points
+    def ray(self, direction) -> np.ndarray:
+        """The boundary point ``t d`` (largest ``t >= 0``) along ``direction`` (3,) from the origin, shape (3,).
+
+        Requires the origin inside.
+        """
         A, b = self.inequalities()
         d = np.asarray(direction, float)
         s = A @ d
-        return float(np.min(b[s > 0] / s[s > 0])) * d
+        pos = s > _TOL * np.abs(A).max() * np.abs(d).max()
+        return float(np.min(b[pos] / s[pos])) * d
+
+    @cached_property
+    def _section_rows(self):
+        A, b = self.inequalities()
+        nxy = np.hypot(A[:, 0], A[:, 1])
+        ok = nxy > _TOL * np.abs(A).max()
+        return A[ok], b[ok], nxy[ok]
 
     @property
     def D_prime(self) -> np.ndarray:
-        """Point ``D'``: the boundary along +y_m at zero rotation, shape (3,)."""
-        return self._ray([0.0, 1.0, 0.0])
+        """Point ``D'``, shape (3,): the nearest boundary point to the origin in the zero-rotation section.
+
+        Its distance is the section's inradius about the origin; among equally near facets the one
+        whose normal is closest to ``+y_m`` (the paper's ``(0, 1.18, 0)``).
+        """
+        A, b, nxy = self._section_rows
+        radius = b / nxy
+        near = np.flatnonzero(radius <= radius.min() + _TOL * max(abs(radius.min()), 1e-300))
+        k = near[np.argmax(A[near, 1] / nxy[near])]
+        return np.array([A[k, 0], A[k, 1], 0.0]) * (radius[k] / nxy[k])
 
     @property
     def P_prime(self) -> np.ndarray:
         """Point ``P'``: the boundary along the rotational axis, shape (3,)."""
-        return self._ray([0.0, 0.0, 1.0])
+        return self.ray([0.0, 0.0, 1.0])
 
     @property
     def translational_max(self) -> float:
-        """``|D'|``: the rotation-invariant translational limit at zero rotation."""
-        return float(self.D_prime[1])
+        """``|D'|``: the inradius of the zero-rotation section (the rotation-invariant limit)."""
+        A, b, nxy = self._section_rows
+        return float(np.min(b / nxy))
 
     @property
     def rotational_max(self) -> float:
         """``|P'|``: the rotational limit at zero translation."""
         return float(self.P_prime[2])
+
+    @cached_property
+    def best_translation_point(self) -> np.ndarray:
+        """The zero-rotation translation of largest magnitude, shape (3,) (a vertex of the section)."""
+        A, b, _ = self._section_rows
+        P = _polygon_vertices(A[:, :2], b)
+        norms = np.hypot(P[:, 0], P[:, 1])
+        near = np.flatnonzero(norms >= norms.max() * (1.0 - _TOL))
+        k = near[np.argmax(P[near, 1] / norms[near])]
+        return np.array([P[k, 0], P[k, 1], 0.0])
+
+    @property
+    def best_translation(self) -> float:
+        """The largest translation at zero rotation over all directions (``v_best`` / ``a_best``)."""
+        return float(np.hypot(*self.best_translation_point[:2]))
 
     def limit_line(self) -> dict:
         """The line ``P'D'`` of (25)/(29): ``rot + slope * trans = intercept``.
@@ -230,54 +314,201 @@ class LinearCone:
         return RotationInvariantCone(self.translational_max, self.rotational_max)
 
     def inradius_at(self, rotational) -> np.ndarray:
-        """Exact inradius of the polytope's cross-section at the given rotational value(s)."""
-        A, b = self.inequalities()
+        """Inradius about the axis of the polytope's cross-section at the given rotational value(s), shape (n,)."""
+        A, b, nxy = self._section_rows
         z = np.atleast_1d(np.asarray(rotational, float))
-        norms = np.hypot(A[:, 0], A[:, 1])
-        radii = (b[None, :] - z[:, None] * A[None, :, 2]) / norms[None, :]
-        return radii.min(axis=1)
+        return ((b[None, :] - z[:, None] * A[None, :, 2]) / nxy[None, :]).min(axis=1)
+
+
+# ---------------------------------------------------------------------- polytope geometry
+
+
+def zonotope_rows(G) -> np.ndarray:
+    """Facet rows of the zonotope ``{G c : |c_i| <= 1}``: ``n / h(n)`` for ``n = g_i x g_j``.
+
+    Parameters
+    ----------
+    G : array_like, shape (3, N)
+        Generators (columns), rank 3.
+
+    Returns
+    -------
+    ndarray, shape (h, 3)
+        One row per pair of opposite facets (parallel normals merged), so that the zonotope is
+        ``|rows x| <= 1``. Each row is oriented so that its product with the first generator not
+        in its plane is positive, and the rows are ordered by that generator: for N = 3 they are
+        the rows of ``G^-1``.
+    """
+    G = np.asarray(G, float)
+    if G.ndim != 2 or G.shape[0] != 3 or np.linalg.matrix_rank(G) < 3:
+        raise ValueError(f"a zonotope needs generators G of shape (3, N) and rank 3, got shape {G.shape}")
+    axes = np.abs(G).max(axis=1)                          # work in units where every axis spans ~1
+    G = G / axes[:, None]
+    scale = np.linalg.norm(G, axis=0)
+    units, keys = [], []
+    for i, j in itertools.combinations(range(G.shape[1]), 2):
+        n = np.cross(G[:, i], G[:, j])
+        if np.linalg.norm(n) <= _TOL * scale[i] * scale[j]:
+            continue                                     # parallel generators span no plane
+        n = n / np.linalg.norm(n)
+        if any(np.linalg.norm(np.cross(n, m)) <= _TOL for m in units):
+            continue                                     # a plane already found
+        dots = n @ G
+        first = int(np.flatnonzero(np.abs(dots) > _TOL * scale)[0])
+        units.append(n * np.sign(dots[first]))
+        keys.append(first)
+    order = np.argsort(keys, kind="stable")
+    N = np.array(units)[order]
+    return N / np.sum(np.abs(N @ G), axis=1)[:, None] / axes[None, :]
+
+
+def _distinct(points, tol):
+    """The points (k, 3) without repeats: the first of each group within ``tol`` (max norm)."""
+    keep = []
+    for i, p in enumerate(points):
+        if all(np.max(np.abs(points[j] - p)) > tol for j in keep):
+            keep.append(i)
+    return points[keep]
+
+
+def symmetric_polytope(rows, G=None):
+    """Vertices and cyclically ordered facets of ``{y : |rows y| <= 1}`` (3-D, bounded).
+
+    Parameters
+    ----------
+    rows : ndarray, shape (h, 3)
+    G : ndarray, shape (3, 3), optional
+        For a parallelepiped ``G = rows^-1``: vertices ``G`` times :data:`CUBE_VERTICES`, in that order.
+
+    Returns
+    -------
+    vertices : ndarray, shape (k, 3)
+        The cube's images when ``G`` is given, else by enumeration of facet triples (each vertex
+        lies on three independent facets), repeats merged.
+    faces : tuple of ndarray of int
+        For each facet of ``[rows; -rows]`` the indices of its vertices, counter-clockwise seen
+        from outside.
+    """
+    rows = np.asarray(rows, float)
+    s = 1.0 / np.abs(rows).max(axis=0)                  # per-axis scaling: every column's max is 1
+    R = rows * s
+    if G is not None:
+        X = CUBE_VERTICES @ np.asarray(G, float).T
+        Y = X / s
+    else:
+        Y = _enumerate_vertices(R)
+        X = Y * s
+    A = np.vstack([R, -R])
+    faces = []
+    for a in A:
+        on = np.flatnonzero(np.abs(Y @ a - 1.0) <= 100 * _TOL)
+        faces.append(_cyclic(Y[on], a, on))
+    return X, tuple(faces)
+
+
+def _enumerate_vertices(R):
+    """Vertices of ``{y : |R y| <= 1}``, shape (k, 3), for a well-scaled ``R`` (h, 3)."""
+    cand = []
+    norms = np.linalg.norm(R, axis=1)
+    for tri in itertools.combinations(range(len(R)), 3):
+        Mt = R[list(tri)]
+        if abs(np.linalg.det(Mt)) <= _TOL * np.prod(norms[list(tri)]):
+            continue                                     # three facets without a common point
+        cand.append(np.linalg.solve(Mt, CUBE_VERTICES.T).T)
+    cand = np.vstack(cand)
+    cand = cand[np.max(np.abs(cand @ R.T), axis=1) <= 1.0 + 10 * _TOL]
+    return _distinct(cand, 100 * _TOL * np.abs(cand).max())
+
+
+def _cyclic(points, normal, index):
+    """``index`` sorted counter-clockwise around ``normal`` by the angle of ``points`` (k, 3) about their centroid."""
+    if len(points) < 3:
+        return np.asarray(index, int)
+    n = normal / np.linalg.norm(normal)
+    e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    d = points - points.mean(axis=0)
+    return np.asarray(index, int)[np.argsort(np.arctan2(d @ e2, d @ e1))]
+
+
+def _polygon_vertices(A2, b):
+    """Vertices of the bounded polygon ``{p : A2 p <= b}`` (A2 of shape (m, 2)), shape (k, 2)."""
+    pts = []
+    for i, j in itertools.combinations(range(len(b)), 2):
+        Mt = A2[[i, j]]
+        det = Mt[0, 0] * Mt[1, 1] - Mt[0, 1] * Mt[1, 0]
+        if abs(det) <= _TOL * np.abs(Mt).max() ** 2:
+            continue
+        pts.append(np.linalg.solve(Mt, b[[i, j]]))
+    pts = np.array(pts)
+    slack = (pts @ A2.T - b) / np.hypot(A2[:, 0], A2[:, 1])
+    return pts[np.max(slack, axis=1) <= 1e3 * _TOL * max(np.abs(pts).max(), 1e-300)]
+
+
+# ------------------------------------------------------------------------------ the cones
 
 
 def velocity_cone(robot: Robot, wheel_speed_max_rad_s: float | None = None) -> LinearCone:
-    """Velocity Cone (Section 4) over the body-frame velocity, from ``|w_i| <= u``.
+    """Velocity Cone (Section 4) over the body-frame velocity: ``{v : |J v| <= r u}`` (2N facets).
 
     Parameters
     ----------
     robot : Robot
     wheel_speed_max_rad_s : float, optional
-        ``u``; defaults to :attr:`Robot.wheel_speed_limit_rad_s`.
+        ``u`` [rad/s]; defaults to :attr:`Robot.wheel_speed_limit_rad_s`.
+
+    Returns
+    -------
+    LinearCone
+        Row ``i`` is ``J_i / (r u)`` (wheel ``i``'s speed over ``u``); ``G = r J^-1 u`` for three wheels.
     """
-    u = robot.wheel_speed_limit_rad_s if wheel_speed_max_rad_s is None else wheel_speed_max_rad_s
-    return LinearCone("velocity", robot.wheel_to_body * u,
-                      space="v_body (xdot_m [m/s], ydot_m [m/s], phidot [rad/s])",
-                      cube=f"wheel speed w_i / u, u = {u:.6g} rad/s")
+    u = robot.wheel_speed_limit_rad_s if wheel_speed_max_rad_s is None else float(wheel_speed_max_rad_s)
+    G = robot.wheel_radius_m * u * np.linalg.inv(robot.J) if robot.wheel_count == 3 else None
+    return LinearCone("velocity", robot.body_to_wheel / u, np.zeros(3), G,
+                      space="v_body (vx_body [m/s], vy_body [m/s], omega [rad/s])",
+                      cube=f"wheel speed w_i / u, u = {u:.6g} rad/s", actuator_limit=u)
 
 
-def dynamics_cone(robot: Robot, wheel_speeds_rad_s=None) -> LinearCone:
-    """Dynamics Acceleration Cone (5.1-5.2) over ``d/dt v_body``, from ``|E_i| <= e``.
+def dynamics_cone(robot: Robot, v_body=None) -> LinearCone:
+    """Dynamics Acceleration Cone (5.1-5.2) over ``d/dt v_body``: the image of ``|E_i| <= e``.
+
+    The map and the offset come from :meth:`Robot.f` (affine in ``E``): ``G = f(0, e I)``, the
+    zero-speed response to each voltage (the same at every ``v``), and ``offset = f(v, 0)``.
 
     Parameters
     ----------
     robot : Robot
-    wheel_speeds_rad_s : array_like, shape (3,), optional
-        The state's wheel speeds; zero (the paper's cone, eq. 26-28) when omitted. At a moving
-        state the back-EMF, damping and ``k4`` terms shift the cone (``offset``).
+    v_body : array_like, shape (3,), optional
+        The state's body velocity [m/s, m/s, rad/s]; zero (the paper's cone, eq. 26-28) when
+        omitted. At a moving state the back-EMF, damping and rotation terms shift the cone.
+
+    Returns
+    -------
+    LinearCone
+        The zonotope with ``G`` of shape (3, N) [m/s^2, m/s^2, rad/s^2 per unit ``E_i / e``].
     """
-    n, g = robot.gear_ratio, robot.k_lr * robot.torque_constant_N_m_A
-    M_inv = np.linalg.inv(robot.motor_mass_matrix)
-    G = robot.wheel_to_body @ M_inv * (g * robot.voltage_max_V / n)
-    offset = np.zeros(3)
-    if wheel_speeds_rad_s is not None:
-        w = np.asarray(wheel_speeds_rad_s, float)
-        offset = robot.wheel_to_body @ robot.wheel_accel(w, np.zeros(3))
-    return LinearCone("dynamics", G, offset,
-                      space="d/dt v_body (m/s^2, m/s^2, rad/s^2)",
-                      cube=f"voltage E_i / e, e = {robot.voltage_max_V:.6g} V")
+    N, e = robot.wheel_count, robot.voltage_max_V
+    G = np.asarray(robot.f(np.zeros(STATE_DIM), e * np.eye(N)), float)[:, TWIST].T
+    state = np.zeros(STATE_DIM)
+    if v_body is not None:
+        state[TWIST] = np.asarray(v_body, float).reshape(3)
+    return LinearCone.from_generators(
+        "dynamics", G, np.asarray(robot.f(state, np.zeros(N)), float)[TWIST],
+        space="d/dt v_body (m/s^2, m/s^2, rad/s^2)",
+        cube=f"voltage E_i / e, e = {e:.6g} V", actuator_limit=e)
 
 
 def no_slip_cone(robot: Robot) -> LinearCone:
-    """No-Slip Acceleration Cone (5.3-5.4) over ``R^T a_world``, from ``|T_i| <= mu m g / 3``."""
-    G = np.linalg.inv(robot.mass_matrix) @ robot.B * robot.traction_limit_N
-    return LinearCone("no_slip", G,
-                      space="R^T a_world (m/s^2, m/s^2, rad/s^2)",
-                      cube=f"traction T_i / (mu m g/3), limit = {robot.traction_limit_N:.6g} N")
+    """No-Slip Acceleration Cone (5.3-5.4) over ``R^T a_world``: ``{a : M a = J^T T, |T_i| <= mu m g / N}``.
+
+    Returns
+    -------
+    LinearCone
+        The zonotope with ``G = M^-1 J^T (mu m g / N)``, shape (3, N).
+    """
+    lim = robot.traction_limit_N
+    G = np.linalg.inv(robot.mass_matrix) @ robot.J.T * lim
+    return LinearCone.from_generators(
+        "no_slip", G, space="R^T a_world (m/s^2, m/s^2, rad/s^2)",
+        cube=f"traction T_i / (mu m g/N), limit = {lim:.6g} N", actuator_limit=lim)

@@ -1,29 +1,41 @@
-"""The robot: an immutable description and everything derived from it.
+"""The robot: an immutable description of an omni-directional robot with N wheels, and its physics.
 
-Conventions (the paper's, eq. 1-7)
-----------------------------------
+Conventions (the paper's, eq. 1-7, generalised to N wheels)
+-----------------------------------------------------------
 * ``{w}`` is the world frame, ``{m}`` the body frame rotated by ``phi`` [rad].
-* Body-frame velocity ``v_body = (xdot_m, ydot_m, phidot)`` [m/s, m/s, rad/s]:
-  ``v_body = r B^-T w`` (eq. 4) with ``w = (qdot_L1, qdot_L2, qdot_L3)`` the wheel
-  speeds [rad/s] in the paper's numbering and signs.
-* World velocity ``v_world = R(phi) v_body`` (eq. 5).
-* The state used everywhere (planner, simulator, checks) is
-  ``state = (x [m], y [m], phi [rad], w1, w2, w3 [rad/s])``: world pose and wheel speeds.
-  The control is the three motor voltages ``E = (E1, E2, E3)`` [V].
+* Wheel ``i`` touches the floor at ``p_i`` (body frame) and a positive wheel speed pushes the body
+  along the unit vector ``d_i``. Rolling without slip: ``r w = J v_body`` with the wheel Jacobian
+  ``J`` of shape (N, 3), row ``i = (d_ix, d_iy, p_ix d_iy - p_iy d_ix)`` (:attr:`Robot.J`). For the
+  paper's three wheels ``J = B^T`` of eq. (1)-(4).
+* Body-frame velocity ``v_body = (vx_body, vy_body, omega)`` [m/s, m/s, rad/s]; world velocity
+  ``v_world = R(phi) v_body`` (eq. 5).
+* The state used everywhere (planner, simulator, checks, CSV) is pose + body velocity,
+  ``state = (x [m], y [m], phi [rad], vx_body [m/s], vy_body [m/s], omega [rad/s])``
+  (:data:`STATE_NAMES`): with N > 3 the wheel speeds are not independent, so they are derived.
+  The control is the N motor voltages ``E`` [V].
 
-The equations of motion
------------------------
-From (9)-(12), reflected to the motor shafts (the corrected form of (13) and (20), see
-``shared/paper/READING-NOTES.md``)::
+The equations of motion, written once
+-------------------------------------
+Each wheel, reflected to its axle (eq. 10-12 and 19), and the body (eq. 8 in the body frame)::
 
-    tau_m = M_m qddot_m + k3 qdot_m + phidot K4 qdot_m
-    M_m   = (J_m + J_L/n^2) I + (r^2/n^2) B^-1 M B^-T      (k1 on the diagonal, k2 off it)
-    K4    = (r^2/n^2) B^-1 M S B^-T                         (= k4 * [[0,1,-1],[-1,0,1],[1,-1,0]])
-    tau_m = k_lr k_M (E - k_E qdot_m)                        (19)
+    J_w wdot_i + c_w w_i = n k_M/R (E_i - k_E n w_i) - r T_i,   J_w = J_L + n^2 J_m,  c_w = c_L + n^2 c_m
+    M (vdot + omega S v) = J^T T
 
-with ``qdot_m = n w``.  :meth:`Robot.f` is that one function ``state_dot = f(state, E)``,
-available symbolically as the CasADi function :attr:`Robot.dynamics`, used alike by the
-planner, the simulator and every check.
+With ``w = J v / r`` these give ``M_eff vdot = (n k_M/(R r)) J^T E - (D/r^2) J^T J v - omega M S v``,
+``M_eff = M + (J_w/r^2) J^T J``, ``D = c_w + n^2 k_M k_E / R``, and the traction forces ``T`` [N]
+of the ground on the wheels. :meth:`Robot._eom` builds these expressions once; the CasADi functions
+:attr:`Robot.dynamics` and :attr:`Robot.traction_function` and the NumPy evaluation
+:meth:`Robot.f` / :meth:`Robot.traction_from_controls` all go through them. For the paper's robot
+this is the corrected EOM (20) of ``shared/paper/READING-NOTES.md`` (tested to 1e-12).
+
+The inverse dynamics of a kinematic motion (:meth:`Robot.inverse_dynamics`) gives the traction
+and voltages a body motion needs. With N > 3 the body equation does not determine ``T`` (N
+unknowns, 3 equations): the least-norm traction ``T = J (J^T J)^-1 M (vdot + omega S v)`` is
+taken, which is also the choice of least voltage norm.
+
+Normal load: each wheel carries ``m g / N`` (equal share). With N >= 4 the split is statically
+indeterminate (it depends on the chassis' compliance); the equal share is what a symmetric robot
+on a flat floor has on average. The traction limit is ``mu m g / N`` (eq. 30).
 """
 
 from __future__ import annotations
@@ -36,39 +48,42 @@ import casadi as ca
 import numpy as np
 
 from .errors import ModelError
+from .geometry import (
+    PAPER_WHEEL_ANGLES_DEG,
+    Wheel,
+    check_wheel_layout,
+    paper_wheels,
+    rotation,
+    to_body,
+    to_world,
+    wheel_jacobian,
+)
 
 #: The rotation generator ``S`` with ``dR/dt = R S phidot`` (READING-NOTES).
 S_MATRIX = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-#: Sign pattern of the ``k4`` term in (13) and (20).
+#: Sign pattern of the ``k4`` term in (13) and (20) (three-wheel robots).
 K4_PATTERN = np.array([[0.0, 1.0, -1.0], [-1.0, 0.0, 1.0], [1.0, -1.0, 0.0]])
-#: Sign pattern of the ``k2`` term in (13) and (20).
+#: Sign pattern of the ``k2`` term in (13) and (20) (three-wheel robots).
 K2_PATTERN = np.ones((3, 3)) - np.eye(3)
 
-
-def rotation(phi):
-    """Rotation matrix ``R(phi)`` of eq. (6), mapping body to world vectors.
-
-    Parameters
-    ----------
-    phi : float or ndarray, shape (n,)
-        Heading [rad].
-
-    Returns
-    -------
-    ndarray, shape (3, 3) or (n, 3, 3)
-    """
-    phi = np.asarray(phi, dtype=float)
-    c, s = np.cos(phi), np.sin(phi)
-    z, o = np.zeros_like(phi), np.ones_like(phi)
-    out = np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
-    return out
-
-
-@dataclasses.dataclass(frozen=True)
+#: Names of the state components, in order (units: m, m, rad, m/s, m/s, rad/s).
+STATE_NAMES = ("x", "y", "phi", "vx_body", "vy_body", "omega")
+#: Number of state components.
+STATE_DIM = len(STATE_NAMES)
+#: The pose ``(x, y, phi)`` inside a state vector.
+POSE = slice(0, 3)
+#: The position ``(x, y)`` inside a state vector.
+POSITION = slice(0, 2)
+#: Index of the heading ``phi`` inside a state vector.
+HEADING = 2
+#: The body-frame velocity ``(vx_body, vy_body, omega)`` inside a state vector.
+TWIST = slice(3, 6)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Robot:
-    """An immutable three-wheeled omni-directional robot (the paper's Table I).
+    """An immutable omni-directional robot with N >= 3 wheels (the paper's Table I for N = 3).
 
-    Every derived matrix and coefficient is a property computed from these fields.
+    Every derived matrix and coefficient is a property computed from these fields. Wheel radius,
+    inertia and damping and the motor are shared by all wheels.
 
     Parameters
     ----------
@@ -76,8 +91,6 @@ class Robot:
         Body mass ``m``.
     inertia_kg_m2 : float
         Body rotational inertia ``J`` about the vertical axis.
-    wheel_distance_m : float
-        Distance ``L`` from the robot centre to each wheel.
     wheel_radius_m : float
         Wheel radius ``r``.
     wheel_inertia_kg_m2 : float
@@ -100,17 +113,23 @@ class Robot:
         Voltage limit ``e``: ``|E_i| <= e``.
     friction : float
         Wheel/floor friction coefficient ``mu`` (dimensionless).
+    wheel_distance_m : float or None
+        Default distance ``L`` of a wheel from the centre [m] (the paper's layout uses it).
+    wheels : tuple of Wheel
+        The wheels; empty: the paper's three at ``wheel_distance_m`` (resolved at construction,
+        so the explicit list and the default are the same robot).
+    body_radius_m : float or None
+        Footprint circle radius [m]; ``None``: the largest wheel distance plus the wheel radius.
     gravity_m_s2 : float
         Gravitational acceleration ``g``.
     wheel_speed_max_rad_s : float or None
-        Wheel speed limit ``u``; ``None`` means the steady no-load speed of (20).
+        Wheel speed limit ``u``; ``None`` means the steady no-load speed.
     name : str
         Free text.
     """
 
     mass_kg: float
     inertia_kg_m2: float
-    wheel_distance_m: float
     wheel_radius_m: float
     wheel_inertia_kg_m2: float
     wheel_damping_N_m_s: float
@@ -122,13 +141,16 @@ class Robot:
     back_emf_V_s_rad: float
     voltage_max_V: float
     friction: float
+    wheel_distance_m: float | None = None
+    wheels: tuple = ()
+    body_radius_m: float | None = None
     gravity_m_s2: float = 9.81
     wheel_speed_max_rad_s: float | None = None
     name: str = "robot"
 
     def __post_init__(self):
         positive = [
-            "mass_kg", "inertia_kg_m2", "wheel_distance_m", "wheel_radius_m", "gear_ratio",
+            "mass_kg", "inertia_kg_m2", "wheel_radius_m", "gear_ratio",
             "resistance_ohm", "torque_constant_N_m_A", "back_emf_V_s_rad", "voltage_max_V",
             "gravity_m_s2",
         ]
@@ -138,7 +160,7 @@ class Robot:
         ]
         for name in positive + non_negative + ["friction"]:
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ModelError(f"{name} must be a finite number, got {value!r}")
         for name in positive:
             if getattr(self, name) <= 0:
@@ -148,26 +170,40 @@ class Robot:
                 raise ModelError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0 < self.friction <= 2:
             raise ModelError(f"friction must be in (0, 2], got {self.friction!r}")
-        u = self.wheel_speed_max_rad_s
-        if u is not None and (not math.isfinite(u) or u <= 0):
-            raise ModelError(f"wheel_speed_max_rad_s must be > 0, got {u!r}")
+        for name in ("wheel_speed_max_rad_s", "wheel_distance_m", "body_radius_m"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or not math.isfinite(value) or value <= 0):
+                raise ModelError(f"{name} must be a finite number > 0, got {value!r}")
+        wheels = tuple(self.wheels)
+        if not wheels:
+            if self.wheel_distance_m is None:
+                raise ModelError("wheel_distance_m is needed for the paper's default wheel layout")
+            wheels = paper_wheels(self.wheel_distance_m)
+        if not all(isinstance(w, Wheel) for w in wheels):
+            raise ModelError("wheels must be Wheel objects")
+        object.__setattr__(self, "wheels", wheels)
+        check_wheel_layout(wheels)
 
     def replace(self, **changes) -> "Robot":
         """A copy with some fields changed (the robot itself is immutable)."""
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ geometry
-    @cached_property
-    def B(self) -> np.ndarray:
-        """Geometry matrix ``B`` of eq. (1), shape (3, 3): body force = B @ traction."""
-        L = self.wheel_distance_m
-        h = math.sqrt(3.0) / 2.0
-        return np.array([[0.0, h, -h], [1.0, -0.5, -0.5], [L, L, L]])
+    @property
+    def wheel_count(self) -> int:
+        """Number of wheels ``N``."""
+        return len(self.wheels)
 
     @cached_property
-    def B_inv(self) -> np.ndarray:
-        """``B^-1``, shape (3, 3)."""
-        return np.linalg.inv(self.B)
+    def J(self) -> np.ndarray:
+        """Wheel Jacobian, shape (N, 3): ``r w = J v_body``; row ``i = (d_ix, d_iy, p_i x d_i)``."""
+        return wheel_jacobian(self.wheels)
+
+    @property
+    def B(self) -> np.ndarray:
+        """Geometry matrix ``B = J^T`` of eq. (1), shape (3, N): body force = ``B @ traction``."""
+        return self.J.T
 
     @cached_property
     def mass_matrix(self) -> np.ndarray:
@@ -175,14 +211,27 @@ class Robot:
         return np.diag([self.mass_kg, self.mass_kg, self.inertia_kg_m2])
 
     @cached_property
-    def wheel_to_body(self) -> np.ndarray:
-        """``r B^-T``, shape (3, 3): ``v_body = wheel_to_body @ w`` (eq. 4)."""
-        return self.wheel_radius_m * np.linalg.inv(self.B.T)
+    def body_to_wheel(self) -> np.ndarray:
+        """``J / r``, shape (N, 3): ``w = body_to_wheel @ v_body`` [rad/s per m/s]."""
+        return self.J / self.wheel_radius_m
 
     @cached_property
-    def body_to_wheel(self) -> np.ndarray:
-        """``B^T / r``, shape (3, 3): ``w = body_to_wheel @ v_body``."""
-        return self.B.T / self.wheel_radius_m
+    def wheel_to_body(self) -> np.ndarray:
+        """``r J^+``, shape (3, N): the body velocity that rolling wheels at speeds ``w`` give
+        (least squares when N > 3; exact for wheel speeds of a rolling motion)."""
+        return self.wheel_radius_m * np.linalg.pinv(self.J)
+
+    @property
+    def footprint_radius_m(self) -> float:
+        """Footprint circle [m]: ``body_radius_m``, else the largest wheel distance plus ``r``."""
+        if self.body_radius_m is not None:
+            return float(self.body_radius_m)
+        return max(w.distance_m for w in self.wheels) + self.wheel_radius_m
+
+    @property
+    def wheel_positions_m(self) -> np.ndarray:
+        """Contact points, shape (N, 2) [m], body frame."""
+        return np.array([w.position_m for w in self.wheels])
 
     # ------------------------------------------------------------ coefficients
     @property
@@ -190,27 +239,82 @@ class Robot:
         """Inverse terminal resistance ``k_lr = 1/R`` [1/ohm]."""
         return 1.0 / self.resistance_ohm
 
-    @cached_property
-    def motor_mass_matrix(self) -> np.ndarray:
-        """Mass matrix at the motor shafts ``M_m`` [kg m^2], shape (3, 3) (k1 diag, k2 off)."""
-        n, r = self.gear_ratio, self.wheel_radius_m
-        own = self.motor_inertia_kg_m2 + self.wheel_inertia_kg_m2 / n**2
-        return own * np.eye(3) + (r**2 / n**2) * self.B_inv @ self.mass_matrix @ self.B_inv.T
+    @property
+    def wheel_axle_inertia_kg_m2(self) -> float:
+        """``J_w = J_L + n^2 J_m``: wheel and rotor inertia at the wheel axle [kg m^2]."""
+        return self.wheel_inertia_kg_m2 + self.gear_ratio**2 * self.motor_inertia_kg_m2
+
+    @property
+    def wheel_axle_damping_N_m_s(self) -> float:
+        """``c_w = c_L + n^2 c_m``: damping at the wheel axle [N m s]."""
+        return self.wheel_damping_N_m_s + self.gear_ratio**2 * self.motor_damping_N_m_s
+
+    @property
+    def torque_per_volt_N_m_V(self) -> float:
+        """``n k_M / R``: wheel-axle torque per volt at stall [N m/V]."""
+        return self.gear_ratio * self.torque_constant_N_m_A / self.resistance_ohm
+
+    @property
+    def axle_friction_N_m_s(self) -> float:
+        """``D = c_w + n^2 k_M k_E / R``: damping plus back-EMF at the wheel axle [N m s]."""
+        return self.wheel_axle_damping_N_m_s + self.torque_per_volt_N_m_V * self.gear_ratio * self.back_emf_V_s_rad
 
     @cached_property
-    def k4_matrix(self) -> np.ndarray:
-        """Rotation coupling ``K4 = (r^2/n^2) B^-1 M S B^-T`` [kg m^2], shape (3, 3)."""
+    def effective_mass_matrix(self) -> np.ndarray:
+        """``M_eff = M + (J_w/r^2) J^T J``, shape (3, 3): body plus wheel inertia [kg, kg m^2]."""
+        r = self.wheel_radius_m
+        return self.mass_matrix + (self.wheel_axle_inertia_kg_m2 / r**2) * self.J.T @ self.J
+
+    @cached_property
+    def _eom_matrices(self) -> dict:
+        """The constant matrices of the EOM ``vdot = Ku E - Kv v - omega Ks v`` (NumPy)."""
+        r = self.wheel_radius_m
+        Mi = np.linalg.inv(self.effective_mass_matrix)
+        return {"Ku": Mi @ self.J.T * (self.torque_per_volt_N_m_V / r),        # (3, N) [m/s^2 / V]
+                "Kv": Mi @ self.J.T @ self.J * (self.axle_friction_N_m_s / r**2),  # (3, 3) [1/s]
+                "Ks": Mi @ self.mass_matrix @ S_MATRIX}                             # (3, 3)
+
+    @property
+    def has_paper_coefficients(self) -> bool:
+        """Whether Table II's k1..k4 describe this robot: three wheels whose motor-shaft mass matrix has
+        the pattern ``k1 I + k2 (ones - I)`` of (13) (the paper's symmetric layout, at any size)."""
+        if self.wheel_count != 3:
+            return False
+        M = self._motor_shaft_matrices()["M_m"]
+        return bool(np.allclose(M, M[0, 0] * np.eye(3) + M[0, 1] * K2_PATTERN, rtol=1e-9, atol=0.0))
+
+    def _motor_shaft_matrices(self) -> dict:
         n, r = self.gear_ratio, self.wheel_radius_m
-        return (r**2 / n**2) * self.B_inv @ self.mass_matrix @ S_MATRIX @ self.B_inv.T
+        Binv = np.linalg.inv(self.B)
+        own = self.motor_inertia_kg_m2 + self.wheel_inertia_kg_m2 / n**2
+        return {"M_m": own * np.eye(3) + (r**2 / n**2) * Binv @ self.mass_matrix @ Binv.T,
+                "K4": (r**2 / n**2) * Binv @ self.mass_matrix @ S_MATRIX @ Binv.T}
+
+    @cached_property
+    def _motor_shaft(self) -> dict:
+        if not self.has_paper_coefficients:
+            raise ModelError("k1..k4 (Table II) describe three wheels in the paper's symmetric layout; this robot "
+                             f"has {self.wheel_count} wheels" + (" in another layout" if self.wheel_count == 3 else ""))
+        return self._motor_shaft_matrices()
+
+    @property
+    def motor_mass_matrix(self) -> np.ndarray:
+        """Mass matrix at the motor shafts ``M_m`` [kg m^2], shape (3, 3) (k1 diag, k2 off); N = 3 only."""
+        return self._motor_shaft["M_m"]
+
+    @property
+    def k4_matrix(self) -> np.ndarray:
+        """Rotation coupling ``K4 = (r^2/n^2) B^-1 M S B^-T`` [kg m^2], shape (3, 3); N = 3 only."""
+        return self._motor_shaft["K4"]
 
     @property
     def k1(self) -> float:
-        """``k1`` of (14) [kg m^2]."""
+        """``k1`` of (14) [kg m^2] (three wheels)."""
         return float(self.motor_mass_matrix[0, 0])
 
     @property
     def k2(self) -> float:
-        """``k2`` of (15) [kg m^2]."""
+        """``k2`` of (15) [kg m^2] (three wheels)."""
         return float(self.motor_mass_matrix[0, 1])
 
     @property
@@ -220,7 +324,7 @@ class Robot:
 
     @property
     def k4(self) -> float:
-        """``k4`` of (17) [kg m^2]; the K4 matrix is ``k4 * K4_PATTERN``."""
+        """``k4`` of (17) [kg m^2]; the K4 matrix is ``k4 * K4_PATTERN`` (three wheels)."""
         return float(self.k4_matrix[0, 1])
 
     def coefficients(self) -> dict:
@@ -231,6 +335,11 @@ class Robot:
         dict
             ``k1``, ``k2``, ``k4`` [kg m^2], ``k3`` [N m s]; ``k1_scaled``, ``k2_scaled``,
             ``k4_scaled`` [V s^2/rad], ``k3_scaled`` [V s/rad].
+
+        Raises
+        ------
+        ModelError
+            For a robot without exactly three wheels (the coefficients are the paper's).
         """
         g = self.k_lr * self.torque_constant_N_m_A
         return {
@@ -241,7 +350,7 @@ class Robot:
 
     @property
     def wheel_speed_limit_rad_s(self) -> float:
-        """Wheel speed limit ``u`` [rad/s]: the given one, else the no-load speed of (20)."""
+        """Wheel speed limit ``u`` [rad/s]: the given one, else the no-load speed."""
         if self.wheel_speed_max_rad_s is not None:
             return float(self.wheel_speed_max_rad_s)
         return self.no_load_wheel_speed_rad_s
@@ -253,45 +362,105 @@ class Robot:
         return self.voltage_max_V / (self.gear_ratio * (self.back_emf_V_s_rad + self.k3 / g))
 
     @property
+    def normal_load_N(self) -> float:
+        """Normal load per wheel, ``m g / N`` [N] (equal share; see the module docstring)."""
+        return self.mass_kg * self.gravity_m_s2 / self.wheel_count
+
+    @property
     def traction_limit_N(self) -> float:
-        """Largest traction per wheel without slip, ``mu m g / 3`` [N] (eq. 30)."""
-        return self.friction * self.mass_kg * self.gravity_m_s2 / 3.0
+        """Largest traction per wheel without slip, ``mu m g / N`` [N] (eq. 30)."""
+        return self.friction * self.normal_load_N
 
     # ---------------------------------------------------------------- kinematics
-    def body_velocity(self, w):
-        """Body-frame velocity from wheel speeds (eq. 4).
+    def wheel_speeds(self, v_body) -> np.ndarray:
+        """Wheel speeds [rad/s], shape (..., N), of rolling wheels at body velocity ``v_body`` (..., 3)."""
+        return np.asarray(v_body, float) @ self.body_to_wheel.T
+
+    def body_velocity(self, w) -> np.ndarray:
+        """Body velocity (..., 3) from wheel speeds (..., N) (eq. 4; least squares when N > 3)."""
+        return np.asarray(w, float) @ self.wheel_to_body.T
+
+    # ------------------------------------------------------------------ dynamics
+    def _eom(self, state, E):
+        """The EOM as CasADi expressions: ``(state_dot, traction_N)`` for symbolic ``state`` (6), ``E`` (N).
+
+        The one place the equations of motion are written (module docstring).
+        """
+        m = self._eom_matrices
+        r = self.wheel_radius_m
+        phi, v = state[HEADING], state[TWIST]
+        vdot = ca.mtimes(ca.DM(m["Ku"]), E) - ca.mtimes(ca.DM(m["Kv"]), v) - v[2] * ca.mtimes(ca.DM(m["Ks"]), v)
+        c, s = ca.cos(phi), ca.sin(phi)
+        pose_dot = ca.vertcat(c * v[0] - s * v[1], s * v[0] + c * v[1], v[2])
+        w = ca.mtimes(ca.DM(self.J / r), v)
+        wdot = ca.mtimes(ca.DM(self.J / r), vdot)
+        T = (self.torque_per_volt_N_m_V * E - self.axle_friction_N_m_s * w
+             - self.wheel_axle_inertia_kg_m2 * wdot) / r
+        return ca.vertcat(pose_dot, vdot), T
+
+    @cached_property
+    def _eom_function(self) -> ca.Function:
+        x = ca.SX.sym("state", STATE_DIM)
+        E = ca.SX.sym("E", self.wheel_count)
+        xdot, T = self._eom(x, E)
+        return ca.Function("eom", [x, E], [xdot, T], ["state", "E"], ["state_dot", "traction_N"])
+
+    @cached_property
+    def dynamics(self) -> ca.Function:
+        """The EOM as a CasADi function ``f(state[6], E[N]) -> state_dot[6]``.
+
+        ``state = (x, y, phi, vx_body, vy_body, omega)``, ``E`` [V]. Pure: it depends on the
+        robot's fields only.
+        """
+        x = ca.SX.sym("state", STATE_DIM)
+        E = ca.SX.sym("E", self.wheel_count)
+        return ca.Function("f", [x, E], [self._eom(x, E)[0]], ["state", "E"], ["state_dot"])
+
+    @cached_property
+    def traction_function(self) -> ca.Function:
+        """Traction forces as a CasADi function ``T(state[6], E[N]) -> traction_N[N]`` [N]."""
+        x = ca.SX.sym("state", STATE_DIM)
+        E = ca.SX.sym("E", self.wheel_count)
+        return ca.Function("traction", [x, E], [self._eom(x, E)[1]], ["state", "E"], ["traction_N"])
+
+    def _evaluate(self, state, E):
+        state = np.asarray(state, float)
+        E = np.asarray(E, float)
+        single = state.ndim == 1 and E.ndim == 1
+        n = max(state.reshape(-1, STATE_DIM).shape[0], E.reshape(-1, self.wheel_count).shape[0])
+        S = np.broadcast_to(state.reshape(-1, STATE_DIM), (n, STATE_DIM))
+        U = np.broadcast_to(E.reshape(-1, self.wheel_count), (n, self.wheel_count))
+        xdot, T = self._eom_function.map(n)(S.T, U.T)
+        xdot, T = np.asarray(xdot).T, np.asarray(T).T
+        return (xdot[0], T[0]) if single else (xdot, T)
+
+    def f(self, state, E) -> np.ndarray:
+        """Numeric EOM: ``state_dot = f(state, E)`` (through :attr:`dynamics`' expressions).
 
         Parameters
         ----------
-        w : array_like, shape (..., 3)
-            Wheel speeds [rad/s].
+        state : array_like, shape (6,) or (n, 6)
+            ``(x, y, phi, vx_body, vy_body, omega)`` [m, m, rad, m/s, m/s, rad/s].
+        E : array_like, shape (N,) or (n, N)
+            Motor voltages [V].
 
         Returns
         -------
-        ndarray, shape (..., 3)
-            ``(xdot_m, ydot_m, phidot)`` [m/s, m/s, rad/s].
+        ndarray, shape (6,) or (n, 6)
         """
-        return np.asarray(w, float) @ self.wheel_to_body.T
+        return self._evaluate(state, E)[0]
 
-    def wheel_speeds(self, v_body):
-        """Wheel speeds [rad/s], shape (..., 3), from body-frame velocity (inverse of eq. 4)."""
-        return np.asarray(v_body, float) @ self.body_to_wheel.T
+    def traction_from_controls(self, state, E) -> np.ndarray:
+        """Traction forces [N], shape (N,) or (n, N), at ``state`` under voltages ``E``."""
+        return self._evaluate(state, E)[1]
 
-    def world_velocity(self, phi, w):
-        """World velocity ``(xdot, ydot, phidot)``, shape (..., 3), from heading and wheel speeds (eq. 5)."""
-        return np.einsum("...ij,...j->...i", rotation(phi), self.body_velocity(w))
+    def body_acceleration(self, v_body, dv_body) -> np.ndarray:
+        """``R^T a_world = d/dt v_body + omega S v_body`` [m/s^2, m/s^2, rad/s^2], shape (..., 3)."""
+        v_body = np.asarray(v_body, float)
+        return np.asarray(dv_body, float) + v_body[..., 2:3] * (v_body @ S_MATRIX.T)
 
-    def wheel_speeds_from_world(self, phi, v_world):
-        """Wheel speeds [rad/s], shape (..., 3), that give world velocity ``v_world`` at heading ``phi``."""
-        v_body = np.einsum("...ji,...j->...i", rotation(phi), np.asarray(v_world, float))
-        return self.wheel_speeds(v_body)
-
-    # ------------------------------------------------------------------ traction
-    def traction(self, v_body, dv_body):
-        """Traction forces ``T`` [N], shape (..., 3), of the ground on the wheels (eq. 8-9).
-
-        ``T = B^-1 M (d/dt v_body + phidot S v_body)``, the force each wheel must transmit
-        for the body to have that velocity and acceleration.
+    def inverse_dynamics(self, v_body, dv_body) -> tuple[np.ndarray, np.ndarray]:
+        """Traction and voltages that give a body motion (the inverse of :meth:`f`).
 
         Parameters
         ----------
@@ -299,152 +468,61 @@ class Robot:
             Body-frame velocity [m/s, m/s, rad/s].
         dv_body : array_like, shape (..., 3)
             Its time derivative [m/s^2, m/s^2, rad/s^2].
-        """
-        v_body = np.asarray(v_body, float)
-        a = np.asarray(dv_body, float) + v_body[..., 2:3] * (v_body @ S_MATRIX.T)
-        return a @ (self.B_inv @ self.mass_matrix).T
-
-    def traction_from_world(self, phi, a_world):
-        """Traction [N], shape (..., 3), for world acceleration ``a_world`` at heading ``phi``.
-
-        ``T = B^-1 M R^T a_world`` (no velocity term; READING-NOTES on (31)-(32)).
-        """
-        a_body = np.einsum("...ji,...j->...i", rotation(phi), np.asarray(a_world, float))
-        return a_body @ (self.B_inv @ self.mass_matrix).T
-
-    # ------------------------------------------------------------------ dynamics
-    def _wheel_accel_expr(self, w, E):
-        """Symbolic wheel accelerations (CasADi) for speeds ``w`` and voltages ``E``."""
-        n, g = self.gear_ratio, self.k_lr * self.torque_constant_N_m_A
-        phidot = ca.mtimes(ca.DM(self.wheel_to_body[2:3, :]), w)
-        damping = self.k3 + g * self.back_emf_V_s_rad
-        rhs = g * E / n - damping * w - phidot * ca.mtimes(ca.DM(self.k4_matrix), w)
-        return ca.mtimes(ca.DM(np.linalg.inv(self.motor_mass_matrix)), rhs)
-
-    @cached_property
-    def dynamics(self) -> ca.Function:
-        """The EOM (20) as a CasADi function ``f(state[6], E[3]) -> state_dot[6]``.
-
-        ``state = (x, y, phi, w1, w2, w3)`` [m, m, rad, rad/s x3], ``E`` [V].
-        Pure: it depends on the robot's fields only.
-        """
-        x = ca.SX.sym("state", 6)
-        E = ca.SX.sym("E", 3)
-        phi, w = x[2], x[3:6]
-        vb = ca.mtimes(ca.DM(self.wheel_to_body), w)
-        c, s = ca.cos(phi), ca.sin(phi)
-        pose_dot = ca.vertcat(c * vb[0] - s * vb[1], s * vb[0] + c * vb[1], vb[2])
-        wdot = self._wheel_accel_expr(w, E)
-        return ca.Function("f", [x, E], [ca.vertcat(pose_dot, wdot)], ["state", "E"], ["state_dot"])
-
-    def f(self, state, E) -> np.ndarray:
-        """Numeric EOM: ``state_dot = f(state, E)``.
-
-        Parameters
-        ----------
-        state : array_like, shape (6,) or (n, 6)
-            ``(x, y, phi, w1, w2, w3)`` [m, m, rad, rad/s, rad/s, rad/s].
-        E : array_like, shape (3,) or (n, 3)
-            Motor voltages [V].
 
         Returns
         -------
-        ndarray, shape (6,) or (n, 6)
+        traction_N : ndarray, shape (..., N)
+            The least-norm traction with ``J^T T = M (vdot + omega S v)`` (unique for N = 3).
+        voltages_V : ndarray, shape (..., N)
+            ``E = (J_w wdot + D w + r T) / (n k_M / R)`` with ``w = J v / r``.
         """
-        state = np.asarray(state, float)
-        E = np.asarray(E, float)
-        if state.ndim == 1 and E.ndim == 1:
-            return np.asarray(self.dynamics(state, E)).ravel()
-        n = max(state.reshape(-1, 6).shape[0], E.reshape(-1, 3).shape[0])
-        S = np.broadcast_to(state.reshape(-1, 6), (n, 6))
-        U = np.broadcast_to(E.reshape(-1, 3), (n, 3))
-        return np.asarray(self.dynamics.map(n)(S.T, U.T)).T
+        r = self.wheel_radius_m
+        force = self.body_acceleration(v_body, dv_body) @ self.mass_matrix.T
+        T = force @ np.linalg.pinv(self.J.T).T
+        w = self.wheel_speeds(v_body)
+        wdot = self.wheel_speeds(dv_body)
+        E = (self.wheel_axle_inertia_kg_m2 * wdot + self.axle_friction_N_m_s * w + r * T) / self.torque_per_volt_N_m_V
+        return T, E
 
-    def wheel_accel(self, w, E) -> np.ndarray:
-        """Wheel accelerations [rad/s^2], shape (..., 3), for speeds ``w`` [rad/s] and voltages ``E`` [V].
+    def traction(self, v_body, dv_body) -> np.ndarray:
+        """Traction forces [N], shape (..., N), a body motion needs (:meth:`inverse_dynamics`)."""
+        return self.inverse_dynamics(v_body, dv_body)[0]
 
-        The NumPy evaluation of the same expression as :attr:`dynamics` (vectorized).
+    def voltages(self, v_body, dv_body) -> np.ndarray:
+        """Voltages [V], shape (..., N), a body motion needs (:meth:`inverse_dynamics`)."""
+        return self.inverse_dynamics(v_body, dv_body)[1]
+
+    def traction_from_world(self, phi, a_world) -> np.ndarray:
+        """Least-norm traction [N], shape (..., N), for world acceleration ``a_world`` at heading ``phi``.
+
+        ``J^T T = M R^T a_world`` (no velocity term; READING-NOTES on (31)-(32)).
         """
-        n, g = self.gear_ratio, self.k_lr * self.torque_constant_N_m_A
-        w = np.asarray(w, float)
-        E = np.asarray(E, float)
-        phidot = w @ self.wheel_to_body[2, :]
-        damping = self.k3 + g * self.back_emf_V_s_rad
-        rhs = g * E / n - damping * w - phidot[..., None] * (w @ self.k4_matrix.T)
-        return rhs @ np.linalg.inv(self.motor_mass_matrix).T
+        force = to_body(phi, a_world) @ self.mass_matrix.T
+        return force @ np.linalg.pinv(self.J.T).T
 
-    def voltages(self, w, wdot) -> np.ndarray:
-        """Inverse dynamics: the voltages [V], shape (..., 3), that give ``wdot`` at speeds ``w``.
-
-        Parameters
-        ----------
-        w : array_like, shape (..., 3)
-            Wheel speeds [rad/s].
-        wdot : array_like, shape (..., 3)
-            Wheel accelerations [rad/s^2].
-        """
-        n, g = self.gear_ratio, self.k_lr * self.torque_constant_N_m_A
-        w = np.asarray(w, float)
-        wdot = np.asarray(wdot, float)
-        phidot = w @ self.wheel_to_body[2, :]
-        damping = self.k3 + g * self.back_emf_V_s_rad
-        rhs = wdot @ self.motor_mass_matrix.T + damping * w + phidot[..., None] * (w @ self.k4_matrix.T)
-        return rhs * n / g
-
-    def kinetic_energy_J(self, w) -> np.ndarray:
-        """Kinetic energy [J] of body, wheels and rotors at wheel speeds ``w``, shape (...,)."""
-        w = np.asarray(w, float)
-        vb = self.body_velocity(w)
-        n = self.gear_ratio
-        body = 0.5 * self.mass_kg * (vb[..., 0] ** 2 + vb[..., 1] ** 2) + 0.5 * self.inertia_kg_m2 * vb[..., 2] ** 2
-        spin = 0.5 * (self.wheel_inertia_kg_m2 + self.motor_inertia_kg_m2 * n**2) * np.sum(w**2, -1)
-        return body + spin
+    def kinetic_energy_J(self, v_body) -> np.ndarray:
+        """Kinetic energy [J] of body, wheels and rotors at body velocity ``v_body`` (..., 3), shape (...,)."""
+        v = np.asarray(v_body, float)
+        w = self.wheel_speeds(v)
+        body = 0.5 * np.einsum("...i,ij,...j->...", v, self.mass_matrix, v)
+        return body + 0.5 * self.wheel_axle_inertia_kg_m2 * np.sum(w**2, -1)
 
     def simulate(self, state0, times_s, voltages_V, t_eval=None, rtol=1e-10, atol=1e-10):
-        """Integrate the EOM under piecewise-constant voltages with ``scipy.integrate.solve_ivp``.
-
-        Parameters
-        ----------
-        state0 : array_like, shape (6,)
-            Initial state.
-        times_s : array_like, shape (K+1,)
-            Control switching times; voltage ``k`` holds on ``[times_s[k], times_s[k+1])``.
-        voltages_V : array_like, shape (K, 3)
-            Held voltages.
-        t_eval : array_like, optional
-            Sorted output times inside ``[times_s[0], times_s[-1]]``.
+        """Integrate the EOM under piecewise-constant voltages (:func:`planner.integrate.zoh_simulate`).
 
         Returns
         -------
         t : ndarray, shape (n,)
         states : ndarray, shape (n, 6)
-        controls : ndarray, shape (n, 3)
+        controls : ndarray, shape (n, N)
             The voltage in force at each output time (the interval's own at a switch).
         """
-        from scipy.integrate import solve_ivp
+        from .integrate import zoh_simulate
 
-        times_s = np.asarray(times_s, float)
-        U = np.asarray(voltages_V, float)
-        t_eval = times_s if t_eval is None else np.asarray(t_eval, float)
-        fun = self.dynamics
-        ts, xs, us = [], [], []
-        x = np.asarray(state0, float)
-        for k in range(len(U)):
-            t0, t1 = times_s[k], times_s[k + 1]
-            last = k == len(U) - 1
-            mask = (t_eval >= t0) & ((t_eval < t1) | (last & (t_eval <= t1)))
-            te = t_eval[mask]
-            if t1 > t0:
-                grid = np.append(te[te < t1], t1)
-                sol = solve_ivp(lambda t, y, u=U[k]: np.asarray(fun(y, u)).ravel(), (t0, t1), x,
-                                method="DOP853", t_eval=grid, rtol=rtol, atol=atol)
-                if not sol.success:
-                    raise RuntimeError(f"integration failed on interval {k}: {sol.message}")
-                xe = sol.y.T[: len(te)]
-                x = sol.y[:, -1]
-            else:
-                xe = np.repeat(x[None], len(te), 0)
-            ts.append(te)
-            xs.append(xe.reshape(-1, 6))
-            us.append(np.repeat(U[k][None], len(te), 0))
-        return np.concatenate(ts), np.concatenate(xs), np.concatenate(us)
+        run = zoh_simulate(self.dynamics, state0, times_s, voltages_V, t_eval=t_eval, rtol=rtol, atol=atol)
+        return run.t_s, run.states, run.controls
+
+
+__all__ = ["HEADING", "K2_PATTERN", "K4_PATTERN", "PAPER_WHEEL_ANGLES_DEG", "POSE", "POSITION", "Robot", "STATE_DIM",
+           "STATE_NAMES", "S_MATRIX", "TWIST", "Wheel", "check_wheel_layout", "paper_wheels", "rotation", "to_body",
+           "to_world", "wheel_jacobian"]

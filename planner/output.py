@@ -1,5 +1,10 @@
 """Writing results to disk: ``summary.json``, ``trajectory.csv`` and ``setpoints.csv``.
 
+The CSV columns depend on the number of wheels ``N`` (:func:`trajectory_columns`,
+:func:`setpoint_columns`): ``trajectory.csv`` has ``t, x, y, phi, vx, vy, omega`` (world-frame
+velocity), ``w1..wN``, ``E1..EN``, ``T1..TN``; ``setpoints.csv`` has ``t, vx_body, vy_body,
+omega, w1..wN, E1..EN``.
+
 An output folder is written atomically: everything goes into a temporary folder beside the
 target, which is renamed into place only when complete, so an interrupted or failed run
 leaves neither partial files nor the folder.
@@ -17,10 +22,30 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ProblemFileError
+from .jsonio import jsonable
+from .model import HEADING, POSE, TWIST, to_world
 
-TRAJECTORY_COLUMNS = ["t", "x", "y", "phi", "vx", "vy", "omega", "w1", "w2", "w3",
-                      "E1", "E2", "E3", "T1", "T2", "T3"]
-SETPOINT_COLUMNS = ["t", "vx_body", "vy_body", "omega", "w1", "w2", "w3", "E1", "E2", "E3"]
+
+def trajectory_columns(n_wheels: int) -> list[str]:
+    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``7 + 3 N`` columns).
+
+    ``t`` [s]; the pose ``x, y`` [m], ``phi`` [rad]; the world-frame velocity ``vx, vy`` [m/s],
+    ``omega`` [rad/s]; the wheel speeds ``w1..wN`` [rad/s]; the voltages ``E1..EN`` [V]; the
+    traction forces ``T1..TN`` [N].
+    """
+    wheels = range(1, int(n_wheels) + 1)
+    return (["t", "x", "y", "phi", "vx", "vy", "omega"] + [f"w{i}" for i in wheels]
+            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels])
+
+
+def setpoint_columns(n_wheels: int) -> list[str]:
+    """Header of ``setpoints.csv`` for ``n_wheels`` wheels (``4 + 2 N`` columns).
+
+    ``t`` [s]; the body-frame velocity ``vx_body, vy_body`` [m/s], ``omega`` [rad/s]; the
+    wheel-speed setpoints ``w1..wN`` [rad/s]; the feed-forward voltages ``E1..EN`` [V].
+    """
+    wheels = range(1, int(n_wheels) + 1)
+    return ["t", "vx_body", "vy_body", "omega"] + [f"w{i}" for i in wheels] + [f"E{i}" for i in wheels]
 
 
 def ensure_writable(directory, force: bool) -> Path:
@@ -57,42 +82,45 @@ def atomic_directory(directory, force: bool = False):
 
 
 def trajectory_rows(result) -> np.ndarray:
-    """The rows of ``trajectory.csv``, shape (n, 16), in :data:`TRAJECTORY_COLUMNS` order.
+    """The rows of ``trajectory.csv``, shape (n, 7 + 3 N), in :func:`trajectory_columns` order.
 
     One row per check-grid point, each interval's end dropped except the last (the next
     interval's start, under its own voltage, follows at the same time), so a row's voltages
-    hold until the next row's ``t`` and every control change has a row.
+    hold until the next row's ``t`` and every control change has a row. The velocity is
+    world-frame (:func:`~planner.model.to_world` of the state's body velocity).
     """
-    robot = result.robot
     t = result.t_s
     keep = np.ones(len(t), bool)
     keep[:-1] &= np.diff(t) > 0  # drop the interval-end duplicates
     keep[-1] = True
     X = result.states[keep]
-    v = robot.world_velocity(X[:, 2], X[:, 3:])
-    return np.column_stack([t[keep], X[:, :3], v, X[:, 3:], result.voltages_on_grid_V[keep],
-                            result.traction_N[keep]])
+    v_world = to_world(X[:, HEADING], X[:, TWIST])
+    return np.column_stack([t[keep], X[:, POSE], v_world, result.wheel_speeds_rad_s[keep],
+                            result.voltages_on_grid_V[keep], result.traction_N[keep]])
 
 
 def setpoint_rows(result, rate_hz: float) -> np.ndarray:
-    """Setpoints resampled at ``rate_hz``, shape (n, 10), in :data:`SETPOINT_COLUMNS` order.
+    """Setpoints resampled at ``rate_hz``, shape (n, 4 + 2 N), in :func:`setpoint_columns` order.
 
-    Body-frame velocity [m/s, m/s, rad/s], wheel-speed setpoints [rad/s] and the feed-forward
-    voltages [V] held at each sample time.
+    Body-frame velocity [m/s, m/s, rad/s] (linear interpolation of the check grid), the wheel
+    speeds of rolling wheels at that velocity [rad/s] and the feed-forward voltages [V] held at
+    each sample time.
     """
     if not rate_hz > 0:
         raise ProblemFileError("--export-rate", "--export-rate", f"must be > 0 Hz, got {rate_hz}")
     robot = result.robot
     n = int(np.floor(result.duration_s * rate_hz + 1e-9)) + 1
     t = np.arange(n) / rate_hz
-    X = result.sample_state(t)
-    k = np.clip(np.searchsorted(result.times_s, t, side="right") - 1, 0, max(len(result.voltages_V) - 1, 0))
-    E = result.voltages_V[k] if len(result.voltages_V) else np.zeros((n, 3))
-    return np.column_stack([t, robot.body_velocity(X[:, 3:]), X[:, 3:], E])
+    v_body = result.sample_state(t)[:, TWIST]
+    held = result.voltages_V
+    k = np.clip(np.searchsorted(result.times_s, t, side="right") - 1, 0, max(len(held) - 1, 0))
+    E = held[k] if len(held) else np.zeros((n, robot.wheel_count))
+    return np.column_stack([t, v_body, robot.wheel_speeds(v_body), E])
 
 
 def _write_csv(path: Path, columns, rows):
-    np.savetxt(path, rows, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+    """Write ``rows`` (n, len(columns)) with a header line, 12 significant digits per value."""
+    np.savetxt(path, rows, delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
 
 
 def write_solution(directory, summary: dict, result, problem, force: bool = False,
@@ -110,12 +138,11 @@ def write_solution(directory, summary: dict, result, problem, force: bool = Fals
     export_rate_hz : float, optional
         Also write ``setpoints.csv`` at this rate [Hz].
     """
-    from .cli import _jsonable
-
     with atomic_directory(directory, force) as tmp:
-        (tmp / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+        (tmp / "summary.json").write_text(json.dumps(jsonable(summary), indent=2) + "\n")
         if result is not None and len(result.t_s):
-            _write_csv(tmp / "trajectory.csv", TRAJECTORY_COLUMNS, trajectory_rows(result))
+            n_wheels = result.robot.wheel_count
+            _write_csv(tmp / "trajectory.csv", trajectory_columns(n_wheels), trajectory_rows(result))
             if export_rate_hz is not None:
-                _write_csv(tmp / "setpoints.csv", SETPOINT_COLUMNS, setpoint_rows(result, export_rate_hz))
+                _write_csv(tmp / "setpoints.csv", setpoint_columns(n_wheels), setpoint_rows(result, export_rate_hz))
     return Path(directory)

@@ -1,4 +1,16 @@
-"""Typed results of the planner: :class:`PlanResult` and its :class:`Verification`."""
+"""Typed results of the planner: :class:`PlanResult`, nested by meaning.
+
+A :class:`PlanResult` holds
+
+* ``trajectory`` -- :class:`Trajectory`, the dense re-simulated motion on the check grid;
+* ``controls`` -- :class:`ControlPlan`, the plan's own held controls and switching times;
+* ``check`` -- :class:`Verification`, the independent re-simulation check;
+* ``solver`` -- :class:`SolverStats`, what the optimizer did;
+* ``provenance`` -- :class:`Provenance`, which problem, robot and constraint set, and notes.
+
+Every record is built by keyword. The most used figures are also properties of the result
+(``result.duration_s``, ``result.states``, ``result.voltages_V`` ...).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +20,7 @@ import enum
 import numpy as np
 
 from .baselines import PeakMixin, Samples
+from .model import HEADING, POSE, TWIST, to_world
 
 
 class Status(str, enum.Enum):
@@ -19,16 +32,16 @@ class Status(str, enum.Enum):
     INFEASIBLE = "infeasible"      #: the boundary conditions cannot be met (detected up front)
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Verification:
     """Figures of the independent check of a plan (dense re-simulation through the EOM).
 
     Attributes
     ----------
     verified : bool
-        All ratios <= ``ratio_tolerance`` and all goal errors within their tolerances.
+        All ratios <= the ratio tolerance and all goal errors within their tolerances.
     max_voltage_ratio, max_traction_ratio, max_wheel_speed_ratio : float
-        Largest ``|E_i|/e``, ``|T_i|/(mu m g/3)``, ``|w_i|/u`` on the check grid (limits
+        Largest ``|E_i|/e``, ``|T_i|/(mu m g/N)``, ``|w_i|/u`` on the check grid (limits
         before planning margins).
     goal_position_error_m, goal_phi_error_rad, goal_velocity_error_m_s, goal_omega_error_rad_s : float
         Distance of the re-simulated final state from the goal.
@@ -66,34 +79,62 @@ class Verification:
         return d
 
 
-@dataclasses.dataclass(frozen=True)
-class PlanResult(PeakMixin):
-    """A time-optimal plan, its solver statistics and its independent check.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Trajectory:
+    """A dense trajectory on the check grid (each interval sampled at both ends under its own control).
 
     Attributes
     ----------
-    problem_name : str
-    status : Status
-    constraints : str
-        Name of the constraint set (``full``, ``cones``, ``no_slip_off``).
-    duration_s : float
-        Motion duration ``T`` [s].
-    times_s : ndarray, shape (K+1,)
-        Control switching times [s]; control ``k`` holds on ``[times_s[k], times_s[k+1])``.
-    voltages_V : ndarray, shape (K, 3)
-        Held motor voltages [V] (for ``cones``: the voltages the EOM needs at each interval
-        start, from inverse dynamics; the plan itself holds accelerations).
     t_s : ndarray, shape (n,)
-        Times [s] of the dense re-simulated trajectory (the check grid).
+        Times [s].
     states : ndarray, shape (n, 6)
-        Re-simulated states ``(x, y, phi, w1, w2, w3)`` on ``t_s``.
+        ``(x, y, phi, vx_body, vy_body, omega)`` [m, m, rad, m/s, m/s, rad/s].
     accelerations : ndarray, shape (n, 3)
-        World accelerations ``(xddot, yddot, phiddot)`` on ``t_s`` (under the interval's own control).
-    traction_N : ndarray, shape (n, 3)
-        Traction forces on ``t_s``.
-    voltages_on_grid_V : ndarray, shape (n, 3)
-        Voltage in force at each ``t_s``.
-    check : Verification
+        World accelerations ``(xddot, yddot, phiddot)`` [m/s^2, m/s^2, rad/s^2].
+    wheel_speeds_rad_s : ndarray, shape (n, N)
+        Wheel speeds (derived from the body velocity).
+    traction_N : ndarray, shape (n, N)
+        Traction forces of the ground on the wheels.
+    voltages_V : ndarray, shape (n, N)
+        Motor voltages in force at each time.
+    """
+
+    t_s: np.ndarray
+    states: np.ndarray
+    accelerations: np.ndarray
+    wheel_speeds_rad_s: np.ndarray
+    traction_N: np.ndarray
+    voltages_V: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ControlPlan:
+    """The plan's own controls, held on each interval.
+
+    Attributes
+    ----------
+    times_s : ndarray, shape (K+1,)
+        Switching times [s]; control ``k`` holds on ``[times_s[k], times_s[k+1])``.
+    values : ndarray, shape (K, nu)
+        Voltages [V] (dynamic sets) or world accelerations [m/s^2, m/s^2, rad/s^2] (``cones``).
+    kind : str
+        ``"voltage"`` or ``"acceleration"``.
+    voltages_V : ndarray, shape (K, N)
+        Held voltages [V] (for ``cones``: the voltages the EOM needs at each interval start).
+    """
+
+    times_s: np.ndarray
+    values: np.ndarray
+    kind: str
+    voltages_V: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SolverStats:
+    """What the optimizer did.
+
+    Attributes
+    ----------
     solve_time_s : float
         Wall time of the whole run (all starts and meshes) [s].
     iterations : int
@@ -104,64 +145,188 @@ class PlanResult(PeakMixin):
     scheme : str
     starts_tried, starts_converged : int
     start_durations_s : tuple of float
-        Durations of the converged starts on the final mesh.
+        Durations [s] of the converged starts on the first mesh.
     mesh_change : float
         Relative change of ``T`` between the last two meshes (accuracy estimate).
     mesh_history : tuple of (int, float)
         ``(intervals, duration_s)`` of each mesh solved.
     solver_status : str
         IPOPT's return status of the kept solve.
-    notes : tuple of str
-        What was tried (fallbacks) and anything a user should know.
-    controls : ndarray, shape (K, 3)
-        The plan's own held controls: voltages [V] (dynamic sets) or world accelerations
-        [m/s^2, m/s^2, rad/s^2] (``cones``).
-    control_kind : str
-        ``"voltage"`` or ``"acceleration"``.
-    solver_state : dict or None
-        The NLP's primal-dual solution (internal: lets ``solve(..., warm_start=result)`` restart
-        IPOPT from it when the mesh is the same).
     """
 
-    problem_name: str
-    status: Status
-    constraints: str
-    duration_s: float
-    times_s: np.ndarray
-    voltages_V: np.ndarray
-    t_s: np.ndarray
-    states: np.ndarray
-    accelerations: np.ndarray
-    traction_N: np.ndarray
-    voltages_on_grid_V: np.ndarray
-    check: Verification
     solve_time_s: float
     iterations: int
     intervals: int
     degree: int
     scheme: str
-    starts_tried: int
-    starts_converged: int
-    start_durations_s: tuple
-    mesh_change: float
-    mesh_history: tuple
-    solver_status: str
-    robot: object = None
-    notes: tuple = ()
-    kind: str = "optimal"
-    controls: np.ndarray | None = None
-    control_kind: str = "voltage"
-    solver_state: dict | None = dataclasses.field(default=None, repr=False, compare=False)
+    starts_tried: int = 0
+    starts_converged: int = 0
+    start_durations_s: tuple = ()
+    mesh_change: float = 0.0
+    mesh_history: tuple = ()
+    solver_status: str = ""
 
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Provenance:
+    """Where a plan comes from.
+
+    Attributes
+    ----------
+    problem_name : str
+    constraints : str
+        Constraint set (``full``, ``cones``, ``no_slip_off``).
+    robot : Robot
+    kind : str
+        ``"optimal"``.
+    notes : tuple of str
+        What was tried (fallbacks, back-offs) and anything a user should know.
+    """
+
+    problem_name: str
+    constraints: str
+    robot: object
+    kind: str = "optimal"
+    notes: tuple = ()
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PlanResult(PeakMixin):
+    """A time-optimal plan, its independent check and how it was found.
+
+    Attributes
+    ----------
+    status : Status
+    duration_s : float
+        Motion duration ``T`` [s].
+    trajectory : Trajectory
+    controls : ControlPlan
+    check : Verification
+    solver : SolverStats
+    provenance : Provenance
+    solver_state : object or None
+        Internal: the primal-dual point and the NLP it belongs to, so that a re-solve on the same
+        NLP can restart IPOPT from it.
+    """
+
+    status: Status
+    duration_s: float
+    trajectory: Trajectory
+    controls: ControlPlan
+    check: Verification
+    solver: SolverStats
+    provenance: Provenance
+    solver_state: object = dataclasses.field(default=None, repr=False, compare=False)
+
+    # -------------------------------------------------------------- short cuts
     @property
     def verified(self) -> bool:
         """True only when the independent check passed."""
         return self.status is Status.VERIFIED
 
+    @property
+    def robot(self):
+        """The robot planned for."""
+        return self.provenance.robot
+
+    @property
+    def problem_name(self) -> str:
+        return self.provenance.problem_name
+
+    @property
+    def constraints(self) -> str:
+        return self.provenance.constraints
+
+    @property
+    def kind(self) -> str:
+        return self.provenance.kind
+
+    @property
+    def notes(self) -> tuple:
+        return self.provenance.notes
+
+    @property
+    def times_s(self) -> np.ndarray:
+        """Control switching times [s], shape (K+1,)."""
+        return self.controls.times_s
+
+    @property
+    def voltages_V(self) -> np.ndarray:
+        """Held voltages [V], shape (K, N)."""
+        return self.controls.voltages_V
+
+    @property
+    def control_kind(self) -> str:
+        return self.controls.kind
+
+    @property
+    def t_s(self) -> np.ndarray:
+        """Times [s] of the dense trajectory, shape (n,)."""
+        return self.trajectory.t_s
+
+    @property
+    def states(self) -> np.ndarray:
+        """Dense states ``(x, y, phi, vx_body, vy_body, omega)``, shape (n, 6)."""
+        return self.trajectory.states
+
+    @property
+    def accelerations(self) -> np.ndarray:
+        return self.trajectory.accelerations
+
+    @property
+    def traction_N(self) -> np.ndarray:
+        return self.trajectory.traction_N
+
+    @property
+    def voltages_on_grid_V(self) -> np.ndarray:
+        return self.trajectory.voltages_V
+
+    @property
+    def wheel_speeds_rad_s(self) -> np.ndarray:
+        return self.trajectory.wheel_speeds_rad_s
+
+    @property
+    def intervals(self) -> int:
+        return self.solver.intervals
+
+    @property
+    def degree(self) -> int:
+        return self.solver.degree
+
+    @property
+    def scheme(self) -> str:
+        return self.solver.scheme
+
+    @property
+    def solve_time_s(self) -> float:
+        return self.solver.solve_time_s
+
+    @property
+    def iterations(self) -> int:
+        return self.solver.iterations
+
+    @property
+    def mesh_change(self) -> float:
+        return self.solver.mesh_change
+
+    @property
+    def mesh_history(self) -> tuple:
+        return self.solver.mesh_history
+
+    @property
+    def starts_tried(self) -> int:
+        return self.solver.starts_tried
+
+    @property
+    def starts_converged(self) -> int:
+        return self.solver.starts_converged
+
+    # ------------------------------------------------------------------ samples
     def samples(self) -> Samples:
         """The dense re-simulated trajectory as world-frame samples."""
-        vel = self.robot.world_velocity(self.states[:, 2], self.states[:, 3:])
-        return Samples(self.t_s, self.states[:, :3], vel, self.accelerations)
+        X = self.states
+        vel = to_world(X[:, HEADING], X[:, TWIST])
+        return Samples(self.t_s, X[:, POSE], vel, self.accelerations)
 
     def sample(self, t) -> Samples:
         """World-frame samples at times ``t`` [s] (linear interpolation of the dense check grid)."""
@@ -174,38 +339,40 @@ class PlanResult(PeakMixin):
         return Samples(t, interp(s.pose), interp(s.velocity), interp(s.acceleration))
 
     def sample_state(self, t) -> np.ndarray:
-        """States ``(x, y, phi, w1, w2, w3)`` at times ``t``, shape (n, 6) (interpolated)."""
+        """States ``(x, y, phi, vx_body, vy_body, omega)`` at times ``t``, shape (n, 6) (interpolated)."""
         t = np.clip(np.atleast_1d(np.asarray(t, float)), 0.0, self.duration_s)
-        return np.column_stack([np.interp(t, self.t_s, self.states[:, i]) for i in range(6)])
+        X = self.states
+        return np.column_stack([np.interp(t, self.t_s, X[:, i]) for i in range(X.shape[1])])
 
     def summary(self) -> dict:
         """The JSON object of ``omniplan solve`` (``optimal`` entry)."""
-        c = self.check
+        c, s = self.check, self.solver
         return {
             "duration_s": self.duration_s, "status": self.status.value, "verified": self.verified,
-            "constraints": self.constraints, "solve_time_s": self.solve_time_s,
-            "iterations": self.iterations, "intervals": self.intervals, "degree": self.degree,
-            "scheme": self.scheme, "starts_tried": self.starts_tried,
-            "starts_converged": self.starts_converged,
-            "start_durations_s": list(self.start_durations_s), "mesh_change": self.mesh_change,
-            "mesh_history": [list(m) for m in self.mesh_history],
+            "constraints": self.constraints, "wheels": int(self.robot.wheel_count) if self.robot else None,
+            "solve_time_s": s.solve_time_s,
+            "iterations": s.iterations, "intervals": s.intervals, "degree": s.degree,
+            "scheme": s.scheme, "starts_tried": s.starts_tried,
+            "starts_converged": s.starts_converged,
+            "start_durations_s": list(s.start_durations_s), "mesh_change": s.mesh_change,
+            "mesh_history": [list(m) for m in s.mesh_history],
             "max_voltage_ratio": c.max_voltage_ratio, "max_traction_ratio": c.max_traction_ratio,
             "max_wheel_speed_ratio": c.max_wheel_speed_ratio,
             "goal_position_error_m": c.goal_position_error_m, "goal_phi_error_rad": c.goal_phi_error_rad,
             "goal_velocity_error_m_s": c.goal_velocity_error_m_s,
             "goal_omega_error_rad_s": c.goal_omega_error_rad_s,
-            "check": c.to_dict(), "solver_status": self.solver_status, "notes": list(self.notes),
+            "check": c.to_dict(), "solver_status": s.solver_status, "notes": list(self.notes),
             "peak_speed_m_s": self.peak_speed_m_s if len(self.t_s) else 0.0,
             "peak_accel_m_s2": self.peak_accel_m_s2 if len(self.t_s) else 0.0,
         }
 
     def describe(self) -> str:
         """One human-readable paragraph."""
-        c = self.check
+        c, s = self.check, self.solver
         return (f"optimal ({self.constraints}): duration {self.duration_s:.3f} s, status {self.status.value}; "
-                f"mesh {self.intervals} intervals (degree {self.degree} {self.scheme}), last mesh change "
-                f"{100 * self.mesh_change:.2f} %; starts converged {self.starts_converged}/{self.starts_tried}; "
-                f"solve {self.solve_time_s:.2f} s, {self.iterations} iterations\n"
+                f"mesh {s.intervals} intervals (degree {s.degree} {s.scheme}), last mesh change "
+                f"{100 * s.mesh_change:.2f} %; starts converged {s.starts_converged}/{s.starts_tried}; "
+                f"solve {s.solve_time_s:.2f} s, {s.iterations} iterations\n"
                 f"  check ({c.integrator}, {c.grid_points} points): voltage {c.max_voltage_ratio:.4f}, "
                 f"traction {c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f} of limits; "
                 f"goal error {c.goal_position_error_m:.2e} m, {c.goal_phi_error_rad:.2e} rad, "

@@ -1,6 +1,7 @@
-"""Figures of a closed-loop run (:class:`planner.simulation.SimulationResult`).
+"""Figures of a closed-loop run (:class:`planner.sim_result.SimulationResult`).
 
-Uses :class:`matplotlib.figure.Figure` directly (no pyplot), so it works under any backend.
+Uses :class:`matplotlib.figure.Figure` directly (no pyplot), so it works under any backend. The
+wheel count comes from the result's histories (any N).
 """
 
 from __future__ import annotations
@@ -29,11 +30,11 @@ def path_figure(result) -> Figure:
 
 
 def history_figure(result) -> Figure:
-    """Per-axis commanded and actual pose vs time, voltages and slip (Figure 18 style)."""
+    """Per-axis commanded and actual pose vs time, the N voltages and tractions (Figure 18 style)."""
     fig = Figure(figsize=(8, 9))
     t = result.t_s
     names = ("x_w [m]", "y_w [m]", "phi [rad]")
-    for i in range(3):
+    for i in range(len(names)):
         ax = fig.add_subplot(5, 1, i + 1)
         ax.plot(t, result.reference_pose[:, i], "k--", lw=1.0, label="desired")
         ax.plot(t, result.pose[:, i], "C0-", lw=1.0, label="actual")
@@ -42,22 +43,24 @@ def history_figure(result) -> Figure:
         if i == 0:
             ax.legend(loc="best")
             ax.set_title(result.label or "closed loop")
+    n_wheels = result.voltages_V.shape[1]
+    ncol = min(n_wheels, 4)
     ax = fig.add_subplot(5, 1, 4)
-    for i in range(3):
+    for i in range(n_wheels):
         ax.plot(t, result.voltages_V[:, i], lw=1.0, label=f"E{i + 1}")
     ax.axhline(result.voltage_max_V, color="r", lw=0.8, ls=":")
     ax.axhline(-result.voltage_max_V, color="r", lw=0.8, ls=":")
     ax.set_ylabel("voltage [V]")
-    ax.legend(loc="best", ncol=3)
+    ax.legend(loc="best", ncol=ncol)
     ax.grid(True, alpha=0.3)
     ax = fig.add_subplot(5, 1, 5)
-    for i in range(3):
+    for i in range(n_wheels):
         ax.plot(t, result.traction_N[:, i] / result.traction_limit_N, lw=1.0, label=f"T{i + 1}")
     ax.axhline(1.0, color="r", lw=0.8, ls=":")
     ax.axhline(-1.0, color="r", lw=0.8, ls=":")
-    ax.set_ylabel("T / (mu m g/3)")
+    ax.set_ylabel(f"T / (mu m g/{n_wheels})")
     ax.set_xlabel("t [s]")
-    ax.legend(loc="best", ncol=3)
+    ax.legend(loc="best", ncol=ncol)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     return fig

@@ -1,15 +1,19 @@
-"""Direct collocation: turning a planning model and boundary conditions into an NLP.
+"""Direct collocation: turning a planning model and a list of constraints into an NLP.
 
 :class:`Collocation` (the *method*) transcribes a :class:`~planner.constraints.PlanningModel`
-into a CasADi NLP over ``N`` intervals with ``degree`` collocation points each (Radau or
-Legendre), free final time ``T`` and the control held constant on each interval
-(zero-order hold). Path limits are imposed at every collocation point, at each interval's
-start under that interval's control (the control jumps there) and, for Legendre points, at
-each interval's end under that interval's control.
+and a tuple of constraint objects (:mod:`planner.limits`) into a CasADi NLP over ``N``
+intervals with ``degree`` collocation points each (Radau, Legendre or Hermite-Simpson), free
+final time ``T`` and the control held constant on each interval (zero-order hold).
 
-The NLP is built once per (robot, constraint set, mesh, free heading) and cached; boundary
-conditions, margins and field bounds enter only through the variable and constraint bounds,
-so a re-solve with new boundary conditions reuses the compiled solver.
+The transcription knows no particular limit: it walks the list. A row constraint is evaluated
+where it says (:class:`~planner.limits.Where`): at every constraint point of every interval
+(the interval's start and its collocation points, and its end when that is not a collocation
+point, all under the interval's own control), once per interval on the control, at the start
+or at the goal. Box constraints narrow the variable bounds.
+
+Boundary conditions, margins and field bounds enter only through the variable and constraint
+bounds (:meth:`NLP.bounds`), so one NLP (owned and cached by a :class:`~planner.planner.Planner`)
+is solved again and again with new boundary conditions.
 """
 
 from __future__ import annotations
@@ -91,9 +95,9 @@ class Collocation:
             t.append(1.0)
         return np.array(t)
 
-    def transcribe(self, model, phi_free: bool = False) -> "NLP":
-        """Build the NLP of ``model`` on this mesh."""
-        return NLP(self, model, phi_free)
+    def transcribe(self, model, constraints: tuple) -> "NLP":
+        """Build the NLP of ``model`` under ``constraints`` on this mesh."""
+        return NLP(self, model, tuple(constraints))
 
 
 class _Layout:
@@ -132,13 +136,41 @@ class _Layout:
         return V
 
 
-class NLP:
-    """The transcribed NLP: symbolic problem, layout of variables and constraints, and a solver cache."""
+@dataclasses.dataclass(frozen=True)
+class RowBlock:
+    """Where one constraint's rows sit in the NLP's ``g``.
 
-    def __init__(self, method: Collocation, model, phi_free: bool):
+    Attributes
+    ----------
+    constraint : Constraint
+    rows : slice
+        Its rows in ``g``.
+    per_evaluation : int
+        Rows of one evaluation (one state and control).
+    """
+
+    constraint: object
+    rows: slice
+    per_evaluation: int
+
+
+class NLP:
+    """The transcribed NLP: symbolic problem, layout of variables and constraints, and its solvers.
+
+    Parameters
+    ----------
+    method : Collocation
+    model : PlanningModel
+    constraints : tuple of Constraint
+        Everything imposed (the model's limits, boundary conditions, field ...).
+    """
+
+    def __init__(self, method: Collocation, model, constraints: tuple):
+        from .limits import Where
+
         self.method = method
         self.model = model
-        self.phi_free = phi_free
+        self.constraints = constraints
         N, d = method.intervals, method.degree
         nx, nu = model.nx, model.nu
         self.layout = _Layout(nx, nu, N, d)
@@ -151,32 +183,14 @@ class NLP:
         Uk = ca.SX.sym("Uk", nu)
         h = ca.SX.sym("h")
         Xn = ca.SX.sym("Xn", nx)              # the next mesh point (used by Hermite-Simpson)
-        pts = [Xk * xs] + [Xc[:, j] * xs for j in range(d)]
+        defects, x_end, gpts = self._interval(Xk, Xc, Uk, h, Xn, xs, us)
         u = Uk * us
-        if method.scheme == "hermite_simpson":
-            xk, xm, xn = pts[0], pts[1], Xn * xs
-            fk, fm, fn = model.dynamics(xk, u), model.dynamics(xm, u), model.dynamics(xn, u)
-            defects = [(xm - 0.5 * (xk + xn) - h / 8 * (fk - fn)) / xs]      # Hermite midpoint
-            x_end = xk + h / 6 * (fk + 4 * fm + fn)                        # Simpson's rule
-            gpts = [xk, xm, xn]
-        else:
-            C, D = method.coefficients
-            defects = []
-            for j in range(1, d + 1):
-                xp = sum(C[r, j] * pts[r] for r in range(d + 1))
-                defects.append((xp - h * model.dynamics(pts[j], u)) / xs)
-            x_end = sum(D[r] * pts[r] for r in range(d + 1))
-            gpts = list(pts)
-            if method.checks_end_separately:
-                gpts.append(x_end)
-        g_point = ca.vertcat(*[model.point_constraints(p, u) for p in gpts])
-        outs = [ca.vertcat(*defects), x_end / xs, g_point]
-        if model.interval_constraints is not None:
-            outs.append(model.interval_constraints(u))
-        # the interval end is not a decision variable with Legendre points: its velocity rows too
-        self.end_velocity_rows = method.scheme == "legendre" and model.velocity_rows is not None
-        if self.end_velocity_rows:
-            outs.append(model.velocity_rows(x_end, u))
+        rows = [c for c in constraints if c.where in (Where.POINTS, Where.INTERVAL)
+                and c.expression(model, Xk * xs, u) is not None]
+        outs = [ca.vertcat(*defects), x_end / xs]
+        for c in rows:
+            pts = gpts if c.where is Where.POINTS else [None]
+            outs.append(ca.vertcat(*[c.expression(model, p, u) for p in pts]))
         F = ca.Function("interval", [Xk, Xc, Uk, h, Xn], outs).map(N)
 
         V = ca.MX.sym("V", self.layout.size)
@@ -184,24 +198,47 @@ class NLP:
         p = self.layout.split(V)
         H = p["H"]
         res = F(p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
-        self.n_point_rows = model.point_constraints.size1_out(0) * len(gpts)
-        g_blocks = {"defect": ca.vec(res[0]), "continuity": ca.vec(res[1] - p["X"][:, 1:]),
-                    "mesh": ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01),
-                    "point": ca.vec(res[2])}
-        if model.interval_constraints is not None:
-            g_blocks["interval"] = ca.vec(res[3])
-        if self.end_velocity_rows:
-            g_blocks["end_velocity"] = ca.vec(res[-1])
-        if phi_free:
-            g_blocks["goal_velocity"] = model.world_velocity_expr(p["X"][:, N] * xs)
-        self.g_slices = {}
-        off = 0
-        for k, gk in g_blocks.items():
-            self.g_slices[k] = slice(off, off + gk.shape[0])
-            off += gk.shape[0]
+        g = [ca.vec(res[0]), ca.vec(res[1] - p["X"][:, 1:]),
+             ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01)]
+        self.blocks: list[RowBlock] = []
+        off = sum(int(gk.shape[0]) for gk in g)
+        for c, r in zip(rows, res[2:], strict=True):
+            per = int(r.shape[0]) // (len(gpts) if c.where is Where.POINTS else 1)
+            g.append(ca.vec(r))
+            self.blocks.append(RowBlock(c, slice(off, off + int(r.numel())), per))
+            off += int(r.numel())
+        ends = {Where.START: (p["X"][:, 0], p["U"][:, 0]), Where.GOAL: (p["X"][:, N], p["U"][:, N - 1])}
+        for c in constraints:
+            if c.where in ends:
+                x_node, u_node = ends[c.where]
+                e = c.expression(model, x_node * xs, u_node * us)
+                if e is not None:
+                    g.append(e)
+                    self.blocks.append(RowBlock(c, slice(off, off + int(e.shape[0])), int(e.shape[0])))
+                    off += int(e.shape[0])
         self.ng = off
-        self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g_blocks.values())}
+        self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g)}
         self._solvers = {}
+
+    def _interval(self, Xk, Xc, Uk, h, Xn, xs, us):
+        """Defects (scaled), the interval's end state and its constraint points (physical)."""
+        method, model = self.method, self.model
+        d = method.degree
+        pts = [Xk * xs] + [Xc[:, j] * xs for j in range(d)]
+        u = Uk * us
+        if method.scheme == "hermite_simpson":
+            xk, xm, xn = pts[0], pts[1], Xn * xs
+            fk, fm, fn = model.dynamics(xk, u), model.dynamics(xm, u), model.dynamics(xn, u)
+            defects = [(xm - 0.5 * (xk + xn) - h / 8 * (fk - fn)) / xs]      # Hermite midpoint
+            x_end = xk + h / 6 * (fk + 4 * fm + fn)                        # Simpson's rule
+            return defects, x_end, [xk, xm, xn]
+        C, D = method.coefficients
+        defects = []
+        for j in range(1, d + 1):
+            xp = sum(C[r, j] * pts[r] for r in range(d + 1))
+            defects.append((xp - h * model.dynamics(pts[j], u)) / xs)
+        x_end = sum(D[r] * pts[r] for r in range(d + 1))
+        return defects, x_end, pts + ([x_end] if method.checks_end_separately else [])
 
     def solver(self, options: dict) -> ca.Function:
         """The (cached) IPOPT solver for these options."""
@@ -210,67 +247,47 @@ class NLP:
             self._solvers[key] = ca.nlpsol("omniplan", "ipopt", self._nlp, options)
         return self._solvers[key]
 
+    def row_slices(self, name: str) -> list[slice]:
+        """Rows of ``g`` of the constraints called ``name``."""
+        return [b.rows for b in self.blocks if b.constraint.name == name]
+
     # ------------------------------------------------------------------- bounds
-    def bounds(self, x_start, x_goal, margins, field=None, T_bounds=(1e-3, 1e3), v_goal=None, alpha=None):
-        """Variable and constraint bounds for boundary states, margins and field bounds.
+    def bounds(self, boundary, T_bounds=(1e-3, 1e3), alpha=None) -> dict:
+        """Variable and constraint bounds of one solve.
 
         Parameters
         ----------
-        x_start, x_goal : ndarray, shape (nx,)
-            Physical boundary states (the goal's heading and velocity ignored when the heading is free).
-        margins : planner.problem.Margins
-        field : tuple ((x_min, x_max), (y_min, y_max)) or None
+        boundary : planner.limits.Boundary
+            Boundary states, goal velocity, margins and field of this solve.
         T_bounds : tuple of float
             Bounds on the duration [s].
-        v_goal : ndarray, shape (3,), optional
-            Goal world velocity (needed with a free heading).
         alpha : ndarray, shape (N,), optional
             Mesh fractions (sum 1); uniform by default.
 
         Returns
         -------
-        dict with ``lbx``, ``ubx``, ``lbg``, ``ubg``
+        dict with ``lbx``, ``ubx``, ``lbg``, ``ubg``, ``p``
         """
+        from .limits import Box
+
         m, L = self.model, self.layout
-        N = L.N
-        xs = m.x_scale
-        box = m.state_box * m.box_margins(margins) / xs
-        big = np.where(np.isfinite(box), box, np.array([np.inf] * 3 + [2.0] * 3))
-        lo_x = np.tile(-big[:, None], (1, N + 1))
-        hi_x = np.tile(big[:, None], (1, N + 1))
-        lo_c = np.tile(-big[:, None], (1, L.d * N))
-        hi_c = np.tile(big[:, None], (1, L.d * N))
-        if field is not None:
-            for i, (lo, hi) in enumerate(field):
-                lo_x[i], hi_x[i], lo_c[i], hi_c[i] = lo, hi, lo, hi
-        lo_x[:, 0] = hi_x[:, 0] = np.asarray(x_start) / xs
-        goal = np.asarray(x_goal) / xs
-        # the goal velocity is a bound unless it depends on a free heading (wheel speeds in the state)
-        velocity_bound = not (self.phi_free and not m.world_velocity_in_state)
-        fixed = [0, 1] + ([] if self.phi_free else [2]) + ([3, 4, 5] if velocity_bound else [])
-        for i in fixed:
-            lo_x[i, N] = hi_x[i, N] = goal[i]
-        ub_u = np.tile((m.control_bound(margins) / m.u_scale)[:, None], (1, N))
+        N, d = L.N, L.d
+        xs, us = m.x_scale[:, None], m.u_scale[:, None]
+        big = (m.x_range * m.x_scale)[:, None]
+        box = Box(X_lo=np.tile(-big, (1, N + 1)), X_hi=np.tile(big, (1, N + 1)),
+                  Xc_lo=np.tile(-big, (1, d * N)), Xc_hi=np.tile(big, (1, d * N)),
+                  U_lo=np.full((m.nu, N), -np.inf), U_hi=np.full((m.nu, N), np.inf))
+        for c in self.constraints:
+            c.narrow(m, box, boundary)
         alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
-        lbx = L.join(H=T_bounds[0] * alpha, X=lo_x, Xc=lo_c, U=-ub_u)
-        ubx = L.join(H=T_bounds[1] * alpha, X=hi_x, Xc=hi_c, U=ub_u)
+        lbx = L.join(H=T_bounds[0] * alpha, X=box.X_lo / xs, Xc=box.Xc_lo / xs, U=box.U_lo / us)
+        ubx = L.join(H=T_bounds[1] * alpha, X=box.X_hi / xs, Xc=box.Xc_hi / xs, U=box.U_hi / us)
         lbg = np.zeros(self.ng)
         ubg = np.zeros(self.ng)
-        sp = self.g_slices["point"]
-        pmr = m.point_margins(margins)
-        if len(pmr):
-            pm = np.tile(pmr, self.n_point_rows // len(pmr) * N)
-            lbg[sp], ubg[sp] = (-(1.0 - pm) if m.point_two_sided else -np.inf), 1.0 - pm
-        if "end_velocity" in self.g_slices:
-            se = self.g_slices["end_velocity"]
-            lbg[se], ubg[se] = -np.inf, 1.0 - np.tile(m.velocity_margins(margins), N)
-        if "interval" in self.g_slices:
-            si = self.g_slices["interval"]
-            im = np.tile(m.interval_margins(margins), N)
-            lbg[si], ubg[si] = -np.inf, 1.0 - im
-        if "goal_velocity" in self.g_slices:
-            sg = self.g_slices["goal_velocity"]
-            lbg[sg] = ubg[sg] = np.asarray(v_goal, float)
+        for b in self.blocks:
+            lo, hi = b.constraint.bounds(boundary, b.per_evaluation)
+            reps = (b.rows.stop - b.rows.start) // b.per_evaluation
+            lbg[b.rows], ubg[b.rows] = np.tile(lo, reps), np.tile(hi, reps)
         return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": alpha}
 
     def uniform(self) -> np.ndarray:

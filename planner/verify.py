@@ -2,7 +2,7 @@
 
 Nothing the planner returns is called feasible before this check. For a dynamic plan
 (``full``, ``no_slip_off``) the held voltages are integrated from the start state through
-the EOM with ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10), interval by
+the EOM with the one ZOH integrator (:mod:`planner.integrate`: scipy DOP853 or CVODES, rtol = atol = 1e-10), interval by
 interval, on a grid at least 10x finer than the collocation points, each interval sampled
 at both of its ends under its own control. For a ``cones`` plan the held accelerations are
 integrated exactly (they are piecewise constant). On that grid the check evaluates the
@@ -15,12 +15,15 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .baselines import Samples
 from .check import body_quantities
-from .model import S_MATRIX, Robot, rotation
-from .result import Verification
+from .integrate import INTEGRATORS, ZOHIntegrator
+from .model import HEADING, POSE, POSITION, TWIST, Robot, to_world
+from .result import Trajectory, Verification
+
+__all__ = ["INTEGRATORS", "Resimulation", "Tolerances", "resimulate_accelerations", "resimulate_voltages",
+           "verify"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,100 +45,69 @@ class Tolerances:
     omega_rad_s: float = 5e-2
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Resimulation:
-    """The dense re-simulated trajectory of a plan (arrays on the check grid)."""
+    """The dense re-simulated trajectory of a plan (arrays on the check grid, n points).
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n,)
+    states : ndarray, shape (n, 6)
+        ``(x, y, phi, vx_body, vy_body, omega)``.
+    controls : ndarray, shape (n, nu)
+        The plan's own control in force (voltages or world accelerations).
+    accelerations : ndarray, shape (n, 3)
+        World accelerations [m/s^2, m/s^2, rad/s^2].
+    wheel_speeds_rad_s, traction_N, voltages_V : ndarray, shape (n, N)
+    """
 
     t_s: np.ndarray
     states: np.ndarray
     controls: np.ndarray
     accelerations: np.ndarray
+    wheel_speeds_rad_s: np.ndarray
     traction_N: np.ndarray
     voltages_V: np.ndarray
 
-
-def _rhs(robot: Robot):
-    W2B = robot.wheel_to_body
-
-    def f(t, x, E):
-        w = x[3:]
-        vb = W2B @ w
-        c, s = np.cos(x[2]), np.sin(x[2])
-        return np.concatenate([[c * vb[0] - s * vb[1], s * vb[0] + c * vb[1], vb[2]],
-                               robot.wheel_accel(w, E)])
-
-    return f
-
-
-INTEGRATORS = {
-    "scipy": "scipy solve_ivp DOP853, rtol=atol=1e-10",
-    "cvodes": "CasADi CVODES (BDF), rtol=atol=1e-10",
-}
-_CVODES: dict = {}
-
-
-def _cvodes(robot: Robot, points: int):
-    """A CVODES integrator of the EOM over a normalised interval, ``p = (E, h)`` (cached)."""
-    key = (robot, points)
-    if key not in _CVODES:
-        import casadi as ca
-
-        x = ca.SX.sym("x", 6)
-        p = ca.SX.sym("p", 4)
-        _CVODES[key] = ca.integrator("check", "cvodes", {"x": x, "p": p, "ode": p[3] * robot.dynamics(x, p[:3])},
-                                     0.0, list(np.linspace(0.0, 1.0, points)), {"abstol": 1e-10, "reltol": 1e-10})
-    return _CVODES[key]
+    def trajectory(self) -> Trajectory:
+        """As the :class:`~planner.result.Trajectory` of a result."""
+        return Trajectory(t_s=self.t_s, states=self.states, accelerations=self.accelerations,
+                          wheel_speeds_rad_s=self.wheel_speeds_rad_s, traction_N=self.traction_N,
+                          voltages_V=self.voltages_V)
 
 
 def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interval: int,
-                        integrator: str = "scipy") -> Resimulation:
+                        integrator: ZOHIntegrator | str = "scipy") -> Resimulation:
     """Integrate held voltages through the EOM; sample each interval at both ends under its own control.
 
     Parameters
     ----------
-    integrator : str
-        ``"scipy"`` (``solve_ivp`` DOP853, the default) or ``"cvodes"`` (CasADi's CVODES, ~5x faster:
-        for re-planning loops). Both at rtol = atol = 1e-10.
+    robot : Robot
+    x0 : array_like, shape (6,)
+        Start state (pose + body velocity).
+    times_s : array_like, shape (K+1,)
+    voltages_V : array_like, shape (K, N)
+    points_per_interval : int
+    integrator : ZOHIntegrator or str
+        An integrator of ``robot.dynamics`` or a backend name (``"scipy"``, ``"cvodes"``).
     """
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"integrator must be one of {sorted(INTEGRATORS)}, got {integrator!r}")
-    f = _rhs(robot)
-    F = _cvodes(robot, points_per_interval) if integrator == "cvodes" else None
-    x = np.asarray(x0, float)
-    ts, xs, us = [], [], []
-    for k, E in enumerate(np.asarray(voltages_V, float)):
-        t0, t1 = times_s[k], times_s[k + 1]
-        te = np.linspace(t0, t1, points_per_interval)
-        if t1 > t0 and F is not None:
-            X = np.asarray(F(x0=x, p=np.concatenate([E, [t1 - t0]]))["xf"]).T
-        elif t1 > t0:
-            sol = solve_ivp(f, (t0, t1), x, method="DOP853", t_eval=te, rtol=1e-10, atol=1e-10, args=(E,))
-            if not sol.success:
-                raise RuntimeError(f"re-simulation failed on interval {k}: {sol.message}")
-            X = sol.y.T
-        else:
-            X = np.repeat(x[None], len(te), 0)
-        x = X[-1]
-        ts.append(te)
-        xs.append(X)
-        us.append(np.repeat(E[None], len(te), 0))
-    t, X, U = np.concatenate(ts), np.concatenate(xs), np.concatenate(us)
-    w = X[:, 3:]
-    wdot = robot.wheel_accel(w, U)
-    vb, dvb = robot.body_velocity(w), robot.body_velocity(wdot)
-    T = robot.traction(vb, dvb)
-    a_body = dvb + vb[:, 2:3] * (vb @ S_MATRIX.T)
-    acc = np.einsum("nij,nj->ni", rotation(X[:, 2]), a_body)
-    return Resimulation(t, X, U, acc, T, U)
+    if isinstance(integrator, str):
+        integrator = ZOHIntegrator(robot.dynamics, integrator)
+    run = integrator.run(x0, times_s, voltages_V, points_per_interval=points_per_interval)
+    X, U = run.states, run.controls
+    xdot, T = robot.f(X, U), robot.traction_from_controls(X, U)
+    a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
+    return Resimulation(t_s=run.t_s, states=X, controls=U, accelerations=to_world(X[:, HEADING], a_body),
+                        wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=U)
 
 
 def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interval: int) -> Resimulation:
     """Exact integration of held world accelerations (the ``cones`` model).
 
-    ``x0`` is ``(x, y, phi, xdot, ydot, phidot)``; the returned states are converted to
-    ``(x, y, phi, w1, w2, w3)`` and the voltages are those the EOM needs (inverse dynamics).
+    ``x0`` is ``(x, y, phi, xdot, ydot, phidot)`` (world velocity); the returned states hold the
+    body velocity, and the traction and voltages are those the EOM needs (the one inverse dynamics).
     """
-    p, v = np.asarray(x0[:3], float), np.asarray(x0[3:], float)
+    p, v = np.asarray(x0[POSE], float), np.asarray(x0[TWIST], float)
     ts, P, Vv, A = [], [], [], []
     for k, a in enumerate(np.asarray(accel, float)):
         t0, t1 = times_s[k], times_s[k + 1]
@@ -148,11 +120,10 @@ def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interv
         p, v = P[-1][-1], Vv[-1][-1]
     samples = Samples(np.concatenate(ts), np.concatenate(P), np.concatenate(Vv), np.concatenate(A))
     v_body, dv_body, _ = body_quantities(robot, samples)
-    w = robot.wheel_speeds(v_body)
-    E = robot.voltages(w, robot.wheel_speeds(dv_body))
-    T = robot.traction(v_body, dv_body)
-    return Resimulation(samples.t, np.column_stack([samples.pose, w]), samples.acceleration,
-                        samples.acceleration, T, E)
+    T, E = robot.inverse_dynamics(v_body, dv_body)
+    return Resimulation(t_s=samples.t, states=np.column_stack([samples.pose, v_body]),
+                        controls=samples.acceleration, accelerations=samples.acceleration,
+                        wheel_speeds_rad_s=robot.wheel_speeds(v_body), traction_N=T, voltages_V=E)
 
 
 def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: bool,
@@ -175,18 +146,18 @@ def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: 
     """
     rv = float(np.abs(sim.voltages_V).max() / robot.voltage_max_V) if len(sim.t_s) else 0.0
     rt = float(np.abs(sim.traction_N).max() / robot.traction_limit_N) if len(sim.t_s) else 0.0
-    rw = float(np.abs(sim.states[:, 3:]).max() / robot.wheel_speed_limit_rad_s) if len(sim.t_s) else 0.0
+    rw = float(np.abs(sim.wheel_speeds_rad_s).max() / robot.wheel_speed_limit_rad_s) if len(sim.t_s) else 0.0
     xf = sim.states[-1]
-    v_end = robot.world_velocity(xf[2], xf[3:])
+    v_end = to_world(xf[HEADING], xf[TWIST])
     gp = np.asarray(goal_pose, float)
     gv = np.asarray(goal_velocity, float)
-    e_pos = float(np.hypot(*(xf[:2] - gp[:2])))
-    e_phi = 0.0 if phi_free else float(abs(xf[2] - gp[2]))
-    e_vel = float(np.hypot(*(v_end[:2] - gv[:2])))
+    e_pos = float(np.hypot(*(xf[POSITION] - gp[POSITION])))
+    e_phi = 0.0 if phi_free else float(abs(xf[HEADING] - gp[HEADING]))
+    e_vel = float(np.hypot(*(v_end[:2] - gv[:2])))       # translational part of the world velocity
     e_om = float(abs(v_end[2] - gv[2]))
     field_violation = 0.0
     if field is not None and len(sim.t_s):
-        for i, (lo, hi) in enumerate(field):
+        for i, (lo, hi) in zip(range(POSITION.start, POSITION.stop), field, strict=True):
             field_violation = max(field_violation, float(np.max(lo - sim.states[:, i])),
                                   float(np.max(sim.states[:, i] - hi)))
     reasons = []
@@ -200,5 +171,8 @@ def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: 
                                ("angular velocity", e_om, tol.omega_rad_s, "rad/s")):
         if not e <= lim:
             reasons.append(f"goal {name} error {e:.3g} {unit} > {lim:g} {unit}")
-    return Verification(not reasons, rv, rt, rw, e_pos, e_phi, e_vel, e_om, len(sim.t_s), integrator,
-                        tuple(checked_limits), tuple(reasons), max(field_violation, 0.0))
+    return Verification(verified=not reasons, max_voltage_ratio=rv, max_traction_ratio=rt, max_wheel_speed_ratio=rw,
+                        goal_position_error_m=e_pos, goal_phi_error_rad=e_phi, goal_velocity_error_m_s=e_vel,
+                        goal_omega_error_rad_s=e_om, grid_points=len(sim.t_s), integrator=integrator,
+                        checked_limits=tuple(checked_limits), reasons=tuple(reasons),
+                        field_violation_m=max(field_violation, 0.0))

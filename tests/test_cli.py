@@ -148,10 +148,13 @@ def test_solve_out_files_reproduce_the_plan(capsys, tmp_path):
     assert np.all(np.diff(rows[:, 0]) > 0) and rows[-1, 0] == pytest.approx(opt["duration_s"])
     p = load_problem(prob)
     robot = p.robot
-    x0 = rows[0, [1, 2, 3, 7, 8, 9]]
+    from planner.model import to_body
+
+    x0 = np.concatenate([rows[0, 1:4], to_body(rows[0, 3], rows[0, 4:7])])   # pose + body velocity
+    np.testing.assert_allclose(robot.wheel_speeds(x0[3:]), rows[0, 7:10], atol=1e-9)
     t, X, _ = robot.simulate(x0, rows[:, 0], rows[:-1, 10:13], t_eval=rows[:, 0])
     assert np.hypot(*(X[-1, :2] - np.array(p.goal.pose[:2]))) < 2e-3
-    assert np.abs(X[-1, 3:]).max() < 0.05  # at rest (rad/s)
+    assert np.abs(robot.wheel_speeds(X[-1, 3:])).max() < 0.05  # at rest (rad/s)
     # the traction column obeys the limit the plan promises
     assert np.abs(rows[:, 13:16]).max() <= 1.005 * robot.traction_limit_N
     # setpoints at 200 Hz

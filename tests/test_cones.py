@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from planner.cones import CUBE_VERTICES, dynamics_cone, no_slip_cone, velocity_cone
+from planner.cones import CUBE_VERTICES, LinearCone, dynamics_cone, no_slip_cone, velocity_cone
+from planner.model import TWIST
 
 
 def test_velocity_cone_points(robot):
@@ -54,7 +55,7 @@ def test_no_slip_cone(robot):
 def test_no_slip_cone_is_independent_of_mass_and_radius(robot):
     a = no_slip_cone(robot)
     b = no_slip_cone(robot.replace(mass_kg=7.0, inertia_kg_m2=robot.inertia_kg_m2 * 7 / 2.36, wheel_radius_m=0.05))
-    np.testing.assert_allclose(a.vertices, b.vertices, rtol=1e-12)
+    np.testing.assert_allclose(a.vertices, b.vertices, rtol=1e-12, atol=1e-12)  # J's cos(90 deg) ~ 6e-17
 
 
 @pytest.mark.parametrize("make", [velocity_cone, dynamics_cone, no_slip_cone])
@@ -103,11 +104,53 @@ def test_inscribed_polygon_is_inside_the_cone(robot):
 
 def test_dynamics_cone_shrinks_with_speed(robot):
     still = dynamics_cone(robot)
-    w = robot.wheel_speeds([0.0, 1.0, 0.0])
-    moving = dynamics_cone(robot, w)
+    v = np.array([0.0, 1.0, 0.0])
+    moving = dynamics_cone(robot, v)
     # at speed the back-EMF leaves less forward acceleration
-    assert moving.D_prime[1] < still.D_prime[1]
+    assert moving.ray([0.0, 1.0, 0.0])[1] < still.D_prime[1]
     # the cone is the exact image of the voltage cube through the EOM at that state
+    state = np.concatenate([np.zeros(3), v])
     for Ec in CUBE_VERTICES:
-        acc = robot.body_velocity(robot.wheel_accel(w, Ec * robot.voltage_max_V))
+        acc = robot.f(state, Ec * robot.voltage_max_V)[TWIST]
         assert moving.ratio(acc) == pytest.approx(1.0)
+
+
+def test_paper_points_best_translations_and_traction_limit(robot):
+    u, r, L = robot.wheel_speed_limit_rad_s, robot.wheel_radius_m, robot.wheel_distance_m
+    mu, g, m, J = robot.friction, robot.gravity_m_s2, robot.mass_kg, robot.inertia_kg_m2
+    vc, dc, nc = velocity_cone(robot), dynamics_cone(robot), no_slip_cone(robot)
+    assert u == pytest.approx(59.00, abs=0.005)
+    # D' on the facet nearest +y (six facets are equally near), P' on the rotational axis
+    np.testing.assert_allclose(vc.D_prime, [0.0, r * u, 0.0], atol=1e-12)
+    np.testing.assert_allclose(vc.P_prime, [0.0, 0.0, r * u / L], rtol=1e-12)
+    assert vc.rotational_max == pytest.approx(16.857, abs=5e-4)
+    np.testing.assert_allclose(nc.D_prime, [0.0, mu * g / 2, 0.0], atol=1e-12)
+    assert nc.rotational_max == pytest.approx(mu * g * m * L / J, rel=1e-12)
+    assert nc.rotational_max == pytest.approx(88.08, abs=0.005)
+    assert dc.translational_max == pytest.approx(7.895, abs=5e-4)
+    assert dc.rotational_max == pytest.approx(333.1, abs=0.05)
+    assert dc.D_prime[1] == pytest.approx(dc.translational_max, rel=1e-12)
+    # the largest zero-rotation translation over all directions: the hexagons' vertices
+    assert vc.best_translation == pytest.approx(2 * r * u / np.sqrt(3), rel=1e-12)
+    assert vc.best_translation == pytest.approx(1.362, abs=1e-3)   # 1.3625 (READING-NOTES: 1.362)
+    assert nc.best_translation == pytest.approx(mu * g / np.sqrt(3), rel=1e-12)
+    assert nc.best_translation == pytest.approx(1.416, abs=5e-4)
+    assert robot.traction_limit_N == pytest.approx(mu * m * g / 3)
+    assert nc.actuator_limit == robot.traction_limit_N and dc.actuator_limit == robot.voltage_max_V
+    assert vc.actuator_limit == u
+
+
+@pytest.mark.parametrize("make", [velocity_cone, dynamics_cone, no_slip_cone])
+def test_three_wheel_cones_are_parallelepipeds(robot, make):
+    c = make(robot)
+    # the rows are G^-1's, in wheel order: row i is actuator i at its limit
+    np.testing.assert_allclose(c.rows, np.linalg.inv(c.G), rtol=1e-12, atol=1e-15 * np.abs(c.rows).max())
+    # the general vertex enumeration finds the same eight vertices as the cube's image
+    general = LinearCone(c.name, c.rows, c.offset)
+    assert general.G is None and len(general.vertices) == 8
+    d = np.abs(general.vertices[:, None, :] - c.vertices[None, :, :]).max(axis=2) / np.abs(c.vertices).max()
+    assert d.min(axis=0).max() < 1e-12 and d.min(axis=1).max() < 1e-12
+    # six quadrilateral faces: face k holds the cube vertices with c_k = +1 (k < 3) or -1
+    assert len(c.faces) == 6
+    for k, face in enumerate(c.faces):
+        assert sorted(face.tolist()) == np.flatnonzero(CUBE_VERTICES[:, k % 3] == (1 if k < 3 else -1)).tolist()

@@ -1,6 +1,6 @@
 """The YAML loader over random malformed documents: random mutations of the shipped problem and
-robot files (deleted keys, renamed keys, wrong types, random text) either load or raise
-:class:`~planner.errors.ProblemFileError` -- never another exception."""
+robot files (deleted keys, renamed keys, wrong types, random text) and random ``wheels:`` lists
+either load or raise :class:`~planner.errors.ProblemFileError` -- never another exception."""
 
 import atexit
 import copy
@@ -8,6 +8,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -15,6 +16,7 @@ from hypothesis import strategies as st
 
 from planner.errors import ProblemFileError
 from planner.problem import load_problem, load_robot
+from planner.schema import RobotFile
 
 from .conftest import MODEL, PROBLEMS, ROOT
 
@@ -211,3 +213,118 @@ def test_mutated_problem_files_long(doc):
 @given(mutated_documents(ROBOT_TEXTS))
 def test_mutated_robot_files_long(doc):
     _check_robot(doc)
+
+
+# ------------------------------------------------------------------ random wheel lists (issue 9)
+
+# Each example is a valid wheel list (distinct contact-point angles on a 15 deg grid, optional
+# distances and drive directions) with at most one defect; the defect says where the error must be.
+DEFECTS = ["none"] * 6 + ["too_few", "duplicate", "parallel", "radial", "bad_value", "missing_angle",
+                          "unknown_key", "not_mapping", "no_default_distance"]
+BAD_VALUES = [float("nan"), float("inf"), float("-inf"), "1.0", True, [1.0], {"a": 1}]
+L_DEFAULT = 0.07  # body.wheel_distance of the shipped robot [m]
+
+
+@st.composite
+def wheel_documents(draw):
+    """``(robot document, defect, expected key path or None)``: the shipped robot with a ``wheels:`` list."""
+    doc = yaml.safe_load(ROBOT_TEXTS["ou_phase6.yaml"])
+    n = draw(st.integers(3, 7))
+    angles = draw(st.lists(st.sampled_from(range(0, 360, 15)), min_size=n, max_size=n, unique=True))
+    wheels = [{"angle_deg": a} for a in angles]
+    for w in wheels:
+        if draw(st.booleans()):
+            w["distance"] = draw(st.one_of(st.sampled_from([0.05, 0.07, 0.1]), st.floats(1e-3, 1.0)))
+        if draw(st.booleans()):
+            w["drive_deg"] = draw(st.one_of(st.sampled_from(range(-180, 360, 30)), st.floats(-360, 360)))
+    defect = draw(st.sampled_from(DEFECTS))
+    i = draw(st.integers(0, n - 1))
+    field = {"too_few": "wheels", "duplicate": "wheels", "parallel": "wheels", "radial": "wheels"}.get(defect)
+    if defect == "too_few":
+        wheels = wheels[:draw(st.integers(0, 2))]
+    elif defect == "duplicate":
+        wheels.append({"angle_deg": angles[i] + 360, "distance": wheels[i].get("distance", L_DEFAULT)})
+    elif defect in ("parallel", "radial"):
+        theta = draw(st.sampled_from(range(0, 360, 15)))
+        for w in wheels:
+            w["drive_deg"] = (theta if defect == "parallel" else w["angle_deg"]) + draw(st.sampled_from([0, 180]))
+    elif defect == "bad_value":
+        key = draw(st.sampled_from(["angle_deg", "distance", "drive_deg"]))
+        wheels[i][key] = draw(st.sampled_from(BAD_VALUES + ([0.0, -0.07] if key == "distance" else [])))
+        field = f"wheels[{i}].{key}"
+    elif defect == "missing_angle":
+        del wheels[i]["angle_deg"]
+        field = f"wheels[{i}].angle_deg"
+    elif defect == "unknown_key":
+        wheels[i]["angel_deg"] = 1.0
+        field = f"wheels[{i}].angel_deg"
+    elif defect == "not_mapping":
+        wheels[i] = draw(st.sampled_from([0.0, "wheel", [0.0, 0.07], None, True]))
+        field = f"wheels[{i}]"
+    elif defect == "no_default_distance":
+        del doc["body"]["wheel_distance"]
+        wheels[i].pop("distance", None)
+        field = f"wheels[{next(k for k, w in enumerate(wheels) if 'distance' not in w)}].distance"
+    doc["wheels"] = wheels
+    return doc, defect, field
+
+
+def _expected_jacobian(wheels):
+    """``J`` (N, 3) by hand: row ``(d_x, d_y, p x d)`` from angle, distance and drive direction."""
+    rows = []
+    for w in wheels:
+        a, b = np.radians(w["angle_deg"]), np.radians(w.get("drive_deg", w["angle_deg"] + 90))
+        L = w.get("distance", L_DEFAULT)
+        rows.append([np.cos(b), np.sin(b), L * (np.cos(a) * np.sin(b) - np.sin(a) * np.cos(b))])
+    return np.array(rows)
+
+
+def _rank(J, distance_m):
+    """Rank of ``J`` with its moment column in units of ``distance_m`` (scale-free)."""
+    s = np.linalg.svd(J / np.array([1.0, 1.0, distance_m]), compute_uv=False)
+    return int(np.sum(s > 1e-9 * s[0]))
+
+
+def _check_wheel_document(doc, defect, field):
+    path = WORK / "models" / "fuzz_wheels.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    if defect == "none":  # drive lines all through one point give rank 2 even with distinct wheels
+        J = _expected_jacobian(doc["wheels"])
+        if _rank(J, max(w.get("distance", L_DEFAULT) for w in doc["wheels"])) < 3:
+            defect, field = "concurrent", "wheels"
+    try:
+        robot = load_robot(path)
+    except ProblemFileError as exc:
+        assert defect != "none", str(exc)
+        assert exc.path == str(path) and exc.field == field, (defect, str(exc))
+        words = {"too_few": "at least 3 wheels", "duplicate": "same position", "parallel": "rank 2 < 3",
+                 "radial": "rank 2 < 3", "concurrent": "rank 2 < 3", "unknown_key": "did you mean 'angle_deg'",
+                 "no_default_distance": "no body.wheel_distance", "missing_angle": "required field is missing"}
+        assert words.get(defect, "") in exc.reason, (defect, str(exc))
+        assert exc.exit_code == 2
+        return
+    assert defect == "none", f"a {defect} wheel list loaded"
+    assert robot.wheel_count == len(doc["wheels"])
+    np.testing.assert_allclose(robot.J, J, atol=1e-12)
+
+
+@settings(FUZZ, max_examples=300)
+@given(wheel_documents())
+def test_random_wheel_lists_load_or_name_the_defect(case):
+    _check_wheel_document(*case)
+
+
+def test_the_wheel_oracle_is_not_vacuous():
+    """The paper's list loads as the default robot; parallel drives are rank 2 for the oracle and the loader."""
+    doc = yaml.safe_load(ROBOT_TEXTS["ou_phase6.yaml"])
+    doc["wheels"] = [{"angle_deg": a} for a in (0, 240, 120)]
+    _check_wheel_document(doc, "none", None)
+    assert load_robot(WORK / "models" / "fuzz_wheels.yaml") == load_robot(MODEL)
+    doc["wheels"] = [{"angle_deg": a, "drive_deg": 90} for a in (0, 120, 240)]
+    assert _rank(_expected_jacobian(doc["wheels"]), L_DEFAULT) == 2
+    _check_wheel_document(doc, "parallel", "wheels")
+    # the validated schema object keeps the list as written (no defaults filled in)
+    doc["wheels"] = [{"angle_deg": 0}, {"angle_deg": 120, "distance": 0.1}, {"angle_deg": 240, "drive_deg": 0}]
+    spec = RobotFile.model_validate(doc)
+    assert [(w.distance, w.drive_deg) for w in spec.wheels] == [(None, None), (0.1, None), (None, 0.0)]
+    assert [(w.distance_m, w.drive_deg) for w in spec.wheel_layout()] == [(0.07, 90.0), (0.1, 210.0), (0.07, 0.0)]

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from planner.model import K2_PATTERN, K4_PATTERN, S_MATRIX, rotation
+from planner.errors import ModelError
+from planner.integrate import ZOHIntegrator
+from planner.model import HEADING, K2_PATTERN, K4_PATTERN, S_MATRIX, TWIST, Wheel, rotation, to_body, to_world
 
 
 def rel(a, b):
@@ -33,9 +35,11 @@ def test_closed_forms_of_k1_k2_k4(robot):
 
 def test_default_wheel_speed_limit_is_the_no_load_speed(robot):
     assert robot.wheel_speed_limit_rad_s == pytest.approx(59.00, abs=0.005)
-    # at that speed and full voltage the EOM (20) is in equilibrium
-    w = np.full(3, robot.wheel_speed_limit_rad_s)
-    np.testing.assert_allclose(robot.wheel_accel(w, np.full(3, robot.voltage_max_V)), 0, atol=1e-9)
+    # at that speed and full voltage the EOM is in equilibrium: every wheel at +u is a pure rotation
+    v = robot.body_velocity(np.full(3, robot.wheel_speed_limit_rad_s))
+    np.testing.assert_allclose(v[:2], 0, atol=1e-12)
+    state = np.concatenate([[0.0, 0.0, 0.3], v])
+    np.testing.assert_allclose(robot.f(state, np.full(3, robot.voltage_max_V))[TWIST], 0, atol=1e-9)
 
 
 def test_kinematics_round_trip(robot):
@@ -43,10 +47,18 @@ def test_kinematics_round_trip(robot):
     w = rng.uniform(-50, 50, (20, 3))
     np.testing.assert_allclose(robot.wheel_speeds(robot.body_velocity(w)), w, atol=1e-10)
     phi = rng.uniform(-4, 4, 20)
-    v = robot.world_velocity(phi, w)
-    np.testing.assert_allclose(robot.wheel_speeds_from_world(phi, v), w, atol=1e-10)
+    v = to_world(phi, robot.body_velocity(w))
+    np.testing.assert_allclose(robot.wheel_speeds(to_body(phi, v)), w, atol=1e-10)
     # eq. (18): phidot = r (w1 + w2 + w3) / (3 L)
     np.testing.assert_allclose(v[:, 2], robot.wheel_radius_m * w.sum(1) / (3 * robot.wheel_distance_m))
+
+
+def test_paper_layout_is_B_of_eq_1(robot):
+    """J = B^T with B of eq. (1): wheel 1 pushes along +y_m, wheels 2 and 3 at -30 and 210 degrees."""
+    L, h = robot.wheel_distance_m, np.sqrt(3) / 2
+    np.testing.assert_allclose(robot.B, [[0, h, -h], [1, -0.5, -0.5], [L, L, L]], atol=1e-15)
+    explicit = robot.replace(wheels=tuple(Wheel(a, L) for a in (0.0, 240.0, 120.0)))
+    assert explicit == robot
 
 
 def test_traction_satisfies_newtons_law(robot):
@@ -54,31 +66,30 @@ def test_traction_satisfies_newtons_law(robot):
     rng = np.random.default_rng(1)
     for _ in range(10):
         phi = rng.uniform(-3, 3)
-        state = np.concatenate([[0.1, -0.2, phi], rng.uniform(-40, 40, 3)])
+        state = np.concatenate([[0.1, -0.2, phi], rng.uniform(-0.8, 0.8, 2), rng.uniform(-10, 10, 1)])
         E = rng.uniform(-12, 12, 3)
         sd = robot.f(state, E)
-        vb = robot.body_velocity(state[3:])
-        dvb = robot.body_velocity(sd[3:])
-        T = robot.traction(vb, dvb)
+        T = robot.traction_from_controls(state, E)
         # world acceleration by finite differences of the world velocity along the flow
         h = 1e-6
-        v_plus = robot.world_velocity(phi + h * sd[2], state[3:] + h * sd[3:])
-        v_minus = robot.world_velocity(phi - h * sd[2], state[3:] - h * sd[3:])
+        v_plus = to_world(phi + h * sd[HEADING], state[TWIST] + h * sd[TWIST])
+        v_minus = to_world(phi - h * sd[HEADING], state[TWIST] - h * sd[TWIST])
         a_world = (v_plus - v_minus) / (2 * h)
         force_world = rotation(phi) @ (robot.B @ T)
         np.testing.assert_allclose(force_world, robot.mass_matrix @ a_world, rtol=1e-5, atol=1e-7)
         np.testing.assert_allclose(robot.traction_from_world(phi, a_world), T, rtol=1e-5, atol=1e-7)
+        np.testing.assert_allclose(robot.traction(state[TWIST], sd[TWIST]), T, rtol=1e-9, atol=1e-9)
 
 
 def test_motor_torque_balances_wheel_and_traction(robot):
     """Eq. (10)-(12): tau_m = J_m qdd_m + c_m qd_m + (J_L qdd_L + c_L qd_L + r T)/n with (19)."""
     rng = np.random.default_rng(2)
-    state = np.concatenate([[0, 0, 0.4], rng.uniform(-40, 40, 3)])
+    state = np.concatenate([[0, 0, 0.4], rng.uniform(-0.8, 0.8, 2), [5.0]])
     E = rng.uniform(-12, 12, 3)
-    wd = robot.f(state, E)[3:]
-    w = state[3:]
+    w = robot.wheel_speeds(state[TWIST])
+    wd = robot.wheel_speeds(robot.f(state, E)[TWIST])
     n = robot.gear_ratio
-    T = robot.traction(robot.body_velocity(w), robot.body_velocity(wd))
+    T = robot.traction_from_controls(state, E)
     tau_L = robot.wheel_inertia_kg_m2 * wd + robot.wheel_damping_N_m_s * w + T * robot.wheel_radius_m
     tau_m = robot.motor_inertia_kg_m2 * n * wd + robot.motor_damping_N_m_s * n * w + tau_L / n
     tau_motor = (E - robot.back_emf_V_s_rad * n * w) * robot.k_lr * robot.torque_constant_N_m_A
@@ -87,17 +98,21 @@ def test_motor_torque_balances_wheel_and_traction(robot):
 
 def test_inverse_dynamics_inverts_forward(robot):
     rng = np.random.default_rng(3)
-    w = rng.uniform(-50, 50, (8, 3))
+    states = np.column_stack([np.zeros((8, 2)), rng.uniform(-3, 3, 8), rng.uniform(-0.8, 0.8, (8, 2)),
+                              rng.uniform(-10, 10, 8)])
     E = rng.uniform(-12, 12, (8, 3))
-    np.testing.assert_allclose(robot.voltages(w, robot.wheel_accel(w, E)), E, atol=1e-9)
-    # numpy and casadi evaluations of the same EOM agree
-    states = np.column_stack([np.zeros((8, 2)), rng.uniform(-3, 3, 8), w])
-    np.testing.assert_allclose(robot.f(states, E)[:, 3:], robot.wheel_accel(w, E), rtol=1e-12)
+    vdot = robot.f(states, E)[:, TWIST]
+    T, E_back = robot.inverse_dynamics(states[:, TWIST], vdot)
+    np.testing.assert_allclose(E_back, E, atol=1e-9)
+    np.testing.assert_allclose(T, robot.traction_from_controls(states, E), atol=1e-9)
+    # row-by-row and vectorised evaluations of the same EOM agree
+    for k in range(8):
+        np.testing.assert_allclose(robot.f(states[k], E[k]), robot.f(states, E)[k], rtol=1e-14)
 
 
 def test_k4_term_is_the_rotation_coupling(robot):
     """The S term of the derivation equals the k4 pattern of (13) and does no work."""
-    Bi = robot.B_inv
+    Bi = np.linalg.inv(robot.B)
     K4 = (robot.wheel_radius_m / robot.gear_ratio) ** 2 * Bi @ robot.mass_matrix @ S_MATRIX @ Bi.T
     np.testing.assert_allclose(K4, robot.k4 * K4_PATTERN, atol=1e-20)
     w = np.array([3.0, -7.0, 11.0])
@@ -110,13 +125,14 @@ def test_power_balance_along_a_simulated_motion(robot):
     rng = np.random.default_rng(4)
     U = rng.uniform(-12, 12, (6, 3))
     t_eval = np.linspace(0, 0.6, 601)
-    t, X, Uk = robot.simulate(np.array([0, 0, 0.2, 5, -10, 20.0]), t_switch, U, t_eval=t_eval)
-    w = X[:, 3:]
+    x0 = np.array([0, 0, 0.2, 0.3, -0.2, 4.0])
+    t, X, Uk = robot.simulate(x0, t_switch, U, t_eval=t_eval)
+    w = robot.wheel_speeds(X[:, TWIST])
     n = robot.gear_ratio
     tau_m = (Uk - robot.back_emf_V_s_rad * n * w) * robot.k_lr * robot.torque_constant_N_m_A
     p_in = np.sum(tau_m * n * w, axis=1)
     losses = robot.motor_damping_N_m_s * n**2 * np.sum(w**2, 1) + robot.wheel_damping_N_m_s * np.sum(w**2, 1)
-    KE = robot.kinetic_energy_J(w)
+    KE = robot.kinetic_energy_J(X[:, TWIST])
     dKE = np.gradient(KE, t)
     inside = np.ones_like(t, bool)
     for ts in t_switch:  # the power jumps at a switch; compare away from them
@@ -125,8 +141,8 @@ def test_power_balance_along_a_simulated_motion(robot):
 
 
 def test_simulation_matches_a_second_integrator(robot):
-    """solve_ivp (DOP853) against a fixed-step RK4 written here."""
-    x0 = np.array([0.0, 0.0, 0.1, 10.0, 0.0, -10.0])
+    """solve_ivp (DOP853) against a fixed-step RK4 written here, and against CVODES."""
+    x0 = np.array([0.0, 0.0, 0.1, 0.2, 0.0, -3.0])
     E = np.array([6.0, -3.0, 9.0])
     _, X, _ = robot.simulate(x0, [0.0, 0.3], [E], t_eval=np.array([0.3]))
     h, x = 1e-4, x0.copy()
@@ -137,3 +153,22 @@ def test_simulation_matches_a_second_integrator(robot):
         k4 = robot.f(x + h * k3, E)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     np.testing.assert_allclose(X[-1], x, rtol=1e-8, atol=1e-8)
+    times = [0.0, 0.1, 0.25, 0.3]
+    U = [E, -E, 0.5 * E]
+    a = ZOHIntegrator(robot.dynamics, "scipy").run(x0, times, U, points_per_interval=5)
+    b = ZOHIntegrator(robot.dynamics, "cvodes").run(x0, times, U, points_per_interval=5)
+    np.testing.assert_allclose(a.t_s, b.t_s)
+    np.testing.assert_allclose(a.states, b.states, rtol=1e-7, atol=1e-8)
+    np.testing.assert_allclose(a.controls[5:10], np.tile(-E, (5, 1)))   # each interval under its own control
+
+
+def test_table_II_only_for_the_papers_layout(robot):
+    """k1..k4 describe the symmetric three-wheel robot at any size; another layout has no Table II."""
+    bigger = robot.replace(wheels=tuple(Wheel(a, 0.1) for a in (30.0, 150.0, 270.0)))
+    assert bigger.has_paper_coefficients and bigger.k2 < 0
+    uneven = robot.replace(wheels=tuple(Wheel(a, 0.07) for a in (0.0, 150.0, 240.0)))
+    four = robot.replace(wheels=tuple(Wheel(a, 0.07) for a in (45.0, 135.0, 225.0, 315.0)))
+    for r in (uneven, four):
+        assert not r.has_paper_coefficients
+        with pytest.raises(ModelError, match="Table II"):
+            r.coefficients()

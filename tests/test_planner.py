@@ -10,6 +10,7 @@ from planner.bounds import bang_coast_bang_time, point_mass_lower_bound
 from planner.cones import no_slip_cone, velocity_cone
 from planner.constraints import CONES, FULL, NO_SLIP_OFF, constraint_set
 from planner.errors import InfeasibleProblem
+from planner.model import to_body
 from planner.pipeline import cubic_at_limits
 from planner.problem import BoundaryState, Margins
 from planner.result import Status
@@ -92,13 +93,13 @@ def test_full_table3_coarse_mesh(full40, table3):
 
 @pytest.mark.slow
 def test_full_table3_default_run(table3):
-    """The user's run: multi-start and refinement to 0.5 %; at most 4.12 s, rotating on the way."""
+    """The user's run: multi-start, race, refinement to 0.5 %; at most 4.10 s, rotating on the way."""
     r = solve(table3)
     assert r.verified
-    assert r.duration_s <= 4.12
+    assert r.duration_s <= 4.10
     assert r.duration_s > relaxation_lower_bound(table3)
     assert r.mesh_change < 0.005
-    assert r.starts_converged >= 1 and len(r.start_durations_s) == r.starts_converged
+    assert r.starts_converged >= 1 and len(r.solver.start_durations_s) >= 1
     assert np.abs(r.states[:, 2]).max() > 0.3  # it turns a fast direction of the hexagon along the path
 
 
@@ -115,8 +116,7 @@ def test_check_fails_on_corrupted_plan(full40, table3):
     """Voltages scaled by 1.2: the independent check must reject the plan."""
     r = full40
     robot = table3.robot
-    x0 = np.concatenate([table3.start.pose, robot.wheel_speeds_from_world(table3.start.pose[2],
-                                                                           table3.start.velocity)])
+    x0 = np.concatenate([table3.start.pose, to_body(table3.start.pose[2], table3.start.velocity)])
     sim = resimulate_voltages(robot, x0, r.times_s, 1.2 * r.voltages_V, 41)
     v = verify(robot, sim, table3.goal.pose, table3.goal.velocity, False, FULL.checked_limits)
     assert not v.verified

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from scipy.optimize import linprog
 
 from planner.cones import dynamics_cone, no_slip_cone, velocity_cone
-from planner.errors import InfeasibleProblem
-from planner.model import Robot
+from planner.errors import InfeasibleProblem, ModelError
+from planner.model import Robot, Wheel, check_wheel_layout, to_body, to_world, wheel_jacobian
 from planner.pipeline import cubic_at_limits
 from planner.problem import BoundaryState, Problem, load_robot
 from planner.solve import relaxation_lower_bound, solve
@@ -35,12 +36,31 @@ def _log_uniform(lo, hi):
 
 
 @st.composite
+def wheel_layouts(draw, L):
+    """3 to 6 wheels at random angles and distances (around ``L``), drive directions tilted from tangential."""
+    n = draw(st.integers(3, 6))
+    angles = sorted(draw(st.lists(st.floats(0, 360), min_size=n, max_size=n, unique=True)))
+    assume(min(np.diff(angles + [angles[0] + 360])) > 20)     # wheels apart from each other
+    wheels = tuple(Wheel(a, L * draw(st.floats(0.6, 1.4)), a + 90 + draw(st.floats(-40, 40))) for a in angles)
+    try:
+        check_wheel_layout(wheels)
+    except ModelError:
+        assume(False)
+    J = wheel_jacobian(wheels)
+    s = np.linalg.svd(J / np.linalg.norm(J, axis=0), compute_uv=False)
+    assume(s[-1] > 0.05 * s[0])                               # not nearly singular
+    return wheels
+
+
+@st.composite
 def robots(draw):
-    """Random but physical robots: every parameter positive (or >= 0) within a wide range."""
+    """Random but physical robots: every parameter positive (or >= 0) within a wide range, 3 to 6 wheels."""
     m = draw(_log_uniform(0.3, 80.0))
     L = draw(_log_uniform(0.03, 0.5))
+    paper = draw(st.booleans())
     return Robot(
         mass_kg=m, inertia_kg_m2=draw(st.floats(0.1, 1.0)) * m * L**2, wheel_distance_m=L,
+        wheels=() if paper else draw(wheel_layouts(L)),
         wheel_radius_m=draw(_log_uniform(0.005, 0.15)),
         wheel_inertia_kg_m2=draw(st.one_of(st.just(0.0), _log_uniform(1e-7, 1e-2))),
         wheel_damping_N_m_s=draw(st.one_of(st.just(0.0), _log_uniform(1e-8, 1e-2))),
@@ -58,31 +78,38 @@ def vec3(scale=1.0):
     return st.lists(st.floats(-scale, scale), min_size=3, max_size=3).map(np.array)
 
 
+def _speeds(robot):
+    """A body velocity scale: translation [m/s] and rotation [rad/s] at which a wheel reaches ``u``."""
+    ru = robot.wheel_radius_m * robot.wheel_speed_limit_rad_s
+    return np.array([ru, ru, ru / max(w.distance_m for w in robot.wheels)])
+
+
 # ------------------------------------------------------------------------- model invariants
 
-def _kinematics_round_trip(robot, w_unit, phi):
-    u = robot.wheel_speed_limit_rad_s
-    w = 1.5 * u * w_unit
-    vb = robot.body_velocity(w)
-    np.testing.assert_allclose(robot.wheel_speeds(vb), w, rtol=1e-9, atol=1e-9 * u)
-    vw = robot.world_velocity(phi, w)
-    np.testing.assert_allclose(robot.wheel_speeds_from_world(phi, vw), w, rtol=1e-9, atol=1e-9 * u)
+def _kinematics_round_trip(robot, v_unit, phi):
+    vb = 1.5 * _speeds(robot) * v_unit
+    w = robot.wheel_speeds(vb)
+    np.testing.assert_allclose(robot.body_velocity(w), vb, rtol=1e-9, atol=1e-9 * float(np.abs(vb).max() + 1e-12))
+    vw = to_world(phi, vb)
+    np.testing.assert_allclose(to_body(phi, vw), vb, rtol=1e-9, atol=1e-12)
     # the rotation changes neither the speed nor the turning rate
     assert math.hypot(*vw[:2]) == pytest.approx(math.hypot(*vb[:2]), rel=1e-12, abs=1e-15)
     assert vw[2] == pytest.approx(vb[2], rel=1e-12, abs=1e-15)
-    # eq. (4): each wheel's rim speed is the body velocity at the wheel along its rolling direction
-    L, r = robot.wheel_distance_m, robot.wheel_radius_m
-    h = math.sqrt(3) / 2
-    rolling = np.array([[0.0, 1.0], [h, -0.5], [-h, -0.5]])
-    np.testing.assert_allclose(r * w, rolling @ vb[:2] + L * vb[2], rtol=1e-9, atol=1e-9 * r * u)
+    # rolling: each wheel's rim speed is the contact point's velocity (v + omega x p) along its drive direction
+    r = robot.wheel_radius_m
+    for i, wheel in enumerate(robot.wheels):
+        p, d = wheel.position_m, wheel.direction
+        contact = vb[:2] + vb[2] * np.array([-p[1], p[0]])
+        assert r * w[i] == pytest.approx(float(contact @ d), rel=1e-9, abs=1e-9 * r * robot.wheel_speed_limit_rad_s)
 
 
-def _newton(robot, v_unit, dv_unit, phi):
-    """Traction from (9) against Newton's law on the body, with a_world by finite differences."""
-    vmax = robot.wheel_radius_m * robot.wheel_speed_limit_rad_s
-    scale = np.array([1.0, 1.0, 1.0 / robot.wheel_distance_m])
-    v, dv = v_unit * vmax * scale, dv_unit * 10.0 * scale
-    T = robot.traction(v, dv)
+def _newton(robot, v_unit, E_unit, phi):
+    """Traction of the EOM against Newton's law on the body, with a_world by finite differences."""
+    v = v_unit * _speeds(robot)
+    E = robot.voltage_max_V * np.resize(E_unit, robot.wheel_count)
+    state = np.concatenate([[0.0, 0.0, phi], v])
+    dv = robot.f(state, E)[3:]
+    T = robot.traction_from_controls(state, E)
 
     def world_velocity(t):
         p = phi + v[2] * t + 0.5 * dv[2] * t * t
@@ -93,82 +120,97 @@ def _newton(robot, v_unit, dv_unit, phi):
     h = 1e-5 / (1.0 + abs(v[2]) + math.sqrt(abs(dv[2])))  # truncation error ~ (h phidot)^2
     a_world = (world_velocity(h) - world_velocity(-h)) / (2 * h)
     c, s = math.cos(phi), math.sin(phi)
-    F_body = robot.B @ T  # eq. (1): body force and torque from the three tractions
+    F_body = robot.J.T @ T  # eq. (1): body force and torque from the N tractions
     F_world = np.array([c * F_body[0] - s * F_body[1], s * F_body[0] + c * F_body[1], F_body[2]])
     M = np.array([robot.mass_kg, robot.mass_kg, robot.inertia_kg_m2])
-    # finite-difference round-off ~ eps |v| / h
     atol = 1e-6 * float(np.abs(M * a_world).max()) + M.max() * (1e-13 * float(np.abs(v).max()) / h + 1e-12)
     np.testing.assert_allclose(F_world, M * a_world, rtol=1e-5, atol=atol)
+    # each wheel: J_w wdot + c_w w = n kM/R (E - kE n w) - r T (the torque balance at its axle)
+    n, r = robot.gear_ratio, robot.wheel_radius_m
+    w, wdot = robot.J @ v / r, robot.J @ dv / r
+    Jw = robot.wheel_inertia_kg_m2 + n**2 * robot.motor_inertia_kg_m2
+    cw = robot.wheel_damping_N_m_s + n**2 * robot.motor_damping_N_m_s
+    drive = n * robot.torque_constant_N_m_A / robot.resistance_ohm * (E - robot.back_emf_V_s_rad * n * w)
+    gross = np.abs(drive) + np.abs(Jw * wdot) + np.abs(cw * w) + np.abs(r * T)
+    np.testing.assert_allclose(Jw * wdot + cw * w, drive - r * T, rtol=0, atol=1e-9 * gross.max() + 1e-15)
 
 
-def _power_balance(robot, w_unit, E_unit):
+def _power_balance(robot, v_unit, E_unit):
     """Sum of motor-shaft power = damping losses + d/dt KE, from the EOM's own accelerations."""
     n = robot.gear_ratio
-    w = 1.2 * robot.wheel_speed_limit_rad_s * w_unit
-    E = robot.voltage_max_V * E_unit
-    wdot = robot.wheel_accel(w, E)
-    # motor-shaft torque (19) and power
+    v = 1.2 * _speeds(robot) * v_unit
+    E = robot.voltage_max_V * np.resize(E_unit, robot.wheel_count)
+    state = np.concatenate([[0.0, 0.0, 0.0], v])
+    dv = robot.f(state, E)[3:]
+    r = robot.wheel_radius_m
+    w, wdot = robot.J @ v / r, robot.J @ dv / r
     tau_m = (E - robot.back_emf_V_s_rad * n * w) * robot.torque_constant_N_m_A / robot.resistance_ohm
     p_shaft = float(np.sum(tau_m * n * w))
     losses = float(np.sum(robot.motor_damping_N_m_s * (n * w) ** 2 + robot.wheel_damping_N_m_s * w**2))
     # d/dt KE derived here: body (m |v|^2 + J phidot^2)/2 in the body frame, wheels J_L w^2/2, rotors J_m (n w)^2/2
-    r, L = robot.wheel_radius_m, robot.wheel_distance_m
-    h = math.sqrt(3) / 2
-    Bt = np.array([[0.0, 1.0, L], [h, -0.5, L], [-h, -0.5, L]])  # r w = Bt v_body (eq. 4)
-    vb = np.linalg.solve(Bt, r * w)
-    dvb = np.linalg.solve(Bt, r * wdot)
-    dke = (robot.mass_kg * (vb[0] * dvb[0] + vb[1] * dvb[1]) + robot.inertia_kg_m2 * vb[2] * dvb[2]
+    dke = (robot.mass_kg * (v[0] * dv[0] + v[1] * dv[1]) + robot.inertia_kg_m2 * v[2] * dv[2]
            + (robot.wheel_inertia_kg_m2 + robot.motor_inertia_kg_m2 * n**2) * float(w @ wdot))
-    # the k4 term does no work but its torques can be large: round-off is relative to the gross powers
-    qd, qdd = n * w, n * wdot
-    gross = float(np.abs(qd) @ (np.abs(robot.motor_mass_matrix @ qdd) + abs(vb[2]) * np.abs(robot.k4_matrix @ qd)))
-    gross += (robot.mass_kg * (abs(vb[0] * dvb[0]) + abs(vb[1] * dvb[1])) + robot.inertia_kg_m2 * abs(vb[2] * dvb[2])
-              + float(np.abs(tau_m * qd).sum()))
-    scale = max(abs(p_shaft), abs(losses), abs(dke), gross, 1e-12)
-    assert p_shaft == pytest.approx(losses + dke, rel=1e-7, abs=1e-8 * scale)
-    # and the model's own kinetic energy changes at that rate along the flow (KE is quadratic in w,
+    gross = (robot.mass_kg * (abs(v[0] * dv[0]) + abs(v[1] * dv[1])) + robot.inertia_kg_m2 * abs(v[2] * dv[2])
+             + robot.mass_kg * abs(v[2]) * float(np.hypot(v[0], v[1])) * float(np.abs(v).max())
+             + float(np.abs(tau_m * n * w).sum()) + abs(losses)
+             + (robot.wheel_inertia_kg_m2 + robot.motor_inertia_kg_m2 * n**2) * float(np.abs(w) @ np.abs(wdot)))
+    assert p_shaft == pytest.approx(losses + dke, rel=1e-7, abs=1e-8 * max(gross, 1e-12))
+    # and the model's own kinetic energy changes at that rate along the flow (KE is quadratic in v,
     # so a central difference with a large step is exact up to round-off)
-    if not np.any(wdot):
+    if not np.any(dv):
         return
-    eps = 0.1 * max(float(np.abs(w).max()), 1e-9) / float(np.abs(wdot).max())
-    ke_plus, ke_minus = robot.kinetic_energy_J(w + eps * wdot), robot.kinetic_energy_J(w - eps * wdot)
+    eps = 0.1 * max(float(np.abs(v).max()), 1e-9) / float(np.abs(dv).max())
+    ke_plus, ke_minus = robot.kinetic_energy_J(v + eps * dv), robot.kinetic_energy_J(v - eps * dv)
     dke_fd = (ke_plus - ke_minus) / (2 * eps)
-    assert dke_fd == pytest.approx(dke, rel=1e-7, abs=1e-9 * scale + 1e-13 * (ke_plus + ke_minus) / eps)
+    assert dke_fd == pytest.approx(dke, rel=1e-7, abs=1e-9 * gross + 1e-13 * (ke_plus + ke_minus) / eps)
 
 
-def _cone_is_image_of_cube(robot, x_unit, w_unit, phi):
-    """A point is in a cone iff its preimage (wheel speeds, voltages, tractions) is in the cube."""
-    u, r, L = robot.wheel_speed_limit_rad_s, robot.wheel_radius_m, robot.wheel_distance_m
-    per_axis = np.array([1.0, 1.0, 1.0 / L])
+def _cone_is_image_of_cube(robot, x_unit, v_unit, phi):
+    """A point is in a cone iff its actuators (wheel speeds, voltages, tractions) can stay within limits."""
+    u = robot.wheel_speed_limit_rad_s
+    scale = _speeds(robot)
     cases = []
     # velocity cone over v_body: the wheel speeds |w_i| <= u
     vc = velocity_cone(robot)
-    x = 1.6 * r * u * per_axis * x_unit
+    x = 1.6 * scale * x_unit
     cases.append((vc, x, np.abs(robot.wheel_speeds(x)).max() / u, 1e-9))
-    # no-slip cone over R^T a_world: the tractions |T_i| <= mu m g / 3
+    # no-slip cone over R^T a_world: the least max |T_i| / limit with J^T T = M a (an LP)
     nc = no_slip_cone(robot)
-    a = 1.6 * robot.friction * robot.gravity_m_s2 * per_axis * x_unit
-    world = np.array([math.cos(phi) * a[0] - math.sin(phi) * a[1], math.sin(phi) * a[0] + math.cos(phi) * a[1], a[2]])
-    cases.append((nc, a, np.abs(robot.traction_from_world(phi, world)).max() / robot.traction_limit_N, 1e-9))
-    # dynamics cone at a moving state over d/dt v_body: the voltages |E_i| <= e (inverse dynamics)
-    w = 0.9 * u * w_unit
-    dc = dynamics_cone(robot, w)
-    scale = float(np.abs(dc.vertices - dc.offset).max())
-    d = dc.offset + 1.6 * scale * x_unit
-    # at speed the back-EMF voltages are large and cancel: round-off is relative to them
-    tol = 1e-9 * (1.0 + float(np.abs(robot.voltages(w, np.zeros(3))).max()) / robot.voltage_max_V)
-    cases.append((dc, d, np.abs(robot.voltages(w, robot.wheel_speeds(d))).max() / robot.voltage_max_V, tol))
+    a = 1.6 * robot.friction * robot.gravity_m_s2 * x_unit * np.array([1.0, 1.0, 1.0 / robot.wheels[0].distance_m])
+    cases.append((nc, a, _least_max_traction(robot, a) / robot.traction_limit_N, 1e-7))
+    if robot.wheel_count == 3:
+        # dynamics cone at a moving state over d/dt v_body: the voltages |E_i| <= e (inverse dynamics, unique)
+        v = 0.9 * scale * v_unit
+        dc = dynamics_cone(robot, v)
+        span = float(np.abs(dc.vertices - dc.offset).max())
+        d = dc.offset + 1.6 * span * x_unit
+        # at speed the back-EMF voltages are large and cancel: round-off is relative to them
+        tol = 1e-9 * (1.0 + float(np.abs(robot.voltages(v, np.zeros(3))).max()) / robot.voltage_max_V)
+        cases.append((dc, d, np.abs(robot.voltages(v, d)).max() / robot.voltage_max_V, tol))
     for cone, point, preimage_ratio, tol in cases:
         assume(abs(preimage_ratio - 1.0) > 100 * tol)
         inside = bool(preimage_ratio < 1.0)
         assert bool(cone.contains(point)) is inside, cone.name
         A, b = cone.inequalities()
         assert bool(np.all(A @ point <= b)) is inside, cone.name
-        assert float(cone.ratio(point)) == pytest.approx(preimage_ratio, rel=1e-7, abs=tol)
+        assert float(cone.ratio(point)) == pytest.approx(preimage_ratio, rel=1e-6, abs=tol)
     # the rotation-invariant cones the paper plans with lie inside their polytopes
     for cone, point, preimage_ratio, _ in cases[:2]:
         if cone.invariant.margin(point) > 1e-9:
             assert preimage_ratio <= 1.0 + 1e-9, cone.name
+
+
+def _least_max_traction(robot, a_body):
+    """min t s.t. J^T T = M a, |T_i| <= t: scipy's LP, independent of the cone's own algebra."""
+    N = robot.wheel_count
+    c = np.zeros(N + 1)
+    c[-1] = 1.0
+    A_eq = np.hstack([robot.J.T, np.zeros((3, 1))])
+    A_ub = np.vstack([np.hstack([np.eye(N), -np.ones((N, 1))]), np.hstack([-np.eye(N), -np.ones((N, 1))])])
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(2 * N), A_eq=A_eq, b_eq=robot.mass_matrix @ a_body,
+                  bounds=[(None, None)] * N + [(0, None)], method="highs")
+    assert res.status == 0
+    return float(res.x[-1])
 
 
 _MODEL_PROPERTIES = {

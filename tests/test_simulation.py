@@ -1,4 +1,5 @@
-"""Closed loop (issue 5): the paper's controller, saturation, wheel slip, Section 2.3 and Table IV."""
+"""Closed loop (issues 5 and 9): the paper's controller, saturation, wheel slip, Section 2.3 and
+Table IV, for robots with any number of wheels."""
 
 import argparse
 import json
@@ -8,22 +9,53 @@ import numpy as np
 import pytest
 
 import planner.problem as pp
-from planner.baselines import Samples
+from planner.baselines import CubicTrajectory, Samples
 from planner.errors import InfeasibleProblem, PlannerError, ProblemFileError
+from planner.model import STATE_DIM, TWIST, Wheel
 from planner.pipeline import baseline_motion
+from planner.sim_plots import history_figure, write_simulation_plots
+from planner.sim_reference import body_reference, feedforward_voltages, reference_on_grid
 from planner.simulation import (
     CircleReference,
     ControllerGains,
+    SimulationError,
     SimulationResult,
     SimulationSettings,
     SlipPlant,
     register_cli,
     simulate,
     simulate_problem,
+    translational_mode,
     translational_response,
 )
 
 from .conftest import ROOT
+
+
+def _four(robot):
+    """A four-wheel robot (small-size-league-like layout) with the paper's motors and body."""
+    return robot.replace(wheels=tuple(Wheel(a, 0.08) for a in (55, 135, 225, 305)), name="four")
+
+
+def _five(robot):
+    """Five wheels at uneven angles and distances, not all driving tangentially."""
+    wheels = (Wheel(10, 0.07), Wheel(80, 0.09, 200), Wheel(150, 0.08), Wheel(215, 0.075, 290), Wheel(290, 0.085))
+    return robot.replace(wheels=wheels, name="five")
+
+
+@pytest.fixture(scope="module")
+def four(robot):
+    return _four(robot)
+
+
+@pytest.fixture(scope="module")
+def five(robot):
+    return _five(robot)
+
+
+@pytest.fixture(scope="module", params=[3, 4, 5])
+def any_robot(request, robot):
+    return {3: lambda r: r, 4: _four, 5: _five}[request.param](robot)
 
 
 @pytest.fixture(scope="module")
@@ -45,26 +77,115 @@ def circle():
 # ----------------------------------------------------------------------------- slip model
 
 
-def test_slip_model_reduces_to_the_eom_when_no_wheel_slips(robot):
+def _random_state(rng, robot):
+    """A state (pose + body velocity) whose wheels turn at up to ~25 rad/s, and voltages in +-12 V."""
+    v = rng.normal(size=3) * np.array([0.6, 0.6, 6.0])
+    return np.concatenate([rng.normal(size=3), v]), rng.uniform(-12.0, 12.0, robot.wheel_count)
+
+
+def test_rolling_plant_is_the_models_eom(any_robot):
+    """Every wheel rolling: the slip plant reduces exactly to robot.f and its traction (N = 3, 4, 5)."""
+    robot = any_robot
     plant = SlipPlant(robot)
     rng = np.random.default_rng(7)
     for _ in range(20):
-        state = np.concatenate([rng.normal(size=3), rng.normal(scale=25.0, size=3)])
-        E = rng.uniform(-12.0, 12.0, 3)
-        state_dot, v_dot, T = plant.state_derivative(state, E)
-        np.testing.assert_allclose(state_dot, robot.f(state, E), rtol=1e-10, atol=1e-9)
-        # the body keeps rolling with its wheels: d/dt v_body = r B^-T d/dt w
-        np.testing.assert_allclose(v_dot, robot.body_velocity(state_dot[3:]), rtol=1e-10, atol=1e-9)
-        # and the stick tractions are those the model's traction formula (8)-(9) needs
-        np.testing.assert_allclose(T, robot.traction(robot.body_velocity(state[3:]), v_dot), rtol=1e-10, atol=1e-9)
+        state, E = _random_state(rng, robot)
+        state_dot, w_dot, T = plant.state_derivative(state, E)
+        np.testing.assert_allclose(state_dot, robot.f(state, E), rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(T, robot.traction_from_controls(state, E), rtol=1e-10, atol=1e-10)
+        # the wheels keep rolling with the body: d/dt w = J d/dt v / r
+        np.testing.assert_allclose(w_dot, robot.wheel_speeds(state_dot[TWIST]), rtol=1e-10, atol=1e-9)
+        if robot.wheel_count == 3:  # the traction is unique: the model's inverse dynamics gives it too
+            np.testing.assert_allclose(T, robot.traction(state[TWIST], state_dot[TWIST]), rtol=1e-10, atol=1e-9)
+
+
+def test_slipping_wheels_obey_newton_and_coulomb(any_robot):
+    """Some wheels slip: body and wheel equations hold, the rolling wheels' slip stays put.
+
+    Recomputed from the equations of the module docstring, not from the plant's matrices.
+    """
+    robot = any_robot
+    N, r, Jw = robot.wheel_count, robot.wheel_radius_m, robot.wheel_axle_inertia_kg_m2
+    plant = SlipPlant(robot, kinetic_friction=0.2)
+    rng = np.random.default_rng(3)
+    S = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    for _ in range(20):
+        state, E = _random_state(rng, robot)
+        z = plant.rolling_state(state)
+        z[STATE_DIM:] += rng.normal(scale=5.0, size=N)                    # wheels off their rolling speed
+        slipping = rng.random(N) < 0.5
+        direction = np.where(slipping, np.sign(rng.normal(size=N)), 0.0)
+        z_dot, T = plant.derivative(z, E, slipping, direction)
+        v, w = z[TWIST], z[STATE_DIM:]
+        v_dot, w_dot = z_dot[TWIST], z_dot[STATE_DIM:]
+        M = robot.mass_matrix
+        np.testing.assert_allclose(M @ (v_dot + v[2] * S @ v), robot.J.T @ T, rtol=1e-9, atol=1e-9)
+        torque = robot.torque_per_volt_N_m_V * (E - robot.gear_ratio * robot.back_emf_V_s_rad * w) \
+            - robot.wheel_axle_damping_N_m_s * w
+        np.testing.assert_allclose(Jw * w_dot, torque - r * T, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(T[slipping], 0.2 * robot.mass_kg * robot.gravity_m_s2 / N * direction[slipping],
+                                   rtol=1e-12)
+        s_dot = r * w_dot - robot.J @ v_dot
+        np.testing.assert_allclose(s_dot[~slipping], 0.0, atol=1e-8)
+        np.testing.assert_allclose(plant.contact(z, E, slipping, direction), T, rtol=1e-12, atol=1e-12)
+
+
+def test_rolling_step_is_the_full_step(any_robot):
+    """The all-rolling shortcut of SlipPlant.step equals the full (v, w) step with its projection."""
+    robot = any_robot
+    plant = SlipPlant(robot, slip=False)            # random states need any traction: no slip here
+    rng = np.random.default_rng(11)
+    none, zeros = np.zeros(robot.wheel_count, bool), np.zeros(robot.wheel_count)
+    for _ in range(20):
+        state, E = _random_state(rng, robot)
+        z = plant.rolling_state(state)
+        fast, full = plant.step(z, E, none, zeros, 1e-3), plant.step_in_modes(z, E, none, zeros, 1e-3)
+        np.testing.assert_allclose(fast.z, full.z, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fast.traction_N, full.traction_N, rtol=1e-12, atol=1e-12)
+        assert not fast.slipped.any() and not fast.slipping.any()
+    # with slip: the shortcut hands over to the full step as soon as a wheel needs more than mu m g/N
+    slippy = SlipPlant(robot)
+    z = slippy.rolling_state(np.zeros(STATE_DIM))
+    big = slippy.step(z, np.full(robot.wheel_count, 12.0), none, zeros, 1e-3)
+    assert big.slipped.any() and np.abs(big.traction_N).max() == pytest.approx(robot.traction_limit_N, rel=1e-12)
+
+
+def test_slip_starts_where_the_demanded_traction_exceeds_mu_m_g_over_N(four):
+    """At rest the rolling traction is linear in E: scale a voltage pattern to just below and
+    just above mu m g / N (N = 4) and the plant keeps rolling, then slips the wheel that needs most."""
+    robot, N = four, 4
+    limit = robot.friction * robot.mass_kg * robot.gravity_m_s2 / N
+    assert robot.traction_limit_N == pytest.approx(limit, rel=1e-15)
+    plant = SlipPlant(robot)
+    rest = np.zeros(STATE_DIM)
+    z = plant.rolling_state(rest)
+    pattern = np.array([1.0, -0.4, 0.7, 0.2])
+    T1 = robot.traction_from_controls(rest, pattern)                     # the model's traction per unit pattern
+    i = int(np.argmax(np.abs(T1)))
+    scale = limit / np.abs(T1).max()
+    none, zeros = np.zeros(N, bool), np.zeros(N)
+    mode, direction, T = plant.modes(z, 0.999 * scale * pattern, none, zeros)
+    assert not mode.slipping.any()
+    np.testing.assert_allclose(T, 0.999 * scale * T1, rtol=1e-10)
+    mode, direction, T = plant.modes(z, 1.001 * scale * pattern, none, zeros)
+    assert mode.slipping.tolist() == [j == i for j in range(N)]
+    assert direction[i] == np.sign(T1[i]) and T[i] == pytest.approx(np.sign(T1[i]) * limit, rel=1e-12)
+    assert (np.abs(T[~mode.slipping]) <= limit).all()
+    # the same through the closed loop (held voltages, no feedback): slips in the first period or not at all
+    gains = ControllerGains(0.0, 0.0, (0.0,) * 3, (0.0,) * 3, voltage_feedforward=1.0)
+    runs = {f: simulate(robot, _HeldVoltages([0.0, 0.01], [f * scale * pattern]), gains,
+                        SimulationSettings(settle_s=0.0), initial_state=rest) for f in (0.999, 1.001)}
+    assert not runs[0.999].slipping[0].any()
+    assert runs[1.001].slipping[0].tolist() == [j == i for j in range(N)]
+    assert runs[1.001].traction_N[0, i] == pytest.approx(np.sign(T1[i]) * limit, rel=1e-12)
 
 
 class _HeldVoltages:
     """A 'plan' that only carries held voltages (its kinematic samples are not used: zero gains)."""
 
     def __init__(self, times_s, voltages_V):
-        self.times_s, self.voltages_V = np.asarray(times_s), np.asarray(voltages_V)
-        self.duration_s = float(times_s[-1])
+        self.times_s, self.voltages_V = np.asarray(times_s, float), np.asarray(voltages_V, float)
+        self.duration_s = float(self.times_s[-1])
 
     def sample(self, t):
         t = np.atleast_1d(t)
@@ -72,17 +193,24 @@ class _HeldVoltages:
         return Samples(t, z, z, z)
 
 
-def test_open_loop_without_slip_follows_the_model_integrator(robot):
-    """Held voltages, no feedback, tractions inside mu m g/3: the simulator integrates (20)."""
+@pytest.mark.parametrize("wheels", [3, 4])
+def test_open_loop_without_slip_follows_the_model_integrator(robot, wheels):
+    """Held voltages, no feedback, tractions inside mu m g/N: the simulator integrates the EOM."""
+    bot = robot if wheels == 3 else _four(robot)
     times = np.linspace(0.0, 1.0, 11)
-    volts = np.column_stack([np.sin(3 * times[:-1]), 0.8 * np.cos(2 * times[:-1]), -0.5 + 0.5 * times[:-1]])
+    tk = times[:-1]
+    volts = np.column_stack([np.sin(3 * tk), 0.8 * np.cos(2 * tk), -0.5 + 0.5 * tk, 0.3 * np.sin(tk)])[:, :wheels]
     gains = ControllerGains(0.0, 0.0, (0.0,) * 3, (0.0,) * 3, voltage_feedforward=1.0)
-    x0 = np.array([0.1, -0.2, 0.3, 0.0, 0.0, 0.0])
-    res = simulate(robot, _HeldVoltages(times, volts), gains, SimulationSettings(settle_s=0.0), initial_state=x0)
+    x0 = np.array([0.1, -0.2, 0.3, 0.05, -0.02, 0.4])
+    res = simulate(bot, _HeldVoltages(times, volts), gains, SimulationSettings(settle_s=0.0), initial_state=x0)
     assert not res.slipped and res.max_traction_ratio < 1.0
-    _, ref, _ = robot.simulate(x0, times, volts, t_eval=res.t_s)
+    # the plan's held voltages, each over its own interval (at t = 1 s the plan has ended)
+    np.testing.assert_allclose(res.voltages_V[:-1], np.repeat(volts, 100, axis=0), atol=1e-12)
+    _, ref, _ = bot.simulate(x0, times, volts, t_eval=res.t_s)
     np.testing.assert_allclose(res.pose, ref[:, :3], atol=2e-6)
-    np.testing.assert_allclose(res.wheel_speeds_rad_s, ref[:, 3:], atol=2e-4)
+    np.testing.assert_allclose(res.states[:, TWIST], ref[:, TWIST], atol=2e-5)
+    np.testing.assert_allclose(res.wheel_speeds_rad_s, bot.wheel_speeds(ref[:, TWIST]), atol=2e-4)
+    np.testing.assert_allclose(res.slip_velocity_m_s, 0.0, atol=1e-12)
 
 
 def test_full_voltage_from_rest_slips_and_dissipates(robot):
@@ -105,6 +233,19 @@ def test_full_voltage_from_rest_slips_and_dissipates(robot):
                    SimulationSettings(settle_s=0.0, kinetic_friction=0.15), initial_state=np.zeros(6))
     assert np.abs(low.traction_N[low.slipping[:, 0], 0]).max() == pytest.approx(0.15 * robot.mass_kg * 9.81 / 3)
     assert low.wheel_speeds_rad_s[-1, 0] > res.wheel_speeds_rad_s[-1, 0]
+
+
+def test_four_wheels_slip_at_a_quarter_of_the_weight(four):
+    """Full voltage on two opposite wheels of the four-wheel robot: kinetic friction mu_k m g / 4."""
+    gains = ControllerGains(0.0, 0.0, (0.0,) * 3, (0.0,) * 3, voltage_feedforward=1.0)
+    res = simulate(four, _HeldVoltages([0.0, 0.2], [[12.0, 0.0, -12.0, 0.0]]), gains,
+                   SimulationSettings(settle_s=0.0, kinetic_friction=0.3), initial_state=np.zeros(6))
+    for i in (0, 2):
+        slip = res.slipping[:, i]
+        assert slip.sum() * res.dt_s > 0.15
+        np.testing.assert_allclose(np.abs(res.traction_N[slip, i]), 0.3 * four.mass_kg * 9.81 / 4, rtol=1e-12)
+    assert min(res.slip_energy_J[0], res.slip_energy_J[2]) > 0
+    assert len(res.slip_time_s) == 4 and res.summary()["wheels"] == 4
 
 
 # ------------------------------------------------------------------------------- gains
@@ -163,6 +304,34 @@ def test_controller_section_of_the_robot_file(robot, tmp_path):
         ControllerGains.design(robot, wheel_bandwidth_rad_s=1.0)  # slower than the open-loop pole
 
 
+def test_translational_mode_is_the_paper_k1_minus_k2_and_a_kinetic_energy_ratio(robot, four, five):
+    """Paper: I_t = n^2 (k1 - k2) of (20). Any N: the largest kinetic energy of a pure translation
+    per unit sum of squared wheel speeds, recomputed on a grid of directions from robot.kinetic_energy_J."""
+    mode = translational_mode(robot)
+    assert mode.inertia_kg_m2 == pytest.approx(robot.gear_ratio**2 * (robot.k1 - robot.k2), rel=1e-12)
+    g = robot.k_lr * robot.torque_constant_N_m_A
+    assert mode.pole_rad_s == pytest.approx((robot.k3 + g * robot.back_emf_V_s_rad) / (robot.k1 - robot.k2))
+    assert mode.pole_rad_s == pytest.approx(6.69, abs=0.01)
+    g0 = ControllerGains.design(robot)
+    poles = np.roots([mode.inertia_kg_m2, mode.damping_N_m_s + mode.gain_N_m_V * g0.wheel_kp_V_s_rad,
+                      mode.gain_N_m_V * g0.wheel_ki_V_rad])
+    np.testing.assert_allclose(np.sort(-poles.real), [12.52, 287.48], atol=0.01)  # the docstring's figures
+    a = np.linspace(0.0, np.pi, 20001)
+    for bot in (robot, four, five):
+        v = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+        ratio = bot.kinetic_energy_J(v) / (0.5 * np.sum(bot.wheel_speeds(v) ** 2, axis=1))
+        assert translational_mode(bot).inertia_kg_m2 == pytest.approx(ratio.max(), rel=1e-7)
+        gains = ControllerGains.design(bot)
+        m = translational_mode(bot)
+        b_ = m.gain_N_m_V / m.inertia_kg_m2
+        assert m.pole_rad_s + b_ * gains.wheel_kp_V_s_rad == pytest.approx(2 * 2.5 * 60.0)
+        assert b_ * gains.wheel_ki_V_rad == pytest.approx(60.0**2)
+        if bot is robot:  # the paper's robot is isotropic ...
+            assert np.ptp(ratio) < 1e-12 * ratio.max()
+        elif bot is four:  # ... the four-wheel layout is not: its heavier (design) direction is y
+            assert np.ptp(ratio) > 0.05 * ratio.max() and abs(np.sin(a[np.argmax(ratio)])) > 0.99
+
+
 # ------------------------------------------------------------------------- Section 2.3
 
 
@@ -201,6 +370,93 @@ def test_circle_reference_is_eq_24():
     np.testing.assert_allclose(s.pose[1], [0.5, 0.8, 2 * math.pi / 3], atol=1e-15)
     np.testing.assert_allclose(s.velocity[0], [0.0, 0.3, 0.0], atol=1e-15)
     assert c.duration_s == pytest.approx(2 * math.pi)
+
+
+def test_four_wheels_track_the_circle_as_the_closed_form_predicts(robot):
+    """Four wheels 90 deg apart (isotropic, translation decoupled from rotation): the Section 2.3
+    circle's radial error is r (|G(j w)| - 1) with the four-wheel gains, and its phase G's phase."""
+    square = robot.replace(wheels=tuple(Wheel(a, 0.08) for a in (45, 135, 225, 315)), name="square")
+    ref = CircleReference((0.5, 0.5), 0.3, 1.0, 0.3)
+    res = simulate(square, ref, settings=SimulationSettings(settle_s=0.0))
+    assert not res.slipped and res.saturation_time_s == 0 and res.voltages_V.shape[1] == 4
+    radial = np.hypot(res.pose[:, 0] - 0.5, res.pose[:, 1] - 0.5) - 0.3
+    G = translational_response(square, ControllerGains.design(square), 1j * ref.rate_rad_s)
+    steady = res.t_s > 2.0
+    assert radial[steady].mean() == pytest.approx(0.3 * (abs(G) - 1.0), rel=0.02)
+    assert np.ptp(radial[steady]) < 0.01 * radial[steady].mean()
+    ang = np.unwrap(np.arctan2(res.pose[:, 1] - 0.5, res.pose[:, 0] - 0.5))
+    ang_ref = np.unwrap(np.arctan2(res.reference_pose[:, 1] - 0.5, res.reference_pose[:, 0] - 0.5))
+    assert (ang - ang_ref)[steady].mean() == pytest.approx(np.angle(G), rel=0.02)
+    assert res.heading_error_max_rad < 1e-6
+
+
+@pytest.fixture(scope="module")
+def four_cubic(four):
+    """The four-wheel robot along a rotating cubic (0.6 m, 0.3 m, 1 rad in 2.5 s), closed loop."""
+    motion = CubicTrajectory.through([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.6, 0.3, 1.0], [0.0, 0.0, 0.0], 2.5)
+    return motion, simulate(four, motion, label="four: cubic")
+
+
+def test_four_wheels_track_a_cubic_without_slip(four, four_cubic):
+    motion, res = four_cubic
+    assert not res.slipped and res.saturation_time_s == 0.0 and res.max_traction_ratio < 0.8
+    assert res.tracking_error_max_m < 3e-4 and res.heading_error_max_rad < 1e-3
+    assert res.final_position_error_m < 1e-4
+    # rolling all along: the recorded traction is the model's EOM at the recorded states and voltages
+    np.testing.assert_allclose(res.traction_N, four.traction_from_controls(res.states, res.voltages_V),
+                               rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(res.wheel_speeds_rad_s, four.wheel_speeds(res.states[:, TWIST]), atol=1e-9)
+    assert np.abs(res.slip_velocity_m_s).max() < 1e-12
+    # the commanded wheel speeds are the inverse kinematics of a rolling motion: inside the range of J
+    resid = res.wheel_speed_commands_rad_s - four.wheel_speeds(four.body_velocity(res.wheel_speed_commands_rad_s))
+    assert np.abs(resid).max() < 1e-9
+    # with the inverse-dynamics feed-forward (the model's own) the lag all but disappears
+    ff = simulate(four, motion, ControllerGains.design(four, voltage_feedforward=1.0))
+    assert ff.tracking_error_max_m < res.tracking_error_max_m / 20
+    assert not ff.slipped
+
+
+def test_feedforward_is_the_inverse_dynamics_of_the_reference(four, four_cubic):
+    motion, _ = four_cubic
+    ref = reference_on_grid(motion, np.linspace(0.0, 3.0, 301))
+    v, dv = body_reference(ref)
+    # independent: differentiate v_body = R^T v_world numerically (inside the motion: at its end the
+    # acceleration jumps to the constant-velocity continuation's zero)
+    inside = slice(1, 249)
+    np.testing.assert_allclose(dv[inside], np.gradient(v, ref.t, axis=0)[inside], atol=2e-3)
+    np.testing.assert_allclose(dv[260:], 0.0, atol=1e-15)
+    E = feedforward_voltages(four, motion, ref)
+    assert E.shape == (301, 4)
+    np.testing.assert_allclose(four.f(np.column_stack([ref.pose, v]), E)[:, TWIST], dv, atol=1e-9)
+    # a plan's held voltages come first, the inverse dynamics after its end
+    plan = _HeldVoltages([0.0, 1.0, 2.0], [[1.0, 2.0, 3.0, 4.0], [-1.0, 0.0, 1.0, 0.0]])
+    Ep = feedforward_voltages(four, plan, ref)
+    np.testing.assert_array_equal(Ep[ref.t < 1.0 - 1e-6], [[1.0, 2.0, 3.0, 4.0]] * int(np.sum(ref.t < 1.0 - 1e-6)))
+    np.testing.assert_array_equal(Ep[(ref.t >= 1.0) & (ref.t < 2.0 - 1e-6)][0], [-1.0, 0.0, 1.0, 0.0])
+    np.testing.assert_allclose(Ep[ref.t >= 2.0], E[ref.t >= 2.0])
+    with pytest.raises(SimulationError, match="4 wheels"):
+        feedforward_voltages(four, _HeldVoltages([0.0, 1.0], [[1.0, 2.0, 3.0]]), ref)
+
+
+def test_initial_state_is_pose_and_body_velocity(four):
+    x0 = np.array([0.2, -0.1, 0.5, 0.3, -0.1, 0.8])
+    res = simulate(four, CircleReference((0.0, 0.0), 0.2, 1.0), initial_state=x0,
+                   settings=SimulationSettings(settle_s=0.0))
+    np.testing.assert_allclose(res.states[0], x0, atol=1e-15)
+    np.testing.assert_allclose(res.wheel_speeds_rad_s[0], four.wheel_speeds(x0[TWIST]), atol=1e-14)
+    with pytest.raises(SimulationError, match="vx_body"):
+        simulate(four, CircleReference((0.0, 0.0), 0.2, 1.0), initial_state=np.zeros(7))
+
+
+def test_plots_show_every_wheel(four_cubic, tmp_path):
+    _, res = four_cubic
+    fig = history_figure(res)
+    labels = [ln.get_label() for ln in fig.axes[3].lines]
+    assert [lb for lb in labels if lb.startswith("E")] == ["E1", "E2", "E3", "E4"]
+    assert fig.axes[4].get_ylabel() == "T / (mu m g/4)"
+    paths = write_simulation_plots(res, tmp_path, stem="four cubic")
+    assert [p.name for p in paths] == ["four_cubic_path.png", "four_cubic_history.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
 
 
 # ---------------------------------------------------------------------------- Table IV
@@ -273,6 +529,18 @@ def test_optimal_plan_with_margins_executes_closed_loop(margin_plan):
     assert res.max_traction_ratio < 1.0
 
 
+def test_optimal_plan_own_voltages_reproduce_it_open_loop(margin_plan):
+    """The plan's held voltages alone (feed-forward 1, no feedback) drive the plant along the plan:
+    it starts on the plan's state and uses the plan's traction (0.9 of mu m g/N with its margins)."""
+    problem, plan = margin_plan
+    res = simulate(problem.robot, plan, ControllerGains(0.0, 0.0, (0.0,) * 3, (0.0,) * 3, voltage_feedforward=1.0))
+    np.testing.assert_allclose(res.states[0], plan.states[0], atol=1e-12)
+    assert not res.slipped
+    plan_ratio = np.abs(plan.traction_N).max() / problem.robot.traction_limit_N
+    assert res.max_traction_ratio == pytest.approx(plan_ratio, abs=0.005)
+    assert res.tracking_error_max_m < 5e-3  # open loop, switching on the 1 ms grid instead of at times_s
+
+
 def test_optimal_plan_on_a_slippery_floor_slips(margin_plan):
     problem, plan = margin_plan
     floor = problem.robot.replace(friction=0.7 * problem.robot.friction)
@@ -301,8 +569,12 @@ def test_result_is_typed(table4):
     r = table4[1]
     assert isinstance(r, SimulationResult)
     n = len(r.t_s)
-    for name in ("pose", "velocity", "voltages_V", "traction_N", "wheel_speeds_rad_s", "slipping", "saturated"):
+    for name in ("pose", "velocity", "reference_pose", "reference_velocity"):
         assert getattr(r, name).shape == (n, 3)
+    for name in ("voltages_V", "traction_N", "wheel_speeds_rad_s", "wheel_speed_commands_rad_s", "slipping",
+                 "saturated", "slip_velocity_m_s", "slip_power_W"):
+        assert getattr(r, name).shape == (n, r.wheel_count)
+    assert r.wheel_count == 3 and r.states.shape == (n, STATE_DIM)
     assert np.all(np.abs(r.voltages_V) <= 12.0 + 1e-12)
 
 
@@ -321,6 +593,7 @@ def test_cli_json(capsys, tmp_path):
     assert rep["plan"] == "trapezoid"
     for key in ("tracking_error_rms_m", "tracking_error_max_m", "saturation_time_s"):
         assert isinstance(rep[key], float)
+    assert rep["wheels"] == 3
     assert len(rep["slip_time_s"]) == 3 and len(rep["slip_energy_J"]) == 3
     assert max(rep["slip_time_s"]) > 0.5
     assert len(rep["plots"]) == 2
@@ -336,3 +609,18 @@ def test_cli_text_and_plan_choice(capsys):
     assert json.loads(capsys.readouterr().out)["plan"] == "cubic"
     with pytest.raises(InfeasibleProblem):
         _cli(["simulate", str(ROOT / "problems" / "circle.yaml"), "--plan", "cubic"])
+
+
+def test_cli_four_wheel_robot_file(capsys, tmp_path):
+    """A robot file with a ``wheels:`` list (four wheels) runs through ``omniplan simulate``."""
+    model = (ROOT / "models" / "ou_phase6.yaml").read_text()
+    model += "wheels: [{angle_deg: 55}, {angle_deg: 135}, {angle_deg: 225}, {angle_deg: 305}]\n"
+    (tmp_path / "robot.yaml").write_text(model)
+    prob = (ROOT / "problems" / "circle.yaml").read_text().replace("../models/ou_phase6.yaml", "robot.yaml")
+    (tmp_path / "circle.yaml").write_text(prob)
+    assert _cli(["simulate", str(tmp_path / "circle.yaml"), "--json", "--plot", str(tmp_path / "plots")]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["wheels"] == 4 and rep["plan"] == "reference"
+    assert len(rep["slip_time_s"]) == 4 and len(rep["saturation_time_per_wheel_s"]) == 4
+    assert not rep["slipped"] and rep["tracking_error_max_m"] < 1e-4
+    assert len(rep["plots"]) == 2

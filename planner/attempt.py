@@ -1,0 +1,146 @@
+"""One IPOPT solve of a transcribed problem, its independent check, and initial guesses.
+
+:class:`Attempt` is the record of one solve: the solution, the dense re-simulation of its
+controls and the verdict. The guess builders turn a kinematic motion (the cubic baseline), an
+earlier attempt (a finer mesh) or an earlier plan (re-planning) into an NLP starting point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .baselines import Samples
+from .model import HEADING, POSE, TWIST, to_world
+from .transcription import NLP
+from .verify import Resimulation, resimulate_accelerations, resimulate_voltages, verify
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverState:
+    """A primal-dual point of one NLP, for a warm re-solve on the same NLP.
+
+    Attributes
+    ----------
+    planner : Planner
+        The planner that owns ``nlp``.
+    nlp : NLP
+    alpha : ndarray, shape (N,)
+        The mesh fractions it was solved on.
+    x, lam_x, lam_g : ndarray
+        Primal solution and multipliers.
+    """
+
+    planner: object
+    nlp: NLP
+    alpha: np.ndarray
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+class Attempt:
+    """One IPOPT solve and its verification.
+
+    Parameters
+    ----------
+    job : planner.planner.Job
+        The problem being solved (robot, boundary conditions, options).
+    nlp : NLP
+    sol : dict
+        IPOPT's solution (``x``, ``lam_x``, ``lam_g``).
+    stats : dict
+        IPOPT's statistics.
+    margins : planner.problem.Margins
+        The margins this solve used.
+    alpha_used : ndarray, shape (N,)
+        The mesh fractions of the solve.
+    """
+
+    def __init__(self, job, nlp: NLP, sol: dict, stats: dict, margins, alpha_used):
+        self.nlp = nlp
+        self.margins = margins
+        self.alpha_used = np.asarray(alpha_used)
+        self.solver_state = SolverState(job.planner, nlp, self.alpha_used, np.asarray(sol["x"]).ravel(),
+                                        np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel())
+        self.values = nlp.unpack(sol["x"])
+        self.T = self.values["T"]
+        self.success = bool(stats.get("success")) or stats.get("return_status") == "Solved_To_Acceptable_Level"
+        self.status = str(stats.get("return_status"))
+        self.iterations = int(stats.get("iter_count", 0))
+        self.intervals = nlp.layout.N
+        H = np.maximum(self.values["H"], 0.0)
+        self.times = np.concatenate([[0.0], np.cumsum(H)])
+        self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
+        self.ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
+        self.sim = resimulate(job, nlp, self.times, self.values["U"], self.ppi)
+        g = job.problem.goal
+        self.check = verify(job.robot, self.sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
+                            job.options.tolerances, job.integrator_description, job.problem.field)
+
+    @property
+    def verified(self) -> bool:
+        return self.success and self.check.verified
+
+
+def resimulate(job, nlp: NLP, times, U, ppi: int) -> Resimulation:
+    """The dense re-simulation of held controls ``U`` (voltages, or accelerations for ``cones``)."""
+    if job.cset.dynamic:
+        return resimulate_voltages(job.robot, job.x_start(nlp.model), times, U, ppi, job.planner.integrator)
+    return resimulate_accelerations(job.robot, job.x_start(nlp.model), times, U, ppi)
+
+
+def bent(samples: Samples, T: float, amplitude: float) -> Samples:
+    """The motion with ``amplitude * sin(pi t / T)`` [rad] added to its heading profile."""
+    if amplitude == 0 or T <= 0:
+        return samples
+    w = math.pi / T
+    t = samples.t
+    pose, vel, acc = samples.pose.copy(), samples.velocity.copy(), samples.acceleration.copy()
+    pose[:, HEADING] += amplitude * np.sin(w * t)
+    vel[:, HEADING] += amplitude * w * np.cos(w * t)
+    acc[:, HEADING] -= amplitude * w * w * np.sin(w * t)
+    return Samples(t, pose, vel, acc)
+
+
+def _interpolator(t, Y):
+    """``t' -> Y(t')`` by linear interpolation, column by column."""
+    t, Y = np.asarray(t, float), np.asarray(Y, float)
+    return lambda tt: np.column_stack([np.interp(tt, t, Y[:, i]) for i in range(Y.shape[1])])
+
+
+def _held(times, U):
+    """``t' -> U[k]`` for ``times[k] <= t' < times[k+1]``."""
+    times, U = np.asarray(times, float), np.asarray(U, float)
+    return lambda tm: U[np.clip(np.searchsorted(times, tm, side="right") - 1, 0, len(U) - 1)]
+
+
+def guess_from_motion(nlp: NLP, motion, T: float, amplitude: float, alpha) -> np.ndarray:
+    """Guess from a kinematic motion (the cubic), stretched to duration ``T`` and heading-bent."""
+    scale = T / motion.duration_s if motion.duration_s > 0 else 1.0
+    tt = np.linspace(0, motion.duration_s, 801)
+    s = motion.sample(tt)
+    s = bent(Samples(tt * scale, s.pose, s.velocity / scale, s.acceleration / scale**2), T, amplitude)
+    X, U = nlp.model.guess_from_motion(s)
+    return nlp.guess(T, _interpolator(s.t, X), _interpolator(s.t, U), alpha)
+
+
+def guess_from_attempt(nlp: NLP, prev: Attempt, alpha) -> np.ndarray:
+    """Guess for ``nlp`` (a finer mesh, or tighter margins) from a previous solution."""
+    P = prev.values
+    tk, tc = prev.nlp.node_times(P["T"], prev.alpha)
+    t_all = np.concatenate([tk, tc])
+    X_all = np.vstack([P["X"], P["Xc"]])
+    order = np.argsort(t_all, kind="stable")
+    return nlp.guess(P["T"], _interpolator(t_all[order], X_all[order]), _held(prev.times, P["U"]), alpha)
+
+
+def guess_from_result(nlp: NLP, result, alpha) -> np.ndarray:
+    """Guess for ``nlp`` from a previous plan (a re-solve with new boundary conditions)."""
+    X = result.states
+    if nlp.model.world_velocity_in_state:
+        X = np.column_stack([X[:, POSE], to_world(X[:, HEADING], X[:, TWIST])])
+    U = result.controls.values
+    return nlp.guess(result.duration_s, _interpolator(result.t_s, X), _held(result.times_s, U), alpha)

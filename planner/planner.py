@@ -1,0 +1,278 @@
+"""The planner object: build once, solve many.
+
+:class:`Planner` owns, for one robot and constraint set, the planning model, its transcribed
+NLPs (one per mesh and constraint structure, compiled when first needed and kept) and the check
+integrator, and runs the solve strategy of :mod:`planner.strategy`::
+
+    planner = Planner(robot, "full")
+    result = planner.solve(problem)                      # multi-start, back-off, refinement
+    again = planner.solve(problem2, warm_start=result)   # same NLP: restarts from result's point
+
+A :class:`Job` is one problem being solved: its boundary conditions, the constraint list (the
+model's limits, the start and goal, the field) and the :class:`~planner.strategy.SolveLog`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from . import strategy
+from .attempt import Attempt, guess_from_attempt, guess_from_motion, guess_from_result
+from .baselines import CubicTrajectory
+from .boundary_check import check_boundaries
+from .constraints import constraint_set
+from .errors import InfeasibleProblem
+from .integrate import ZOHIntegrator
+from .limits import Boundary, FieldLimit, GoalState, StartState
+from .model import HEADING, TWIST
+from .options import SolverOptions
+from .problem import Problem, goal_pose_array
+from .result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
+from .transcription import NLP, Collocation
+
+
+class Planner:
+    """Time-optimal planning for one robot under one constraint set.
+
+    Parameters
+    ----------
+    robot : Robot
+    constraints : str or ConstraintSet
+        ``"full"`` (default), ``"no_slip_off"`` or ``"cones"``.
+    options : SolverOptions, optional
+        Defaults to ``SolverOptions()``.
+    facets : int
+        Sides of the inscribed polygons of the ``cones`` set.
+    """
+
+    def __init__(self, robot, constraints="full", options: SolverOptions | None = None, facets: int = 16):
+        self.robot = robot
+        self.cset = constraint_set(constraints)
+        self.options = SolverOptions() if options is None else options
+        self.facets = int(facets)
+        self.model = self.cset.model(robot, self.facets)
+        self.integrator = ZOHIntegrator(robot.dynamics, self.options.check_integrator)
+        self._nlps: dict = {}
+
+    @classmethod
+    def for_problem(cls, problem: Problem, options: SolverOptions | None = None) -> "Planner":
+        """The planner of a problem's robot, constraint set and facets."""
+        return cls(problem.robot, problem.planner.constraints, options, problem.planner.facets)
+
+    def accepts(self, problem: Problem) -> bool:
+        """Whether ``problem`` has this planner's robot, constraint set and facets."""
+        return (problem.robot == self.robot and problem.planner.constraints == self.cset.name
+                and problem.planner.facets == self.facets)
+
+    def nlp(self, method: Collocation, constraints: tuple) -> NLP:
+        """The NLP of a mesh and constraint list (transcribed on first use, then kept)."""
+        key = (method, constraints)
+        if key not in self._nlps:
+            self._nlps[key] = method.transcribe(self.model, constraints)
+        return self._nlps[key]
+
+    def owns(self, nlp: NLP) -> bool:
+        """Whether ``nlp`` is one of this planner's NLPs."""
+        return any(n is nlp for n in self._nlps.values())
+
+    def solve(self, problem: Problem, method: Collocation | None = None, starts: int | None = None,
+              refine: bool | None = None, warm_start: PlanResult | None = None) -> PlanResult:
+        """Plan the fastest motion of ``problem`` and verify it independently.
+
+        Parameters
+        ----------
+        problem : Problem
+            Must have this planner's robot and constraint set (:meth:`accepts`).
+        method : Collocation, optional
+            The first mesh; defaults to the problem's ``planner: {intervals, degree, scheme}``.
+        starts : int, optional
+            Multi-start count (default: the problem's ``planner.starts``).
+        refine : bool, optional
+            Mesh refinement on/off (default: the problem's ``planner.refine``).
+        warm_start : PlanResult, optional
+            A previous plan (same robot and constraint set) to start from instead of the cubic and
+            the multi-start: the fast path for re-planning when only the boundary conditions change.
+
+        Returns
+        -------
+        PlanResult
+            Always a result; ``result.status`` says whether it is verified.
+
+        Raises
+        ------
+        InfeasibleProblem
+            When the boundary conditions cannot be met (found before any solve).
+        ValueError
+            When the problem's robot or constraint set is not this planner's.
+        """
+        t0 = time.perf_counter()
+        if not self.accepts(problem):
+            raise ValueError(f"{problem.name}: robot, constraint set or facets differ from this planner's")
+        if problem.start is None or problem.goal is None:
+            raise InfeasibleProblem(f"{problem.name}: a tracking problem has no boundary conditions to plan between")
+        check_boundaries(problem, self.cset)
+        ps = problem.planner
+        method = method or Collocation(ps.intervals, ps.degree, ps.scheme)
+        job = Job(self, problem)
+        if job.no_motion():
+            return job.zero_motion_result(time.perf_counter() - t0)
+        attempts = strategy.first_attempts(job, method, ps.starts if starts is None else starts, warm_start)
+        attempts = strategy.with_fallbacks(job, method, attempts)
+        change = float("nan")
+        if (ps.refine if refine is None else refine) and any(a.success for a in attempts):
+            best, history = strategy.race(job, attempts, method, self.options.race_intervals)
+            if best.success:
+                best, change = strategy.refine(job, best, method, history)
+        else:
+            best = strategy.back_off(job, strategy.pick_best(attempts), method)
+            history = [(best.intervals, best.T)]
+        first = [a for a in attempts if a.success and a.intervals == attempts[0].intervals]
+        stats = SolverStats(solve_time_s=time.perf_counter() - t0, iterations=best.iterations,
+                            intervals=best.intervals, degree=method.degree, scheme=method.scheme,
+                            starts_tried=len(attempts), starts_converged=sum(a.success for a in attempts),
+                            start_durations_s=tuple(sorted(a.T for a in first)),
+                            mesh_change=0.0 if np.isnan(change) else float(change),
+                            mesh_history=tuple(history), solver_status=best.status)
+        return job.result(best, stats)
+
+
+class Job:
+    """One problem being solved by a :class:`Planner`.
+
+    Attributes
+    ----------
+    planner : Planner
+    problem : Problem
+    constraints : tuple of Constraint
+        The model's limits, the start and goal states and the field.
+    log : SolveLog
+    """
+
+    def __init__(self, planner: Planner, problem: Problem):
+        self.planner = planner
+        self.problem = problem
+        self.robot = planner.robot
+        self.cset = planner.cset
+        self.options = planner.options
+        self.goal_pose = goal_pose_array(problem)
+        self.constraints = planner.model.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
+        self.log = strategy.SolveLog()
+        self._cubic = None
+
+    @property
+    def integrator_description(self) -> str:
+        """What re-simulates this job's plans."""
+        if self.cset.dynamic:
+            return self.planner.integrator.description
+        return "exact (piecewise-constant accelerations)"
+
+    def x_start(self, model) -> np.ndarray:
+        """The start as a model state."""
+        return model.boundary_state(self.problem.start.pose, self.problem.start.velocity)
+
+    def boundary(self, margins) -> Boundary:
+        """The numbers of one solve (boundary states, margins, field)."""
+        model, g = self.planner.model, self.problem.goal
+        return Boundary(x_start=self.x_start(model), x_goal=model.boundary_state(self.goal_pose, g.velocity),
+                        goal_velocity_world=np.asarray(g.velocity, float), margins=margins, field=self.problem.field)
+
+    def no_motion(self) -> bool:
+        """Start equals goal, both at rest."""
+        s, g = self.problem.start, self.problem.goal
+        return bool(np.allclose(s.pose, self.goal_pose, atol=1e-9) and np.allclose(s.velocity, 0, atol=1e-12)
+                    and np.allclose(g.velocity, 0, atol=1e-12))
+
+    def cubic(self) -> CubicTrajectory:
+        """The cubic at the cones' limits (the first guess), computed once when needed."""
+        if self._cubic is None:
+            from .pipeline import cubic_at_limits
+
+            p0, p1 = np.array(self.problem.start.pose, float), self.goal_pose
+            try:
+                goal = dataclasses.replace(self.problem.goal, pose=tuple(p1))
+                self._cubic = cubic_at_limits(self.problem.replace(goal=goal))
+            except InfeasibleProblem:
+                dist = float(np.hypot(*(p1 - p0)[:2])) + 0.1 * abs(p1[HEADING] - p0[HEADING])
+                self._cubic = CubicTrajectory.through(p0, self.problem.start.velocity, p1, self.problem.goal.velocity,
+                                                      max(1.0, 2 * dist))
+        return self._cubic
+
+    def attempt(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
+                alpha=None, margins=None, previous: PlanResult | None = None) -> Attempt:
+        """One IPOPT solve on ``method``'s mesh from a guess, and its check.
+
+        The guess is ``warm`` (an earlier attempt), else ``previous`` (an earlier plan), else the
+        cubic stretched to ``T`` with its heading bent by ``amplitude`` [rad]. When ``warm`` or
+        ``previous`` was solved on the same NLP and mesh (a back-off with tighter margins, a
+        re-plan with new boundary conditions), IPOPT restarts from its primal-dual point.
+        """
+        planner = self.planner
+        nlp = planner.nlp(method, self.constraints)
+        margins = self.problem.planner.margins if margins is None else margins
+        b = nlp.bounds(self.boundary(margins), (1e-3, 50 * T + 10), alpha)
+        opts = self.options.ipopt()
+        duals = {}
+        state = warm.solver_state if warm is not None else getattr(previous, "solver_state", None)
+        if warm is not None:
+            x0 = guess_from_attempt(nlp, warm, b["p"])
+        elif previous is not None:
+            x0 = guess_from_result(nlp, previous, b["p"])
+            opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}  # near the solution already
+        else:
+            x0 = guess_from_motion(nlp, self.cubic(), T, amplitude, b["p"])
+        if state is not None and state.nlp is nlp and np.allclose(state.alpha, b["p"]):
+            x0 = state.x   # the same NLP: start from the previous primal-dual point with a small barrier
+            duals = {"lam_x0": state.lam_x, "lam_g0": state.lam_g}
+            opts = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes", "mu_init": 1e-5,
+                                      "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                                      "warm_start_slack_bound_push": 1e-9}}
+        solver = nlp.solver(opts)
+        sol = solver(x0=x0, **b, **duals)
+        return Attempt(self, nlp, sol, solver.stats(), margins, b["p"])
+
+    def result(self, best: Attempt, stats: SolverStats) -> PlanResult:
+        """The :class:`PlanResult` of the kept attempt."""
+        if not best.success:
+            status = Status.SOLVER_FAILED
+        elif best.check.verified:
+            status = Status.VERIFIED
+        else:
+            status = Status.UNVERIFIED
+        sim, U = best.sim, best.values["U"]
+        volts = U if self.cset.dynamic else sim.voltages_V[::best.ppi]
+        controls = ControlPlan(times_s=best.times, values=U, kind="voltage" if self.cset.dynamic else "acceleration",
+                               voltages_V=volts)
+        return PlanResult(status=status, duration_s=best.T, trajectory=sim.trajectory(), controls=controls,
+                          check=best.check, solver=stats, provenance=self._provenance(),
+                          solver_state=best.solver_state)
+
+    def _provenance(self) -> Provenance:
+        return Provenance(problem_name=self.problem.name, constraints=self.cset.name, robot=self.robot,
+                          notes=tuple(self.log.notes))
+
+    def zero_motion_result(self, elapsed_s: float) -> PlanResult:
+        """The plan of a problem whose start is its goal, at rest: ``T = 0``."""
+        robot, N = self.robot, self.robot.wheel_count
+        x = np.concatenate([self.problem.start.pose, np.zeros(3)])
+        check = Verification(verified=True, max_voltage_ratio=0.0, max_traction_ratio=0.0, max_wheel_speed_ratio=0.0,
+                             goal_position_error_m=0.0, goal_phi_error_rad=0.0, goal_velocity_error_m_s=0.0,
+                             goal_omega_error_rad_s=0.0, grid_points=1, integrator="none (no motion)",
+                             checked_limits=self.cset.checked_limits)
+        traj = Trajectory(t_s=np.zeros(1), states=x[None], accelerations=np.zeros((1, 3)),
+                          wheel_speeds_rad_s=robot.wheel_speeds(x[None, TWIST]), traction_N=np.zeros((1, N)),
+                          voltages_V=np.zeros((1, N)))
+        nu = self.planner.model.nu
+        controls = ControlPlan(times_s=np.zeros(1), values=np.zeros((0, nu)),
+                               kind="voltage" if self.cset.dynamic else "acceleration", voltages_V=np.zeros((0, N)))
+        ps = self.problem.planner
+        stats = SolverStats(solve_time_s=elapsed_s, iterations=0, intervals=0, degree=ps.degree, scheme=ps.scheme,
+                            solver_status="no motion needed")
+        self.log.note("start equals goal at rest: T = 0")
+        return PlanResult(status=Status.VERIFIED, duration_s=0.0, trajectory=traj, controls=controls, check=check,
+                          solver=stats, provenance=self._provenance())
+
+
+__all__ = ["Job", "Planner"]
