@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .cones import RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
-from .model import Robot
+from .model import HEADING, Robot, rotation_term, to_body
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +44,23 @@ class Samples:
     def accel_m_s2(self) -> np.ndarray:
         """Translational acceleration norm [m/s^2], shape (n,)."""
         return np.hypot(self.acceleration[:, 0], self.acceleration[:, 1])
+
+    def in_body_frame(self):
+        """Body-frame velocity, its derivative and ``R^T a_world`` along the motion.
+
+        Returns
+        -------
+        v_body : ndarray, shape (n, 3)
+            ``R^T v_world`` [m/s, m/s, rad/s].
+        dv_body : ndarray, shape (n, 3)
+            ``d/dt v_body = R^T a_world - omega S v_body`` [m/s^2, m/s^2, rad/s^2].
+        a_body : ndarray, shape (n, 3)
+            ``R^T a_world`` [m/s^2, m/s^2, rad/s^2].
+        """
+        phi = self.pose[:, HEADING]
+        v_body = to_body(phi, self.velocity)
+        a_body = to_body(phi, self.acceleration)
+        return v_body, a_body - rotation_term(v_body), a_body
 
 
 class PeakMixin:

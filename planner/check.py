@@ -13,7 +13,7 @@ import numpy as np
 
 from .baselines import Samples
 from .cones import dynamics_cone, no_slip_cone, velocity_cone
-from .model import HEADING, Robot, to_body
+from .model import Robot
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,29 +72,9 @@ class MotionCheck:
 
 
 def body_quantities(robot: Robot, s: Samples):
-    """Body-frame velocity, its derivative and ``R^T a_world`` along a world motion.
-
-    Parameters
-    ----------
-    robot : Robot
-    s : Samples
-        The motion: world velocity and acceleration, shape (n, 3) each, and the heading.
-
-    Returns
-    -------
-    v_body : ndarray, shape (n, 3)
-        ``R^T v_world`` [m/s, m/s, rad/s].
-    dv_body : ndarray, shape (n, 3)
-        ``d/dt v_body = R^T a_world - phidot S v_body`` [m/s^2, m/s^2, rad/s^2].
-    a_body : ndarray, shape (n, 3)
-        ``R^T a_world`` [m/s^2, m/s^2, rad/s^2].
-    """
-    phi = s.pose[:, HEADING]
-    v_body = to_body(phi, s.velocity)
-    a_body = to_body(phi, s.acceleration)
-    # R^T a_world = dv_body + phidot S v_body is affine in dv_body: its value at dv_body = 0 is the rest
-    dv_body = a_body - robot.body_acceleration(v_body, np.zeros_like(v_body))
-    return v_body, dv_body, a_body
+    """Body-frame velocity, its derivative and ``R^T a_world`` along a world motion
+    (:meth:`planner.baselines.Samples.in_body_frame`; ``robot`` is not needed and kept for callers)."""
+    return s.in_body_frame()
 
 
 def _verdict(t, invariant_margin, exact_ratio, tol):

@@ -1,6 +1,6 @@
 """Geometry of an omni-directional robot: frames and wheels.
 
-* Frames (eq. 5-6): :func:`rotation`, :func:`to_world`, :func:`to_body`.
+* Frames (eq. 5-6): :func:`rotation`, :func:`to_world`, :func:`to_body`, :func:`rotation_term`.
 * Wheels: :class:`Wheel` (where it touches the floor and which way it pushes), the paper's
   layout :func:`paper_wheels`, the wheel Jacobian :func:`wheel_jacobian` (``r w = J v_body``) and
   :func:`check_wheel_layout` (layouts no robot can drive with).
@@ -46,6 +46,12 @@ def to_world(phi, v_body) -> np.ndarray:
 def to_body(phi, v_world) -> np.ndarray:
     """Body-frame vector ``R(phi)^T v_world``, shape (..., 3)."""
     return np.einsum("...ji,...j->...i", rotation(phi), np.asarray(v_world, float))
+
+
+def rotation_term(v_body) -> np.ndarray:
+    """``omega S v_body``, shape (..., 3): what turning adds in ``R^T a_world = d/dt v_body + omega S v_body``."""
+    v = np.asarray(v_body, float)
+    return v[..., 2:3] * np.stack([-v[..., 1], v[..., 0], np.zeros_like(v[..., 0])], -1)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -54,14 +54,19 @@ class ZOHIntegrator:
         ``"scipy"`` or ``"cvodes"`` (:data:`INTEGRATORS`).
     rtol, atol : float
         Tolerances of the backend.
+    rhs : callable, optional
+        ``rhs(x, u) -> xdot`` (NumPy) evaluating the same function as ``dynamics`` for the scipy
+        backend, which calls it once per step stage (a CasADi call costs ~100 us there).
     """
 
-    def __init__(self, dynamics: ca.Function, backend: str = "scipy", rtol: float = 1e-10, atol: float = 1e-10):
+    def __init__(self, dynamics: ca.Function, backend: str = "scipy", rtol: float = 1e-10, atol: float = 1e-10,
+                 rhs=None):
         if backend not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {sorted(INTEGRATORS)}, got {backend!r}")
         self.dynamics = dynamics
         self.backend = backend
         self.rtol, self.atol = float(rtol), float(atol)
+        self.rhs = rhs
         self.nx = dynamics.size1_in(0)
         self.nu = dynamics.size1_in(1)
         self._cvodes: dict = {}
@@ -91,9 +96,12 @@ class ZOHIntegrator:
                 return np.vstack([x[None]] + ([np.asarray(rest).T] if rest is not None else []))
             return np.asarray(self._cvodes_on(taus)(x0=x, p=np.append(u, t1 - t0))["xf"]).T
         f = self.dynamics
-
-        def rhs(t, y):
-            return np.asarray(f(y, u)).ravel()
+        if self.rhs is not None:
+            def rhs(t, y, fn=self.rhs):
+                return fn(y, u)
+        else:
+            def rhs(t, y):
+                return np.asarray(f(y, u)).ravel()
 
         sol = solve_ivp(rhs, (t0, t1), x, method="DOP853", t_eval=te, rtol=self.rtol, atol=self.atol)
         if not sol.success:

@@ -108,6 +108,9 @@ class Constraint:
     margin = ""
     #: ``-hi <= g <= hi`` when True, else ``g <= hi``
     two_sided = True
+    #: whether the rows depend on the control; a state-only row is not repeated at an interval's start,
+    #: which is the previous interval's end (and, for the first interval, the given start state)
+    uses_control = True
 
     def expression(self, model, x, u):
         """Rows ``g`` (CasADi, shape (m,)) at one state ``x`` under control ``u``; ``None``: no rows."""
@@ -163,6 +166,7 @@ class WheelSpeedLimit(Constraint):
 
     name = "wheel_speed"
     margin = "wheel_speed"
+    uses_control = False
 
     def expression(self, model, x, u):
         robot = model.robot
@@ -193,6 +197,7 @@ class PolygonLimit(Constraint):
         self.on = on
         self.margin = margin
         self.where = Where.POINTS if on == "velocity" else Where.INTERVAL
+        self.uses_control = on != "velocity"
 
     def expression(self, model, x, u):
         rows = ca.DM(np.asarray(self.A) / np.asarray(self.b)[:, None])

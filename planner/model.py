@@ -54,6 +54,7 @@ from .geometry import (
     check_wheel_layout,
     paper_wheels,
     rotation,
+    rotation_term,
     to_body,
     to_world,
     wheel_jacobian,
@@ -450,6 +451,24 @@ class Robot:
         """
         return self._evaluate(state, E)[0]
 
+    def state_derivative(self, state, E) -> np.ndarray:
+        """NumPy twin of :attr:`dynamics` for one state, shape (6,) (no CasADi call overhead).
+
+        The same constant matrices as :meth:`_eom` (``vdot = Ku E - Kv v - omega Ks v``); the scipy
+        integrator of the check calls it tens of thousands of times per plan. Tested against :meth:`f`.
+        """
+        m = self._eom_matrices
+        v = np.asarray(state, float)[TWIST]
+        c, s = math.cos(state[HEADING]), math.sin(state[HEADING])
+        vdot = m["Ku"] @ np.asarray(E, float) - m["Kv"] @ v - v[2] * (m["Ks"] @ v)
+        return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2], vdot[0], vdot[1], vdot[2]])
+
+    def integrator(self, backend: str = "scipy"):
+        """The ZOH integrator of this robot's EOM (:class:`planner.integrate.ZOHIntegrator`)."""
+        from .integrate import ZOHIntegrator
+
+        return ZOHIntegrator(self.dynamics, backend, rhs=self.state_derivative)
+
     def traction_from_controls(self, state, E) -> np.ndarray:
         """Traction forces [N], shape (N,) or (n, N), at ``state`` under voltages ``E``."""
         return self._evaluate(state, E)[1]
@@ -457,7 +476,7 @@ class Robot:
     def body_acceleration(self, v_body, dv_body) -> np.ndarray:
         """``R^T a_world = d/dt v_body + omega S v_body`` [m/s^2, m/s^2, rad/s^2], shape (..., 3)."""
         v_body = np.asarray(v_body, float)
-        return np.asarray(dv_body, float) + v_body[..., 2:3] * (v_body @ S_MATRIX.T)
+        return np.asarray(dv_body, float) + rotation_term(v_body)
 
     def inverse_dynamics(self, v_body, dv_body) -> tuple[np.ndarray, np.ndarray]:
         """Traction and voltages that give a body motion (the inverse of :meth:`f`).
@@ -517,12 +536,13 @@ class Robot:
         controls : ndarray, shape (n, N)
             The voltage in force at each output time (the interval's own at a switch).
         """
-        from .integrate import zoh_simulate
+        from .integrate import ZOHIntegrator
 
-        run = zoh_simulate(self.dynamics, state0, times_s, voltages_V, t_eval=t_eval, rtol=rtol, atol=atol)
+        run = ZOHIntegrator(self.dynamics, "scipy", rtol, atol, rhs=self.state_derivative).run(
+            state0, times_s, voltages_V, t_eval=t_eval)
         return run.t_s, run.states, run.controls
 
 
-__all__ = ["HEADING", "K2_PATTERN", "K4_PATTERN", "PAPER_WHEEL_ANGLES_DEG", "POSE", "POSITION", "Robot", "STATE_DIM",
-           "STATE_NAMES", "S_MATRIX", "TWIST", "Wheel", "check_wheel_layout", "paper_wheels", "rotation", "to_body",
-           "to_world", "wheel_jacobian"]
+__all__ = ["HEADING", "K2_PATTERN", "K4_PATTERN", "PAPER_WHEEL_ANGLES_DEG", "POSE", "POSITION", "Robot",
+           "STATE_DIM", "STATE_NAMES", "S_MATRIX", "TWIST", "Wheel", "check_wheel_layout", "paper_wheels", "rotation",
+           "rotation_term", "to_body", "to_world", "wheel_jacobian"]

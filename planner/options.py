@@ -34,6 +34,9 @@ class SolverOptions:
         Relative duration change between meshes that ends refinement (0.005 = 0.5 %).
     max_intervals : int
         Finest mesh refinement may reach.
+    warm_mu_init : float
+        IPOPT's initial barrier parameter when a solve starts from an earlier solution (a finer mesh,
+        tighter margins): small, so that IPOPT stays in that solution's basin.
     race_intervals : int
         Every distinct converged start is refined to about this many intervals before the best
         one is kept (:func:`planner.strategy.race`).
@@ -54,6 +57,7 @@ class SolverOptions:
     mesh_tolerance: float = 0.005
     max_intervals: int = 320
     race_intervals: int = 100
+    warm_mu_init: float = 1e-3
     check_factor: int = 10
     tolerances: Tolerances = Tolerances()
 

@@ -25,7 +25,6 @@ from .baselines import CubicTrajectory
 from .boundary_check import check_boundaries
 from .constraints import constraint_set
 from .errors import InfeasibleProblem
-from .integrate import ZOHIntegrator
 from .limits import Boundary, FieldLimit, GoalState, StartState
 from .model import HEADING, TWIST
 from .options import SolverOptions
@@ -46,15 +45,20 @@ class Planner:
         Defaults to ``SolverOptions()``.
     facets : int
         Sides of the inscribed polygons of the ``cones`` set.
+    extra_limits : tuple of Constraint
+        Constraints imposed besides the set's own (:mod:`planner.limits`), e.g. a user's class.
+        The check verifies the set's physical limits; what an extra limit promises is its own.
     """
 
-    def __init__(self, robot, constraints="full", options: SolverOptions | None = None, facets: int = 16):
+    def __init__(self, robot, constraints="full", options: SolverOptions | None = None, facets: int = 16,
+                 extra_limits: tuple = ()):
         self.robot = robot
         self.cset = constraint_set(constraints)
         self.options = SolverOptions() if options is None else options
         self.facets = int(facets)
         self.model = self.cset.model(robot, self.facets)
-        self.integrator = ZOHIntegrator(robot.dynamics, self.options.check_integrator)
+        self.limits = self.model.limits + tuple(extra_limits)
+        self.integrator = robot.integrator(self.options.check_integrator)
         self._nlps: dict = {}
 
     @classmethod
@@ -158,7 +162,7 @@ class Job:
         self.cset = planner.cset
         self.options = planner.options
         self.goal_pose = goal_pose_array(problem)
-        self.constraints = planner.model.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
+        self.constraints = planner.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
         self.log = strategy.SolveLog()
         self._cubic = None
 
@@ -216,8 +220,9 @@ class Job:
         opts = self.options.ipopt()
         duals = {}
         state = warm.solver_state if warm is not None else getattr(previous, "solver_state", None)
-        if warm is not None:
+        if warm is not None:   # a finer mesh or tighter margins: near the solution already, keep its basin
             x0 = guess_from_attempt(nlp, warm, b["p"])
+            opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": self.options.warm_mu_init}}
         elif previous is not None:
             x0 = guess_from_result(nlp, previous, b["p"])
             opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}  # near the solution already

@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .baselines import Samples
-from .model import HEADING, S_MATRIX, to_body
 
 if TYPE_CHECKING:
     from .cones import LinearCone
@@ -85,24 +84,8 @@ def samples_of(motion, n: int = 801) -> Samples:
 
 
 def body_quantities(s: Samples):
-    """Body-frame velocity, its derivative and ``R^T a_world`` along sampled world motion.
-
-    Parameters
-    ----------
-    s : Samples
-        ``pose`` (n, 3), ``velocity`` (n, 3) [m/s, m/s, rad/s], ``acceleration`` (n, 3)
-        [m/s^2, m/s^2, rad/s^2], world frame.
-
-    Returns
-    -------
-    v_body, dv_body, a_body : ndarray, shape (n, 3)
-        ``R^T v_world``; ``d/dt v_body = R^T a_world - omega S v_body``; ``R^T a_world``.
-    """
-    phi = s.pose[:, HEADING]
-    v_body = to_body(phi, s.velocity)
-    a_body = to_body(phi, s.acceleration)
-    dv_body = a_body - v_body[:, 2:3] * (v_body @ S_MATRIX.T)
-    return v_body, dv_body, a_body
+    """``s.in_body_frame()``: body velocity, its derivative and ``R^T a_world`` (each (n, 3))."""
+    return s.in_body_frame()
 
 
 def robot_of(robot, motions: dict):

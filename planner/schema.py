@@ -15,11 +15,10 @@ from __future__ import annotations
 import re
 from typing import Annotated, Literal
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
 from .errors import ModelError
-from .model import Wheel, check_wheel_layout, wheel_jacobian
+from .model import Wheel, check_wheel_layout
 from .yaml_errors import KeyPathError
 
 __all__ = [
@@ -144,25 +143,7 @@ class RobotFile(_Strict):
         except ModelError as exc:
             numbered = re.search(r"wheels \d+ and \d+", str(exc)) is not None
             raise KeyPathError("wheels", f"{exc}" + (" (wheel k is item wheels[k-1])" if numbered else "")) from None
-        rank = _layout_rank(wheels)
-        if rank < 3:
-            raise KeyPathError("wheels", f"the wheels' map to the body velocity has rank {rank} < 3: some body "
-                                         "motion cannot be driven (are all drive directions parallel, or do all "
-                                         "drive lines meet in one point, such as the centre?)")
         return self
-
-
-def _layout_rank(wheels) -> int:
-    """Numerical rank of the wheel Jacobian ``J`` (N, 3), scale-free.
-
-    The moment column [m] is measured in units of the largest wheel distance, so that round-off
-    in the direction columns (``cos 90 deg = 6e-17``) is not mistaken for a direction. A guard
-    behind :func:`planner.model.check_wheel_layout`, whose column normalisation by the column
-    norm lets such round-off pass as full rank (parallel drives at 90 deg).
-    """
-    J = wheel_jacobian(wheels) / np.array([1.0, 1.0, max(w.distance_m for w in wheels)])
-    s = np.linalg.svd(J, compute_uv=False)
-    return int(np.sum(s > 1e-9 * s[0]))
 
 
 # ---------------------------------------------------------------------------- problem file

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .baselines import Samples
-from .model import HEADING, S_MATRIX, Robot, to_body
+from .model import Robot
 from .sim_settings import SimulationError
 
 
@@ -138,9 +138,7 @@ def body_reference(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
     dv_body : ndarray, shape (n, 3)
         [m/s^2, m/s^2, rad/s^2].
     """
-    phi = samples.pose[:, HEADING]
-    v_body = to_body(phi, samples.velocity)
-    dv_body = to_body(phi, samples.acceleration) - samples.velocity[:, HEADING, None] * (v_body @ S_MATRIX.T)
+    v_body, dv_body, _ = samples.in_body_frame()
     return v_body, dv_body
 
 

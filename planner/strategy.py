@@ -175,7 +175,7 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
     history : list
         ``(intervals, duration_s)`` of each mesh solved is appended here.
     until_intervals : int, optional
-        Also stop once the mesh has at least this many intervals (a race's first leg).
+        Also stop once the mesh has at least 90 % of this many intervals (a race's first leg).
 
     Returns
     -------
@@ -185,7 +185,7 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
     """
     opts = job.options
     change = math.nan
-    while until_intervals is None or best.intervals < until_intervals:
+    while until_intervals is None or best.intervals < 0.9 * until_intervals:
         alpha = refine_mesh(best, job.robot)
         if len(alpha) > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")

@@ -189,8 +189,7 @@ class NLP:
                 and c.expression(model, Xk * xs, u) is not None]
         outs = [ca.vertcat(*defects), x_end / xs]
         for c in rows:
-            pts = gpts if c.where is Where.POINTS else [None]
-            outs.append(ca.vertcat(*[c.expression(model, p, u) for p in pts]))
+            outs.append(ca.vertcat(*[c.expression(model, p, u) for p in self._points(c, gpts)]))
         F = ca.Function("interval", [Xk, Xc, Uk, h, Xn], outs).map(N)
 
         V = ca.MX.sym("V", self.layout.size)
@@ -203,7 +202,7 @@ class NLP:
         self.blocks: list[RowBlock] = []
         off = sum(int(gk.shape[0]) for gk in g)
         for c, r in zip(rows, res[2:], strict=True):
-            per = int(r.shape[0]) // (len(gpts) if c.where is Where.POINTS else 1)
+            per = int(r.shape[0]) // len(self._points(c, gpts))
             g.append(ca.vec(r))
             self.blocks.append(RowBlock(c, slice(off, off + int(r.numel())), per))
             off += int(r.numel())
@@ -219,6 +218,21 @@ class NLP:
         self.ng = off
         self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g)}
         self._solvers = {}
+
+    @staticmethod
+    def _points(constraint, gpts: list) -> list:
+        """The constraint points of one interval a row constraint is evaluated at.
+
+        Every point (``gpts``: the start, the collocation points and the end when it is not one of
+        them) for a constraint on state and control; without the start for a state-only constraint
+        (the start is the previous interval's end, or the given start state); one evaluation on the
+        control for :attr:`~planner.limits.Where.INTERVAL`.
+        """
+        from .limits import Where
+
+        if constraint.where is Where.INTERVAL:
+            return [None]
+        return gpts if constraint.uses_control else gpts[1:]
 
     def _interval(self, Xk, Xc, Uk, h, Xn, xs, us):
         """Defects (scaled), the interval's end state and its constraint points (physical)."""

@@ -92,7 +92,7 @@ def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interv
         An integrator of ``robot.dynamics`` or a backend name (``"scipy"``, ``"cvodes"``).
     """
     if isinstance(integrator, str):
-        integrator = ZOHIntegrator(robot.dynamics, integrator)
+        integrator = robot.integrator(integrator)
     run = integrator.run(x0, times_s, voltages_V, points_per_interval=points_per_interval)
     X, U = run.states, run.controls
     xdot, T = robot.f(X, U), robot.traction_from_controls(X, U)

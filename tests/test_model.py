@@ -172,3 +172,15 @@ def test_table_II_only_for_the_papers_layout(robot):
         assert not r.has_paper_coefficients
         with pytest.raises(ModelError, match="Table II"):
             r.coefficients()
+
+
+@pytest.mark.parametrize("angles", [(0.0, 240.0, 120.0), (55.0, 135.0, 225.0, 305.0), (0.0, 70.0, 150.0, 200.0, 290.0)])
+def test_numpy_twin_equals_the_casadi_dynamics(robot, angles):
+    """The check's NumPy right-hand side is the CasADi EOM, state by state."""
+    r = robot.replace(wheels=tuple(Wheel(a, 0.06 + 0.01 * k) for k, a in enumerate(angles)))
+    rng = np.random.default_rng(len(angles))
+    for _ in range(20):
+        state = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-4, 4, 1), rng.uniform(-1, 1, 2),
+                                rng.uniform(-10, 10, 1)])
+        E = rng.uniform(-12, 12, r.wheel_count)
+        np.testing.assert_allclose(r.state_derivative(state, E), r.f(state, E), rtol=1e-12, atol=1e-12)

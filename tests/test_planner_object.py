@@ -12,6 +12,7 @@ from planner.constraints import FULL, constraint_set
 from planner.limits import (
     Boundary,
     Box,
+    Constraint,
     FieldLimit,
     GoalState,
     StartState,
@@ -20,7 +21,7 @@ from planner.limits import (
     WheelSpeedLimit,
     Where,
 )
-from planner.model import STATE_DIM, Wheel
+from planner.model import STATE_DIM, TWIST, Wheel
 from planner.planner import Job, Planner
 from planner.problem import BoundaryState, Margins
 from planner.strategy import distinct, orientation_offsets, refine_mesh, tightened_margins
@@ -134,10 +135,10 @@ def test_the_transcription_walks_the_list(robot, table3):
     planner = Planner(robot)
     nlp = planner.nlp(Collocation(10, 3, "radau"), Job(planner, table3).constraints)
     rows = {blk.constraint.name: blk.rows.stop - blk.rows.start for blk in nlp.blocks}
-    assert rows == {"wheel_speed": 3 * 4 * 10, "traction": 3 * 4 * 10}
+    assert rows == {"wheel_speed": 3 * 3 * 10, "traction": 3 * 4 * 10}   # a state-only row skips the start
     nlp = planner.nlp(Collocation(10, 3, "legendre"), Job(planner, table3).constraints)
     assert {blk.constraint.name: blk.per_evaluation for blk in nlp.blocks} == {"wheel_speed": 3, "traction": 3}
-    assert nlp.blocks[0].rows.stop - nlp.blocks[0].rows.start == 3 * 5 * 10   # Legendre adds the end point
+    assert nlp.blocks[1].rows.stop - nlp.blocks[1].rows.start == 3 * 5 * 10   # Legendre adds the end point
 
 
 # ------------------------------------------------------------------ strategy steps alone
@@ -203,3 +204,25 @@ def test_short_verified_solve_for_n_wheels(robot, table3, angles, distances):
     assert np.abs(w).max() / r.wheel_speed_limit_rad_s == pytest.approx(res.check.max_wheel_speed_ratio, rel=1e-9)
     assert np.abs(res.traction_N).max() <= 1.005 * r.friction * r.mass_kg * r.gravity_m_s2 / r.wheel_count
     assert np.hypot(*(res.states[-1, :2] - [1.0, 0.6])) < 2e-3
+
+
+class MaxOmega(Constraint):
+    """The README's example of a user's limit: ``|omega| <= 3 rad/s`` at every point (state only)."""
+
+    name, margin = "max_omega", ""
+    uses_control = False
+
+    def expression(self, model, x, u):
+        return x[TWIST][2] / 3.0
+
+
+def test_a_users_constraint_is_a_small_class(robot, table3):
+    p = table3.replace(start=BoundaryState((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+                       goal=BoundaryState((0.5, 0.3, 2.5), (0.0, 0.0, 0.0)))
+    free = Planner(robot).solve(p, method=COARSE, starts=1, refine=False)
+    assert free.verified and np.abs(free.states[:, 5]).max() > 4.0    # the turn wants more than 3 rad/s
+    capped = Planner(robot, extra_limits=(MaxOmega(),)).solve(p, method=COARSE, starts=1, refine=False)
+    assert capped.verified
+    # held voltages between points: the cap holds at the points and nearly between them
+    assert np.abs(capped.states[:, 5]).max() <= 3.0 * 1.01
+    assert capped.duration_s > free.duration_s

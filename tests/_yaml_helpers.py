@@ -1,0 +1,25 @@
+"""Shared by the problem-file and robot-file tests: a minimal good problem, the CLI runner, a file writer."""
+
+from planner.cli import main
+
+from .conftest import ROOT
+
+PROBLEMS_DIR = ROOT / "problems"
+
+GOOD = """name: t
+robot: robot.yaml
+start: {x: 0.0, y: 0.0, phi: 0.0}
+goal: {x: 1.0, y: 0.0, phi: 0.0}
+"""
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def write(folder, text, name="p.yaml"):
+    p = folder / name
+    p.write_text(text)
+    return p
