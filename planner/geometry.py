@@ -15,6 +15,8 @@ import numpy as np
 
 from .errors import ModelError
 
+#: The rotation generator ``S`` with ``dR/dt = R S phidot`` (READING-NOTES).
+S_MATRIX = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
 #: The paper's wheel layout: contact-point angles [deg] in its numbering (wheel 1 on +x_m).
 PAPER_WHEEL_ANGLES_DEG = (0.0, 240.0, 120.0)
 
@@ -51,7 +53,7 @@ def to_body(phi, v_world) -> np.ndarray:
 def rotation_term(v_body) -> np.ndarray:
     """``omega S v_body``, shape (..., 3): what turning adds in ``R^T a_world = d/dt v_body + omega S v_body``."""
     v = np.asarray(v_body, float)
-    return v[..., 2:3] * np.stack([-v[..., 1], v[..., 0], np.zeros_like(v[..., 0])], -1)
+    return v[..., 2:3] * (v @ S_MATRIX.T)
 
 
 @dataclasses.dataclass(frozen=True)
