@@ -1,10 +1,12 @@
 """Regenerate the README figures in docs/figures/.
 
-Writes three PNG files:
+Writes five PNG files:
 
 * ``velocity_cone_views.png`` -- top and side views of the Velocity Cone (the paper's Figure 10);
 * ``table3_path.png`` -- the Table III path with the robot's outline (Figure 16);
-* ``table3_speed_accel.png`` -- its speed and acceleration norms with their limits (Figure 17).
+* ``table3_speed_accel.png`` -- its speed and acceleration norms with their limits (Figure 17);
+* ``ssl4_velocity_cone_3d.png`` -- the four-wheel robot's Velocity Cone (8 facets);
+* ``ssl4_cross_path.png`` -- the four-wheel robot's ``ssl4_cross`` problem, cubic and optimal.
 
 The Table III figures show the paper's cubic, the cubic at the cones' own limits and, when
 ``planner.solve`` is importable and its solve succeeds, the time-optimal motion.
@@ -53,7 +55,7 @@ def optimal_motion(problem):
 
 
 def make_figures(out: Path, optimal: bool = True) -> list[Path]:
-    """Write the three figures into ``out`` and return their paths."""
+    """Write the five figures into ``out`` and return their paths."""
     out.mkdir(parents=True, exist_ok=True)
     robot = load_robot(ROOT / "models" / "ou_phase6.yaml")
     problem = load_problem(ROOT / "problems" / "table3.yaml")
@@ -64,10 +66,18 @@ def make_figures(out: Path, optimal: bool = True) -> list[Path]:
         if result is not None:
             motions[f"time-optimal ({result.constraints})"] = result
     b = problem.baseline
+    ssl = load_problem(ROOT / "problems" / "ssl4_cross.yaml")
+    ssl_motions = {"cubic at the cones' limits": baseline_motion(ssl)}
+    if optimal:
+        result = optimal_motion(ssl)
+        if result is not None:
+            ssl_motions[f"time-optimal ({result.constraints})"] = result
     figures = {
         "velocity_cone_views.png": plotting.plot_cone_views(velocity_cone(robot)),
         "table3_path.png": plotting.plot_paths(motions, robot, problem=problem),
         "table3_speed_accel.png": plotting.plot_speed_accel(motions, robot, b.v_max_m_s, b.a_max_m_s2),
+        "ssl4_velocity_cone_3d.png": plotting.plot_cone_3d(velocity_cone(ssl.robot), ssl.robot),
+        "ssl4_cross_path.png": plotting.plot_paths(ssl_motions, ssl.robot, problem=ssl),
     }
     paths = []
     for name, fig in figures.items():
