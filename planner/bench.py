@@ -6,9 +6,11 @@ Every problem is solved on one fixed, documented mesh so runs are comparable:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -98,18 +100,58 @@ def aggregate(rows: list[dict]) -> dict:
                      "scheme": BENCH_MESH.scheme, "starts": 1, "refine": False}}
 
 
-def run_bench(paths, random_count: int, seed: int, robot_path, progress: bool = True) -> dict:
-    """Run the benchmark; returns ``{"rows": [...], "aggregate": {...}, "wall_time_s": ...}``."""
+def bench_run_info(seed: int, robot_path) -> dict:
+    """What a benchmark run is, for ``run.json`` of a streamed run (compared on ``--resume``).
+
+    The random problems' count is not part of it: problem ``i`` of a seed does not depend on the
+    count, so a resumed run may add problems.
+    """
+    return {"command": "bench", "seed": int(seed), "robot": str(Path(robot_path).resolve()),
+            "mesh": {"intervals": BENCH_MESH.intervals, "degree": BENCH_MESH.degree, "scheme": BENCH_MESH.scheme,
+                     "starts": 1, "refine": False}}
+
+
+def run_bench(paths, random_count: int, seed: int, robot_path, progress: bool = True, scheduler=None,
+              stream=None, workers: int | None = None) -> dict:
+    """Run the benchmark: :func:`bench_one` of the shipped and the random problems.
+
+    Parameters
+    ----------
+    paths : sequence of path
+        Problem files (those without both boundary states are left out).
+    random_count, seed : int
+        Random problems to add (:func:`random_problems`).
+    robot_path : path
+        Robot of the random problems.
+    progress : bool
+        tqdm progress bar on stderr.
+    scheduler : str, optional
+        ``processes[:N]`` (default), ``dask-local[:N]`` or ``tcp://HOST:PORT``
+        (:func:`planner.executors.make_executor`).
+    stream : planner.streaming.RowStream, optional
+        Rows go to its ``rows.jsonl`` as they arrive; the problems it already holds are not re-run.
+    workers : int, optional
+        Worker count when the scheduler gives none (default: the CPU count).
+
+    Returns
+    -------
+    dict
+        ``rows`` (in problem order), ``aggregate`` (:func:`aggregate`), ``wall_time_s`` [s],
+        ``scheduler`` (the spec run) and ``resumed`` (rows taken from ``stream``).
+    """
+    from .executors import parse_scheduler
+    from .streaming import collect_rows
+
+    spec = parse_scheduler(scheduler)
     t0 = time.perf_counter()
     problems = [load_problem(p) for p in paths]
     problems = [p for p in problems if p.start is not None and p.goal is not None] + \
         random_problems(random_count, seed, robot_path)
-    rows = []
-    iterator = problems
-    if progress:
-        from tqdm import tqdm
-
-        iterator = tqdm(problems, desc="bench", unit="problem", leave=False)
-    for p in iterator:
-        rows.append(bench_one(p))
-    return {"rows": rows, "aggregate": aggregate(rows), "wall_time_s": time.perf_counter() - t0}
+    # copies without the robots' cached CasADi functions: cheap to send to a worker
+    tasks = [p.replace(robot=dataclasses.replace(p.robot)) for p in problems]
+    names = [p.name for p in problems]
+    resumed = sum(n in stream.done for n in names) if stream is not None else 0
+    rows = collect_rows(bench_one, tasks, names, scheduler=spec, workers=workers, stream=stream,
+                        progress=progress, desc="bench", unit="problem")
+    return {"rows": rows, "aggregate": aggregate(rows), "wall_time_s": time.perf_counter() - t0,
+            "scheduler": str(spec), "resumed": resumed}

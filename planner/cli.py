@@ -29,6 +29,17 @@ class _UsageError(Exception):
     pass
 
 
+def _floats(text: str) -> list[float]:
+    """``"7,14,28"`` -> ``[7.0, 14.0, 28.0]`` (an argparse type)."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return values
+
+
 def _emit(args, payload: dict, text: str):
     if getattr(args, "json", False):
         print(json.dumps(_jsonable(payload), indent=2))
@@ -132,6 +143,10 @@ def _cmd_solve(args):
     from .pipeline import baseline_motion, baseline_summary
     from .problem import load_problem
 
+    if args.rosbag and not args.out:
+        raise _UsageError("omniplan solve: --rosbag needs --out DIR (the bag is written to DIR/plan_bag)")
+    if args.rosbag and args.method == "cubic":
+        raise _UsageError("omniplan solve: --rosbag needs an optimal plan (--method optimal or both)")
     problem = load_problem(args.problem)
     if args.constraints:
         problem = problem.with_planner(constraints=args.constraints)
@@ -139,6 +154,11 @@ def _cmd_solve(args):
         from .output import ensure_writable
 
         ensure_writable(args.out, args.force)
+    if args.rosbag:
+        from .rosbag_out import require_rosbags, stamp_ns
+
+        require_rosbags()
+        stamp_ns(args.stamp)  # a bad --stamp fails before the solve
     if args.method in ("optimal", "both"):
         from .constraints import constraint_set
         from .solve import check_boundaries
@@ -168,9 +188,16 @@ def _cmd_solve(args):
     if args.out and code == 0:  # a failed run (no verified plan) leaves no folder
         from .output import write_solution
 
-        write_solution(args.out, rep, result, problem, force=args.force,
-                       export_rate_hz=getattr(args, "export_rate", None))
-        lines.append(f"wrote {args.out}")
+        rate = getattr(args, "export_rate", None)
+        if args.rosbag:
+            from .rosbag_out import BAG_DIR, DEFAULT_BAG_RATE_HZ, TOPICS
+
+            rate = DEFAULT_BAG_RATE_HZ if rate is None else rate
+            rep["rosbag"] = {"path": BAG_DIR, "storage": "mcap", "stamp_s": args.stamp, "rate_hz": rate,
+                             "topics": TOPICS}
+        write_solution(args.out, rep, result, problem, force=args.force, export_rate_hz=rate,
+                       rosbag=args.rosbag, stamp_s=args.stamp)
+        lines.append(f"wrote {args.out}" + (f" (ROS 2 bag: {args.out}/plan_bag)" if args.rosbag else ""))
     elif args.out:
         lines.append(f"no verified plan: {args.out} not written")
     if args.plot:
@@ -191,20 +218,7 @@ def _cmd_solve(args):
 # ---------------------------------------------------------------------------- bench
 
 
-def _cmd_bench(args):
-    from pathlib import Path
-
-    from .bench import run_bench
-
-    # defaults: the project folder's problems/ and models/ (the current folder's, else the checkout's)
-    root = Path.cwd() if (Path.cwd() / "problems").is_dir() else Path(__file__).resolve().parents[1]
-    paths = args.problems or sorted((root / "problems").glob("*.yaml"))
-    robot = args.robot or (root / "models" / "ou_phase6.yaml")
-    if args.out:
-        from .output import ensure_writable
-
-        ensure_writable(args.out, args.force)
-    rep = run_bench(paths, args.random, args.seed, robot, progress=not args.no_progress)
+def _bench_lines(rep) -> list[str]:
     a = rep["aggregate"]
     lines = [f"{'problem':28s} {'cubic':>7s} {'cubic@cones':>11s} {'cones':>7s} {'full':>7s} {'speedup':>7s} "
              f"{'verified':>8s} {'solve':>6s}"]
@@ -224,23 +238,77 @@ def _cmd_bench(args):
                  f"speedup over the cubic at the cones' limits: median {a['median_speedup']:.3f}, "
                  f"min {a['min_speedup']:.3f}; full solve time median {a['median_solve_time_s']:.2f} s, "
                  f"max {a['max_solve_time_s']:.2f} s; wall {rep['wall_time_s']:.1f} s "
-                 f"(mesh {a['mesh']['intervals']} x degree {a['mesh']['degree']}, 1 start)")
-    if args.out:
-        import json
+                 f"(mesh {a['mesh']['intervals']} x degree {a['mesh']['degree']}, 1 start; "
+                 f"scheduler {rep['scheduler']}, {rep['resumed']} rows resumed)")
+    return lines
 
-        from .output import atomic_directory
 
-        with atomic_directory(args.out, args.force) as tmp:
-            (tmp / "bench.json").write_text(json.dumps(_jsonable(rep), indent=2) + "\n")
-            try:
-                from .plotting import write_bench_plot
-            except ImportError:  # pragma: no cover - plotting is part of the package
-                write_bench_plot = None
-            if write_bench_plot is not None:
-                write_bench_plot(rep["rows"], tmp / "bench.png")
+def _interrupted(stream) -> int:
+    where = f": the finished rows are in {stream.directory}/rows.jsonl (--resume continues)" if stream else ""
+    print(f"omniplan: interrupted{where}", file=sys.stderr)
+    return 130
+
+
+def _cmd_bench(args):
+    from pathlib import Path
+
+    from .bench import bench_run_info, run_bench
+    from .streaming import stream_from_args
+
+    # defaults: the project folder's problems/ and models/ (the current folder's, else the checkout's)
+    root = Path.cwd() if (Path.cwd() / "problems").is_dir() else Path(__file__).resolve().parents[1]
+    paths = args.problems or sorted((root / "problems").glob("*.yaml"))
+    robot = args.robot or (root / "models" / "ou_phase6.yaml")
+    stream = stream_from_args(args, bench_run_info(args.seed, robot))
+    try:
+        rep = run_bench(paths, args.random, args.seed, robot, progress=not args.no_progress,
+                        scheduler=args.scheduler, stream=stream)
+        if stream is not None:
+            import os
+
+            from .plotting import write_bench_plot
+
+            stream.write_json("bench.json", rep)
+            tmp = stream.directory / ".bench.tmp.png"
+            write_bench_plot(rep["rows"], tmp)
+            os.replace(tmp, stream.directory / "bench.png")
+    except KeyboardInterrupt:
+        return _interrupted(stream)
+    finally:
+        if stream is not None:
+            stream.close()
+    lines = _bench_lines(rep)
+    if stream is not None:
         lines.append(f"wrote {args.out}")
     _emit(args, rep, "\n".join(lines))
     return 0
+
+
+def _cmd_sweep(args):
+    from .sweep_cli import run_sweep_command
+
+    return run_sweep_command(args, emit=_emit, interrupted=_interrupted)
+
+
+def _scheduler_arg(text: str) -> str:
+    from .executors import SchedulerError, parse_scheduler
+
+    try:
+        return str(parse_scheduler(text))
+    except SchedulerError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _add_run_options(p, out_help: str) -> None:
+    """``--scheduler``, ``--out``, ``--force``, ``--resume``, ``--no-progress``, ``--json`` of bench and sweep."""
+    p.add_argument("--scheduler", type=_scheduler_arg, default="processes", metavar="SPEC",
+                   help="where the solves run: processes[:N] (default: a local process pool), dask-local[:N] "
+                        "(a Dask LocalCluster on 127.0.0.1) or tcp://HOST:PORT (a running Dask scheduler)")
+    p.add_argument("--out", metavar="DIR", help=out_help)
+    p.add_argument("--force", action="store_true", help="replace an existing --out DIR")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out DIR: skip the rows it holds")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
 
 
 # ---------------------------------------------------------------------------- main
@@ -271,6 +339,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="write summary.json and trajectory.csv into DIR")
     s.add_argument("--force", action="store_true", help="overwrite an existing --out DIR")
     s.add_argument("--export-rate", type=float, metavar="HZ", help="also write setpoints.csv at HZ")
+    s.add_argument("--rosbag", action="store_true",
+                   help="also write DIR/plan_bag (ROS 2 bag, MCAP): /plan/trajectory, /plan/path, /plan/cmd_vel and "
+                        "/plan/wheels at --export-rate (default 50 Hz, setpoints.csv then written too)")
+    s.add_argument("--stamp", type=float, default=0.0, metavar="S",
+                   help="the bag's start time [s] (header stamp of t = 0; default 0)")
     s.add_argument("--plot", metavar="DIR", help="write path, speed/acceleration, cone and actuator figures (PNG)")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.set_defaults(func=_cmd_solve)
@@ -280,11 +353,20 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--random", type=int, default=50, metavar="N", help="random problems to add (default 50)")
     b.add_argument("--seed", type=int, default=0, help="seed of the random problems (default 0)")
     b.add_argument("--robot", help="robot of the random problems (default models/ou_phase6.yaml)")
-    b.add_argument("--out", metavar="DIR", help="write bench.json and bench.png into DIR")
-    b.add_argument("--force", action="store_true", help="overwrite an existing --out DIR")
-    b.add_argument("--no-progress", action="store_true", help="no progress bar")
-    b.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    _add_run_options(b, "stream one JSON line per problem to DIR/rows.jsonl as it finishes; "
+                        "bench.json and bench.png at the end")
     b.set_defaults(func=_cmd_bench)
+
+    w = sub.add_parser("sweep", help="optimal durations over a grid of robot parameters (fixed coarse mesh)")
+    w.add_argument("problems", nargs="+", help="problem files; each is solved with every robot of the grid")
+    w.add_argument("--robot", help="the robot whose parameters are varied (default: each problem's own)")
+    w.add_argument("--gear-ratio", type=_floats, metavar="N,N,...", help="gear ratios to sweep")
+    w.add_argument("--voltage", type=_floats, metavar="V,V,...", help="supply voltages to sweep [V]")
+    w.add_argument("--friction", type=_floats, metavar="MU,MU,...", help="friction coefficients to sweep")
+    w.add_argument("--constraints", choices=["full", "cones", "no_slip_off"], default="full")
+    w.add_argument("--intervals", type=int, default=30, help="collocation intervals of the fixed mesh (default 30)")
+    _add_run_options(w, "stream one JSON line per solve to DIR/rows.jsonl as it finishes; sweep.json at the end")
+    w.set_defaults(func=_cmd_sweep)
 
     from .simulation import register_cli
 

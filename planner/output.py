@@ -5,6 +5,9 @@ The CSV columns depend on the number of wheels ``N`` (:func:`trajectory_columns`
 velocity), ``w1..wN``, ``E1..EN``, ``T1..TN``; ``setpoints.csv`` has ``t, vx_body, vy_body,
 omega, w1..wN, E1..EN``.
 
+With ``rosbag=True`` the folder also holds ``plan_bag/``, the plan as a ROS 2 bag
+(:mod:`planner.rosbag_out`).
+
 An output folder is written atomically: everything goes into a temporary folder beside the
 target, which is renamed into place only when complete, so an interrupted or failed run
 leaves neither partial files nor the folder.
@@ -81,18 +84,28 @@ def atomic_directory(directory, force: bool = False):
         raise
 
 
-def trajectory_rows(result) -> np.ndarray:
-    """The rows of ``trajectory.csv``, shape (n, 7 + 3 N), in :func:`trajectory_columns` order.
+def trajectory_keep(result) -> np.ndarray:
+    """Which check-grid points are rows of ``trajectory.csv``: bool mask, shape (n,).
 
-    One row per check-grid point, each interval's end dropped except the last (the next
-    interval's start, under its own voltage, follows at the same time), so a row's voltages
-    hold until the next row's ``t`` and every control change has a row. The velocity is
-    world-frame (:func:`~planner.model.to_world` of the state's body velocity).
+    Each interval's end is dropped except the last (the next interval's start, under its own
+    voltage, follows at the same time).
     """
     t = result.t_s
     keep = np.ones(len(t), bool)
     keep[:-1] &= np.diff(t) > 0  # drop the interval-end duplicates
     keep[-1] = True
+    return keep
+
+
+def trajectory_rows(result) -> np.ndarray:
+    """The rows of ``trajectory.csv``, shape (n, 7 + 3 N), in :func:`trajectory_columns` order.
+
+    One row per check-grid point of :func:`trajectory_keep`, so a row's voltages hold until the
+    next row's ``t`` and every control change has a row. The velocity is world-frame
+    (:func:`~planner.model.to_world` of the state's body velocity).
+    """
+    keep = trajectory_keep(result)
+    t = result.t_s
     X = result.states[keep]
     v_world = to_world(X[:, HEADING], X[:, TWIST])
     return np.column_stack([t[keep], X[:, POSE], v_world, result.wheel_speeds_rad_s[keep],
@@ -124,8 +137,9 @@ def _write_csv(path: Path, columns, rows):
 
 
 def write_solution(directory, summary: dict, result, problem, force: bool = False,
-                   export_rate_hz: float | None = None, plot: bool = False) -> Path:
-    """Write ``summary.json``, and for a planner result ``trajectory.csv`` (and ``setpoints.csv``).
+                   export_rate_hz: float | None = None, plot: bool = False, rosbag: bool = False,
+                   stamp_s: float = 0.0) -> Path:
+    """Write ``summary.json``, and for a planner result ``trajectory.csv`` (and ``setpoints.csv``, ``plan_bag/``).
 
     Parameters
     ----------
@@ -137,7 +151,17 @@ def write_solution(directory, summary: dict, result, problem, force: bool = Fals
     problem : Problem
     export_rate_hz : float, optional
         Also write ``setpoints.csv`` at this rate [Hz].
+    rosbag : bool
+        Also write the ROS 2 bag ``plan_bag/`` (:func:`planner.rosbag_out.write_plan_bag`), its
+        ``/plan/cmd_vel`` and ``/plan/wheels`` at ``export_rate_hz`` (default
+        :data:`~planner.rosbag_out.DEFAULT_BAG_RATE_HZ`, and ``setpoints.csv`` is written at that rate).
+    stamp_s : float
+        The bag's start time [s].
     """
+    if rosbag and export_rate_hz is None:
+        from .rosbag_out import DEFAULT_BAG_RATE_HZ
+
+        export_rate_hz = DEFAULT_BAG_RATE_HZ
     with atomic_directory(directory, force) as tmp:
         (tmp / "summary.json").write_text(json.dumps(jsonable(summary), indent=2) + "\n")
         if result is not None and len(result.t_s):
@@ -145,4 +169,8 @@ def write_solution(directory, summary: dict, result, problem, force: bool = Fals
             _write_csv(tmp / "trajectory.csv", trajectory_columns(n_wheels), trajectory_rows(result))
             if export_rate_hz is not None:
                 _write_csv(tmp / "setpoints.csv", setpoint_columns(n_wheels), setpoint_rows(result, export_rate_hz))
+            if rosbag:
+                from .rosbag_out import BAG_DIR, write_plan_bag
+
+                write_plan_bag(tmp / BAG_DIR, result, export_rate_hz, stamp_s)
     return Path(directory)

@@ -11,8 +11,9 @@ answers the questions that follow from it.
   voltage and gear ratio at which the Dynamics and No-Slip cones have equal ``D'`` (and equal
   ``P'``), by root finding (:func:`scipy.optimize.brentq`).
 * :func:`sweep_durations` -- the optimal duration of one or more problems for each robot of a
-  list, solved on one fixed coarse mesh (one start, no refinement) in parallel processes
-  (:class:`concurrent.futures.ProcessPoolExecutor`) with a progress bar (tqdm).
+  list, solved on one fixed coarse mesh (one start, no refinement) in parallel with a progress
+  bar (tqdm): on local processes or a Dask cluster (``scheduler``, :mod:`planner.executors`),
+  the rows optionally streamed to a folder as they arrive (:mod:`planner.streaming`).
 * :func:`sweep_size` -- ``"ci"`` or ``"full"``, from the environment variable
   ``OMNIPLAN_SWEEP_SIZE`` (default ``"ci"`` when ``CI`` or ``OMNIPLAN_CI`` is set, else ``"full"``).
 
@@ -35,16 +36,15 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-import multiprocessing
 import os
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from .cones import dynamics_cone, no_slip_cone, velocity_cone
+from .executors import make_executor
 from .model import Robot
 from .problem import Problem
 
@@ -368,8 +368,8 @@ def solve_row(problem: Problem, constraints: str = "full", intervals: int = 30, 
 
 
 def parallel_map(fn: Callable, items: Iterable, workers: int = 2, progress: bool = True, desc: str = "sweep",
-                 mp_context: str | None = "spawn") -> list:
-    """``[fn(item) for item in items]`` across worker processes, in the order of ``items``.
+                 mp_context: str | None = "spawn", scheduler=None) -> list:
+    """``[fn(item) for item in items]`` on worker processes or a Dask cluster, in the order of ``items``.
 
     Parameters
     ----------
@@ -378,48 +378,27 @@ def parallel_map(fn: Callable, items: Iterable, workers: int = 2, progress: bool
     items : iterable
         Picklable arguments.
     workers : int
-        Worker processes; ``1`` runs in this process (no pool).
+        Worker processes of the default scheduler; ``1`` runs in this process (no pool).
     progress : bool
         Show a tqdm progress bar (on stderr), advanced as items finish.
     desc : str
         The progress bar's label.
     mp_context : str or None
-        Start method of the workers (``"spawn"``: fresh interpreters, safe in notebooks and with
-        threaded libraries; ``None``: the platform default). With ``"spawn"`` a *script* that
+        Start method of the process pool (``"spawn"``: fresh interpreters, safe in notebooks and
+        with threaded libraries; ``None``: the platform default). With ``"spawn"`` a *script* that
         calls this must do so under ``if __name__ == "__main__":`` (the workers import the main
         module); notebooks and test runners need nothing.
+    scheduler : str, optional
+        ``processes[:N]`` (default, ``N = workers``), ``dask-local[:N]`` or ``tcp://HOST:PORT``
+        (:func:`planner.executors.make_executor`).
 
     Returns
     -------
     list
         The results, in the order of ``items``.
     """
-    items = list(items)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(items), desc=desc, unit="solve")
-    try:
-        if workers <= 1 or len(items) <= 1:
-            out = []
-            for it in items:
-                out.append(fn(it))
-                if bar is not None:
-                    bar.update(1)
-            return out
-        ctx = multiprocessing.get_context(mp_context) if mp_context else None
-        out = [None] * len(items)
-        with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx) as pool:
-            futures = {pool.submit(fn, it): i for i, it in enumerate(items)}
-            for fut in as_completed(futures):
-                out[futures[fut]] = fut.result()
-                if bar is not None:
-                    bar.update(1)
-        return out
-    finally:
-        if bar is not None:
-            bar.close()
+    with make_executor(scheduler, workers=workers, mp_context=mp_context) as ex:
+        return ex.map(fn, items, progress=progress, desc=desc, unit="solve")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -430,15 +409,23 @@ class _Job:
     degree: int
     scheme: str
     starts: int
+    robot_index: int = 0
+
+
+def sweep_task_key(problem_name: str, robot_index: int) -> str:
+    """The name of one sweep task (its row's ``task``): ``"<problem>#<robot index>"``."""
+    return f"{problem_name}#{int(robot_index)}"
 
 
 def _run_job(job: _Job) -> dict:
-    return solve_row(job.problem, job.constraints, job.intervals, job.degree, job.scheme, job.starts)
+    row = solve_row(job.problem, job.constraints, job.intervals, job.degree, job.scheme, job.starts)
+    row.update(robot_index=job.robot_index, task=sweep_task_key(job.problem.name, job.robot_index))
+    return row
 
 
 def sweep_durations(problem: Problem | Sequence[Problem], robots: Sequence[Robot], constraints: str = "full",
                     intervals: int = 30, workers: int = 2, progress: bool = True, degree: int = 3,
-                    scheme: str = "radau", starts: int = 1) -> list[dict]:
+                    scheme: str = "radau", starts: int = 1, scheduler=None, stream=None) -> list[dict]:
     """Optimal durations of a problem (or several) for each robot of a list, solved in parallel.
 
     Every solve uses the same fixed coarse mesh, one start and no refinement, so the durations
@@ -455,41 +442,48 @@ def sweep_durations(problem: Problem | Sequence[Problem], robots: Sequence[Robot
     intervals : int
         Collocation intervals of the fixed mesh.
     workers : int
-        Worker processes (:func:`parallel_map`); ``1`` solves in this process.
+        Worker processes of the default scheduler; ``1`` solves in this process.
     progress : bool
         Show a tqdm progress bar.
     degree : int
     scheme : {"radau", "legendre"}
     starts : int
         Multi-start count per solve.
+    scheduler : str, optional
+        ``processes[:N]`` (default), ``dask-local[:N]`` or ``tcp://HOST:PORT``
+        (:func:`planner.executors.make_executor`): the same rows on any of them.
+    stream : planner.streaming.RowStream, optional
+        Rows streamed as they arrive (keyed by ``task``); the tasks it already holds are skipped.
 
     Returns
     -------
     list of dict
         One row per (problem, robot), problem-major, in the order given: the rows of
-        :func:`solve_row` plus ``robot_index``. A problem the robot cannot do (a boundary speed
-        outside its Velocity Cone) gives ``status = "infeasible"`` and ``duration_s = nan``.
+        :func:`solve_row` plus ``robot_index`` and ``task`` (:func:`sweep_task_key`). A problem the
+        robot cannot do (a boundary speed outside its Velocity Cone) gives ``status = "infeasible"``
+        and ``duration_s = nan`` (``None`` in streamed rows).
     """
+    from .streaming import collect_rows
+
     problems = [problem] if isinstance(problem, Problem) else list(problem)
-    jobs, index = [], []
-    for p in problems:
-        for i, r in enumerate(robots):
-            jobs.append(_Job(_fresh(p, r), constraints, int(intervals), int(degree), scheme, int(starts)))
-            index.append(i)
-    rows = parallel_map(_run_job, jobs, workers=workers, progress=progress, desc=f"sweep ({constraints})")
-    for row, i in zip(rows, index, strict=True):
-        row["robot_index"] = i
-    return rows
+    jobs = [_Job(_fresh(p, r), constraints, int(intervals), int(degree), scheme, int(starts), i)
+            for p in problems for i, r in enumerate(robots)]
+    keys = [sweep_task_key(j.problem.name, j.robot_index) for j in jobs]
+    return collect_rows(_run_job, jobs, keys, scheduler=scheduler, workers=workers, stream=stream,
+                        progress=progress, desc=f"sweep ({constraints})", unit="solve")
 
 
-def bench_rows(problems: Sequence[Problem], workers: int = 2, progress: bool = True) -> list[dict]:
-    """:func:`planner.bench.bench_one` of each problem, in parallel processes (order kept).
+def bench_rows(problems: Sequence[Problem], workers: int = 2, progress: bool = True, scheduler=None) -> list[dict]:
+    """:func:`planner.bench.bench_one` of each problem, in parallel (order kept).
 
     Parameters
     ----------
     problems : sequence of Problem
     workers : int
+        Worker processes of the default scheduler.
     progress : bool
+    scheduler : str, optional
+        ``processes[:N]`` (default), ``dask-local[:N]`` or ``tcp://HOST:PORT``.
 
     Returns
     -------
@@ -499,4 +493,4 @@ def bench_rows(problems: Sequence[Problem], workers: int = 2, progress: bool = T
     from .bench import bench_one
 
     return parallel_map(bench_one, [_fresh(p) for p in problems], workers=workers, progress=progress,
-                        desc="bench")
+                        desc="bench", scheduler=scheduler)
