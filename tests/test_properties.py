@@ -177,7 +177,7 @@ def _cone_is_image_of_cube(robot, x_unit, v_unit, phi):
     # no-slip cone over R^T a_world: the least max |T_i| / limit with J^T T = M a (an LP)
     nc = no_slip_cone(robot)
     a = 1.6 * robot.friction * robot.gravity_m_s2 * x_unit * np.array([1.0, 1.0, 1.0 / robot.wheels[0].distance_m])
-    cases.append((nc, a, _least_max_traction(robot, a) / robot.traction_limit_N, 1e-7))
+    cases.append((nc, a, _least_max_traction(robot, a) / robot.traction_limit_N, 1e-6))   # HiGHS: ~1e-7 absolute
     if robot.wheel_count == 3:
         # dynamics cone at a moving state over d/dt v_body: the voltages |E_i| <= e (inverse dynamics, unique)
         v = 0.9 * scale * v_unit
@@ -207,10 +207,12 @@ def _least_max_traction(robot, a_body):
     c[-1] = 1.0
     A_eq = np.hstack([robot.J.T, np.zeros((3, 1))])
     A_ub = np.vstack([np.hstack([np.eye(N), -np.ones((N, 1))]), np.hstack([-np.eye(N), -np.ones((N, 1))])])
-    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(2 * N), A_eq=A_eq, b_eq=robot.mass_matrix @ a_body,
+    # in units of the traction limit, so that the LP's absolute tolerances are relative to the ratio
+    limit = robot.traction_limit_N
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(2 * N), A_eq=A_eq, b_eq=robot.mass_matrix @ a_body / limit,
                   bounds=[(None, None)] * N + [(0, None)], method="highs")
     assert res.status == 0
-    return float(res.x[-1])
+    return float(res.x[-1]) * limit
 
 
 _MODEL_PROPERTIES = {
