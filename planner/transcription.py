@@ -261,10 +261,6 @@ class NLP:
             self._solvers[key] = ca.nlpsol("omniplan", "ipopt", self._nlp, options)
         return self._solvers[key]
 
-    def row_slices(self, name: str) -> list[slice]:
-        """Rows of ``g`` of the constraints called ``name``."""
-        return [b.rows for b in self.blocks if b.constraint.name == name]
-
     # ------------------------------------------------------------------- bounds
     def bounds(self, boundary, T_bounds=(1e-3, 1e3), alpha=None) -> dict:
         """Variable and constraint bounds of one solve.
