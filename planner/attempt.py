@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from .baselines import Samples
+from .field_check import check_field
 from .model import HEADING, POSE, TWIST, to_world
 from .transcription import NLP
 from .verify import Resimulation, resimulate_accelerations, resimulate_voltages, verify
@@ -77,8 +78,14 @@ class Attempt:
         self.ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
         self.sim = resimulate(job, nlp, self.times, self.values["U"], self.ppi)
         g = job.problem.goal
-        self.check = verify(job.robot, self.sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
-                            job.options.tolerances, job.integrator_description, job.problem.field)
+        check = verify(job.robot, self.sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
+                       job.options.tolerances, job.integrator_description, job.problem.field)
+        self.check = check_field(check, self.sim, job.problem, self.phase_times_s, job.options.tolerances)
+
+    @property
+    def phase_times_s(self) -> np.ndarray:
+        """When each segment (phase) starts, and the duration at the end [s], shape (K+1,)."""
+        return self.times[self.nlp.method.phase_starts]
 
     @property
     def verified(self) -> bool:

@@ -36,6 +36,7 @@ class Where(str, enum.Enum):
     INTERVAL = "interval"    #: once per interval, on the held control alone
     START = "start"          #: the first mesh point
     GOAL = "goal"            #: the last mesh point (under the last interval's control)
+    WAYPOINT = "waypoint"    #: the mesh point where phase ``waypoint`` starts (under the arriving control)
 
 
 @dataclasses.dataclass
@@ -52,6 +53,26 @@ class Box:
     Xc_hi: np.ndarray
     U_lo: np.ndarray
     U_hi: np.ndarray
+    phase_starts: np.ndarray | None = None
+
+    def phase_nodes(self, phase: int) -> tuple[slice, slice]:
+        """Mesh points (both ends included) and collocation columns of ``phase``."""
+        N = self.X_lo.shape[1] - 1
+        starts = np.array([0, N]) if self.phase_starts is None else np.asarray(self.phase_starts)
+        d = self.Xc_lo.shape[1] // N
+        a, b = int(starts[phase]), int(starts[phase + 1])
+        return slice(a, b + 1), slice(a * d, b * d)
+
+    def node(self, waypoint: int) -> int:
+        """The mesh point of phase boundary ``waypoint`` (where phase ``waypoint`` starts)."""
+        return int(self.phase_starts[waypoint])
+
+    def phase_states(self, index, lo, hi, phase: int) -> None:
+        """Intersect the bounds of state components ``index`` with ``[lo, hi]`` on one phase."""
+        nodes, cols = self.phase_nodes(phase)
+        for X_lo, X_hi, sl in ((self.X_lo, self.X_hi, nodes), (self.Xc_lo, self.Xc_hi, cols)):
+            X_lo[index, sl] = np.maximum(X_lo[index, sl], lo)
+            X_hi[index, sl] = np.minimum(X_hi[index, sl], hi)
 
     def states(self, index, lo, hi, nodes=slice(None), collocation: bool = True) -> None:
         """Intersect the bounds of state components ``index`` with ``[lo, hi]`` at mesh ``nodes``."""
@@ -111,6 +132,10 @@ class Constraint:
     #: whether the rows depend on the control; a state-only row is not repeated at an interval's start,
     #: which is the previous interval's end (and, for the first interval, the given start state)
     uses_control = True
+    #: the phase (segment) a :attr:`Where.POINTS` / :attr:`Where.INTERVAL` row applies on; None: all
+    phase = None
+    #: the phase boundary a :attr:`Where.WAYPOINT` constraint applies at (1 = the first waypoint)
+    waypoint = None
 
     def expression(self, model, x, u):
         """Rows ``g`` (CasADi, shape (m,)) at one state ``x`` under control ``u``; ``None``: no rows."""

@@ -2,7 +2,8 @@
 
 * :func:`plot_paths` -- paths in the plane with the robot drawn along them (Figure 16): its
   footprint circle (or the polygon of its contact points), its N wheels at their contact points
-  along their drive directions, and its heading;
+  along their drive directions, and its heading; and the problem's field (obstacles, keep-in
+  region, waypoints, a plan's segments: :mod:`planner.field_plots`);
 * :func:`plot_speed_accel` -- speed and acceleration norms against time with the cones' limits
   (Figure 17);
 * :func:`plot_actuators` -- the N voltages, traction forces and wheel speeds against their limits;
@@ -25,6 +26,7 @@ from matplotlib.patches import Circle, Polygon
 from .baselines import Limits
 from .cone_plots import plot_motion_in_cones
 from .cones import dynamics_cone, no_slip_cone, velocity_cone
+from .field_plots import draw_layout, draw_plan_segments
 from .model import Robot, rotation
 from .plot_common import (
     as_motions,
@@ -157,7 +159,8 @@ def plot_paths(motions, robot: Robot | None = None, outlines: int = 9, outline: 
         the N wheels are drawn at their contact points along their drive directions, and a line
         from the centre along ``x_m`` shows the heading ``phi``.
     problem : Problem, optional
-        Marks the start and goal and their boundary velocities.
+        Marks the start and goal and their boundary velocities; draws its ``field_layout``
+        (:func:`planner.field_plots.draw_layout`).
     n : int
         Samples per motion.
 
@@ -166,7 +169,8 @@ def plot_paths(motions, robot: Robot | None = None, outlines: int = 9, outline: 
     Figure
         One axes; each path is the line with gid ``"path:<label>"``, each outline a patch with gid
         ``"outline"``, each wheel a patch with gid ``"wheel i"`` (i = 1..N), its drive direction a
-        line with gid ``"drive i"`` and each heading a line with gid ``"heading"``.
+        line with gid ``"drive i"`` and each heading a line with gid ``"heading"``; a plan with more
+        than one segment also by segment (:func:`planner.field_plots.draw_segments`).
     """
     motions = as_motions(motions)
     if robot is None and problem is not None:
@@ -182,9 +186,12 @@ def plot_paths(motions, robot: Robot | None = None, outlines: int = 9, outline: 
         (ln,) = ax.plot(s.pose[:, 0], s.pose[:, 1], color=color, lw=2,
                         label=f"{label}: $\\Delta t$ = {float(m.duration_s):.3f} s")
         ln.set_gid(f"path:{label}")
+        draw_plan_segments(ax, m, s, label)
         if robot is not None and outlines > 0:
             for pose in m.sample(np.linspace(0.0, float(m.duration_s), outlines)).pose:
                 draw_robot(ax, robot, pose, color, outline)
+    if problem is not None:
+        draw_layout(ax, getattr(problem, "field_layout", None), 0.0 if robot is None else robot.footprint_radius_m)
     if problem is not None and problem.start is not None and problem.goal is not None:
         _mark_ends(ax, problem)
     if robot is not None and outlines > 0:
@@ -473,8 +480,8 @@ def write_solution_plots(problem, motions: dict, directory, *, animate: bool = F
     Returns
     -------
     list of Path
-        ``path.png``, ``speed_accel.png``, ``cones.png`` and, for each PlanResult,
-        ``actuators_<label>.png`` (and ``motion.gif``).
+        ``path.png`` (with the problem's field, :func:`plot_paths`), ``speed_accel.png``,
+        ``cones.png`` and, for each PlanResult, ``actuators_<label>.png`` (and ``motion.gif``).
     """
     directory = Path(directory)
     motions = as_motions(motions)

@@ -40,6 +40,12 @@ class SolverOptions:
     race_intervals : int
         Every distinct converged start is refined to about this many intervals before the best
         one is kept (:func:`planner.strategy.race`).
+    obstacle_margin_m : float
+        Extra distance [m] the optimizer keeps from obstacles and the keep-in edge at its points, so
+        that the path between points (checked densely, -1 mm accepted) stays clear.
+    field_paths : int
+        On a field with obstacles, the most distinct ways around that the multi-start tries
+        (each its own first guess; :func:`planner.field_geometry.candidate_paths`).
     check_factor : int
         The check grid has ``check_factor * (degree + 1)`` points per interval (>= 10x the
         collocation points).
@@ -58,6 +64,8 @@ class SolverOptions:
     max_intervals: int = 320
     race_intervals: int = 100
     warm_mu_init: float = 1e-3
+    obstacle_margin_m: float = 0.003
+    field_paths: int = 3
     check_factor: int = 10
     tolerances: Tolerances = Tolerances()
 

@@ -2,7 +2,8 @@
 
 The CSV columns depend on the number of wheels ``N`` (:func:`trajectory_columns`,
 :func:`setpoint_columns`): ``trajectory.csv`` has ``t, x, y, phi, vx, vy, omega`` (world-frame
-velocity), ``w1..wN``, ``E1..EN``, ``T1..TN``; ``setpoints.csv`` has ``t, vx_body, vy_body,
+velocity), ``w1..wN``, ``E1..EN``, ``T1..TN`` and ``segment`` (the index of the segment between
+waypoints each row lies in, :meth:`~planner.result.PlanResult.segment_of`); ``setpoints.csv`` has ``t, vx_body, vy_body,
 omega, w1..wN, E1..EN``.
 
 With ``rosbag=True`` the folder also holds ``plan_bag/``, the plan as a ROS 2 bag
@@ -30,15 +31,17 @@ from .model import HEADING, POSE, TWIST, to_world
 
 
 def trajectory_columns(n_wheels: int) -> list[str]:
-    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``7 + 3 N`` columns).
+    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``8 + 3 N`` columns).
 
     ``t`` [s]; the pose ``x, y`` [m], ``phi`` [rad]; the world-frame velocity ``vx, vy`` [m/s],
     ``omega`` [rad/s]; the wheel speeds ``w1..wN`` [rad/s]; the voltages ``E1..EN`` [V]; the
-    traction forces ``T1..TN`` [N].
+    traction forces ``T1..TN`` [N]; last, ``segment`` (integer, dimensionless): the segment the
+    row lies in (0 from the start to the first waypoint, ``k`` from waypoint ``k`` to ``k + 1``;
+    a waypoint's own row belongs to the segment that starts there; 0 everywhere without waypoints).
     """
     wheels = range(1, int(n_wheels) + 1)
     return (["t", "x", "y", "phi", "vx", "vy", "omega"] + [f"w{i}" for i in wheels]
-            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels])
+            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels] + ["segment"])
 
 
 def setpoint_columns(n_wheels: int) -> list[str]:
@@ -97,19 +100,31 @@ def trajectory_keep(result) -> np.ndarray:
     return keep
 
 
+def row_segments(result, t) -> np.ndarray:
+    """The segment index at times ``t`` [s], shape (n,) int: ``result.segment_of(t)``, else zeros.
+
+    A result without ``segment_of`` (made before waypoints existed) is one segment.
+    """
+    t = np.atleast_1d(np.asarray(t, float))
+    segment_of = getattr(result, "segment_of", None)
+    return np.zeros(t.shape, int) if segment_of is None else np.asarray(segment_of(t), int)
+
+
 def trajectory_rows(result) -> np.ndarray:
-    """The rows of ``trajectory.csv``, shape (n, 7 + 3 N), in :func:`trajectory_columns` order.
+    """The rows of ``trajectory.csv``, shape (n, 8 + 3 N), in :func:`trajectory_columns` order.
 
     One row per check-grid point of :func:`trajectory_keep`, so a row's voltages hold until the
     next row's ``t`` and every control change has a row. The velocity is world-frame
-    (:func:`~planner.model.to_world` of the state's body velocity).
+    (:func:`~planner.model.to_world` of the state's body velocity). The last column is the
+    segment index of the row's time (:func:`row_segments`), written as an integer.
     """
     keep = trajectory_keep(result)
     t = result.t_s
     X = result.states[keep]
     v_world = to_world(X[:, HEADING], X[:, TWIST])
     return np.column_stack([t[keep], X[:, POSE], v_world, result.wheel_speeds_rad_s[keep],
-                            result.voltages_on_grid_V[keep], result.traction_N[keep]])
+                            result.voltages_on_grid_V[keep], result.traction_N[keep],
+                            row_segments(result, t[keep])])
 
 
 def setpoint_rows(result, rate_hz: float) -> np.ndarray:

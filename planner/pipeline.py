@@ -19,14 +19,22 @@ def _ends(problem: Problem):
 def cubic_at_limits(problem: Problem, v_max_m_s=None, a_max_m_s2=None) -> CubicTrajectory:
     """Minimum-time cubic (eq. 33) of a problem at the given limits (``None``: the cones' own).
 
+    With waypoints: one cubic per segment, at rest at every waypoint
+    (:class:`~planner.field_baseline.SegmentedMotion`; obstacles ignored, as in the paper).
+
     Raises
     ------
     InfeasibleProblem
         When no cubic satisfies the limits (a boundary velocity outside them).
     """
     p0, v0, p1, v1 = _ends(problem)
+    limits = Limits.for_robot(problem.robot, v_max_m_s, a_max_m_s2)
     try:
-        return minimum_time_cubic(p0, v0, p1, v1, Limits.for_robot(problem.robot, v_max_m_s, a_max_m_s2))
+        if problem.field_layout.waypoints:   # one cubic per segment, at rest at every waypoint
+            from .field_baseline import field_poses, waypoint_cubics
+
+            return waypoint_cubics(field_poses(problem), v0, v1, limits)
+        return minimum_time_cubic(p0, v0, p1, v1, limits)
     except ValueError as exc:
         raise InfeasibleProblem(f"{problem.name}: {exc}") from None
 

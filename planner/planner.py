@@ -25,6 +25,8 @@ from .baselines import CubicTrajectory
 from .boundary_check import check_boundaries
 from .constraints import constraint_set
 from .errors import InfeasibleProblem
+from .field_check import segment_summaries
+from .field_limits import field_constraints
 from .limits import Boundary, FieldLimit, GoalState, StartState
 from .model import HEADING, TWIST
 from .options import SolverOptions
@@ -119,8 +121,8 @@ class Planner:
             raise InfeasibleProblem(f"{problem.name}: a tracking problem has no boundary conditions to plan between")
         check_boundaries(problem, self.cset)
         ps = problem.planner
-        method = method or Collocation(ps.intervals, ps.degree, ps.scheme)
         job = Job(self, problem)
+        method = job.phased(method or Collocation(ps.intervals, ps.degree, ps.scheme))
         if job.no_motion():
             return job.zero_motion_result(time.perf_counter() - t0)
         attempts = strategy.first_attempts(job, method, ps.starts if starts is None else starts, warm_start)
@@ -139,7 +141,8 @@ class Planner:
                             starts_tried=len(attempts), starts_converged=sum(a.success for a in attempts),
                             start_durations_s=tuple(sorted(a.T for a in first)),
                             mesh_change=0.0 if np.isnan(change) else float(change),
-                            mesh_history=tuple(history), solver_status=best.status)
+                            mesh_history=tuple(history), solver_status=best.status,
+                            phase_intervals=best.nlp.method.phase_counts)
         return job.result(best, stats)
 
 
@@ -162,9 +165,60 @@ class Job:
         self.cset = planner.cset
         self.options = planner.options
         self.goal_pose = goal_pose_array(problem)
-        self.constraints = planner.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
+        self.layout = problem.field_layout
+        self.constraints = (planner.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
+                            + field_constraints(self.layout, self.robot.footprint_radius_m,
+                                                self.options.obstacle_margin_m))
         self.log = strategy.SolveLog()
         self._cubic = None
+        self._paths = None
+
+    # ------------------------------------------------------------------ guesses
+    def paths(self) -> list:
+        """The guess motions of a field problem: one :class:`~planner.field_guess.PathMotion` per
+        distinct collision-free way through the waypoints (computed once); ``[]`` without a field."""
+        if self._paths is None and self.layout.empty:
+            self._paths = []
+        elif self._paths is None:
+            from .field_paths import path_motions  # shapely only for field problems
+
+            self._paths = path_motions(self.problem, self.options.field_paths)
+        return self._paths
+
+    def first_motion(self):
+        """The main guess motion: the shortest way around a field, else the cubic."""
+        return self.paths()[0] if self.paths() else self.cubic()
+
+    def guesses(self, starts: int) -> list:
+        """``(motion, heading amplitude [rad])`` of each first attempt of the multi-start.
+
+        A field problem tries each distinct way around first, then heading bends of the shortest;
+        a problem without a field tries the cubic with ``starts`` heading bends.
+        """
+        ways = [(m, 0.0) for m in self.paths()[:starts]]
+        if not ways:
+            return [(self.cubic(), a) for a in strategy.orientation_offsets(starts)]
+        bends = strategy.orientation_offsets(starts - len(ways) + 1)[1:]    # 0 is the first way itself
+        return ways + [(ways[0][0], a) for a in bends]
+
+    def phased(self, method: Collocation) -> Collocation:
+        """``method`` with one phase per segment (intervals in proportion to the guess's segment
+        durations, at least 4 each) when the problem has waypoints; else ``method`` itself."""
+        K = self.layout.segment_count
+        if K == 1 or len(method.phase_counts) == K:
+            return method
+        durations = np.asarray(self.first_motion().phase_durations_s, float)
+        counts = np.maximum(4, np.round(method.intervals * durations / durations.sum())).astype(int)
+        return method.with_phases(counts)
+
+    def motion_alpha(self, method: Collocation, motion) -> np.ndarray | None:
+        """Mesh fractions matching ``motion``'s segment durations on ``method``'s phases (``None``:
+        one phase, uniform)."""
+        if len(method.phase_counts) == 1:
+            return None
+        durations = np.asarray(motion.phase_durations_s, float)
+        counts = np.asarray(method.phase_counts)
+        return np.repeat(durations / counts, counts) / durations.sum()
 
     @property
     def integrator_description(self) -> str:
@@ -205,16 +259,20 @@ class Job:
         return self._cubic
 
     def attempt(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
-                alpha=None, margins=None, previous: PlanResult | None = None) -> Attempt:
+                alpha=None, margins=None, previous: PlanResult | None = None, motion=None) -> Attempt:
         """One IPOPT solve on ``method``'s mesh from a guess, and its check.
 
-        The guess is ``warm`` (an earlier attempt), else ``previous`` (an earlier plan), else the
-        cubic stretched to ``T`` with its heading bent by ``amplitude`` [rad]. When ``warm`` or
-        ``previous`` was solved on the same NLP and mesh (a back-off with tighter margins, a
-        re-plan with new boundary conditions), IPOPT restarts from its primal-dual point.
+        The guess is ``warm`` (an earlier attempt), else ``previous`` (an earlier plan), else
+        ``motion`` (default :meth:`first_motion`) stretched to ``T`` with its heading bent by
+        ``amplitude`` [rad]. When ``warm`` or ``previous`` was solved on the same NLP and mesh (a
+        back-off with tighter margins, a re-plan with new boundary conditions), IPOPT restarts
+        from its primal-dual point.
         """
         planner = self.planner
         nlp = planner.nlp(method, self.constraints)
+        motion = self.first_motion() if motion is None else motion
+        if alpha is None and warm is None and previous is None:
+            alpha = self.motion_alpha(method, motion)
         margins = self.problem.planner.margins if margins is None else margins
         b = nlp.bounds(self.boundary(margins), (1e-3, 50 * T + 10), alpha)
         opts = self.options.ipopt()
@@ -227,7 +285,7 @@ class Job:
             x0 = guess_from_result(nlp, previous, b["p"])
             opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}  # near the solution already
         else:
-            x0 = guess_from_motion(nlp, self.cubic(), T, amplitude, b["p"])
+            x0 = guess_from_motion(nlp, motion, T, amplitude, b["p"])
         if state is not None and state.nlp is nlp and np.allclose(state.alpha, b["p"]):
             x0 = state.x   # the same NLP: start from the previous primal-dual point with a small barrier
             duals = {"lam_x0": state.lam_x, "lam_g0": state.lam_g}
@@ -252,7 +310,7 @@ class Job:
                                voltages_V=volts)
         return PlanResult(status=status, duration_s=best.T, trajectory=sim.trajectory(), controls=controls,
                           check=best.check, solver=stats, provenance=self._provenance(),
-                          solver_state=best.solver_state)
+                          segments=segment_summaries(sim, best.phase_times_s), solver_state=best.solver_state)
 
     def _provenance(self) -> Provenance:
         return Provenance(problem_name=self.problem.name, constraints=self.cset.name, robot=self.robot,

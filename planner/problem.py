@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ModelError, ProblemFileError
+from .field import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
 from .model import Robot
 from .schema import BaselineSpec, MarginsSpec, PlannerSpec, ProblemFile, ReferenceSpec, RobotFile, StateSpec
 from .yaml_errors import validate
@@ -186,6 +187,8 @@ class Problem:
     expect : str or None
         ``"verified"`` or ``"infeasible"``: what the regression suite should find.
     reference : Reference or None
+    field_layout : FieldLayout
+        Waypoints, obstacles, keep-in region and segment limits (:mod:`planner.field`); empty by default.
     path : str
         The file it came from ("" when built in code).
     robot_path : str
@@ -200,6 +203,7 @@ class Problem:
     field: tuple | None = None
     expect: str | None = None
     reference: Reference | None = None
+    field_layout: FieldLayout = FieldLayout()
     description: str = ""
     path: str = ""
     robot_path: str = ""
@@ -302,6 +306,28 @@ def load_problem(path) -> Problem:
     path = Path(path)
     spec = validate(path, ProblemFile, read_yaml(path))
     robot, robot_path = _problem_robot(path, spec)
+
+    def radians(rad, deg):  # an angle given in radians or in degrees (or neither: None)
+        return math.radians(deg) if deg is not None else None if rad is None else float(rad)
+
+    def vertices(polygon):
+        return tuple((float(x), float(y)) for x, y in polygon)
+
+    field_layout = FieldLayout(
+        waypoints=tuple(Waypoint(x_m=float(w.x), y_m=float(w.y), phi_rad=radians(w.phi, w.phi_deg), stop=w.stop,
+                                 speed_m_s=None if w.speed is None else float(w.speed),
+                                 heading_rad=radians(w.heading, w.heading_deg), tolerance_m=float(w.tolerance))
+                        for w in spec.waypoints),
+        obstacles=tuple(PolygonObstacle(vertices=vertices(o.polygon)) if o.circle is None else
+                        CircleObstacle(center=(float(o.circle.x), float(o.circle.y)), radius_m=float(o.circle.radius))
+                        for o in spec.obstacles),
+        keep_in=None if spec.keep_in is None else KeepIn(vertices=vertices(spec.keep_in.polygon)),
+        segments=tuple(Segment(index=s.index, max_speed_m_s=s.max_speed, max_omega_rad_s=s.max_omega,
+                               point_at=None if s.point_at is None else PointAt(
+                                   x_m=float(s.point_at.x), y_m=float(s.point_at.y),
+                                   tolerance_rad=math.radians(s.point_at.tolerance_deg)))
+                       for s in sorted(spec.segments, key=lambda s: s.index)),
+    )
     return Problem(
         name=spec.name, description=spec.description, robot=robot,
         start=None if spec.start is None else BoundaryState.from_spec(spec.start),
@@ -311,7 +337,7 @@ def load_problem(path) -> Problem:
         field=None if spec.field is None else (tuple(spec.field.x), tuple(spec.field.y)),
         expect=None if spec.expect is None else spec.expect.status,
         reference=None if spec.reference is None else Reference.from_spec(spec.reference),
-        path=str(path), robot_path=str(robot_path),
+        field_layout=field_layout, path=str(path), robot_path=str(robot_path),
     )
 
 

@@ -55,6 +55,12 @@ class Verification:
         Why ``verified`` is false (empty when true).
     field_violation_m : float
         Largest excursion outside the problem's field bounds [m] (0 inside or without bounds).
+    min_clearance_m : float
+        Smallest clearance of the footprint from the obstacles and the keep-in region's edge on the
+        check grid [m] (negative: overlap); ``inf`` when the problem has neither.
+    waypoint_errors_m : tuple of float
+        Distance [m] of the re-simulated position from each waypoint at the time it is reached
+        (beyond its tolerance; 0 when within).
     """
 
     verified: bool
@@ -70,12 +76,16 @@ class Verification:
     checked_limits: tuple = ("voltage", "traction", "wheel_speed")
     reasons: tuple = ()
     field_violation_m: float = 0.0
+    min_clearance_m: float = float("inf")
+    waypoint_errors_m: tuple = ()
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
         d = dataclasses.asdict(self)
         d["checked_limits"] = list(self.checked_limits)
         d["reasons"] = list(self.reasons)
+        d["waypoint_errors_m"] = list(self.waypoint_errors_m)
+        d["min_clearance_m"] = self.min_clearance_m if np.isfinite(self.min_clearance_m) else None
         return d
 
 
@@ -152,6 +162,8 @@ class SolverStats:
         ``(intervals, duration_s)`` of each mesh solved.
     solver_status : str
         IPOPT's return status of the kept solve.
+    phase_intervals : tuple of int
+        Intervals of each segment's phase on the final mesh (``(intervals,)`` with one segment).
     """
 
     solve_time_s: float
@@ -165,6 +177,7 @@ class SolverStats:
     mesh_change: float = 0.0
     mesh_history: tuple = ()
     solver_status: str = ""
+    phase_intervals: tuple = ()
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -191,6 +204,32 @@ class Provenance:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
+class SegmentSummary:
+    """One segment (phase) of a plan: from one waypoint (or the start) to the next (or the goal).
+
+    Attributes
+    ----------
+    index : int
+        0 for start to the first waypoint, ``len(waypoints)`` for the last waypoint to the goal.
+    start_s : float
+        When the segment begins [s].
+    duration_s : float
+        Its duration [s].
+    peak_speed_m_s : float
+        Largest translational speed in it on the check grid [m/s].
+    """
+
+    index: int
+    start_s: float
+    duration_s: float
+    peak_speed_m_s: float
+
+    def to_dict(self) -> dict:
+        """JSON form."""
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class PlanResult(PeakMixin):
     """A time-optimal plan, its independent check and how it was found.
 
@@ -204,6 +243,8 @@ class PlanResult(PeakMixin):
     check : Verification
     solver : SolverStats
     provenance : Provenance
+    segments : tuple of SegmentSummary
+        The plan's segments between waypoints (one segment without waypoints).
     solver_state : object or None
         Internal: the primal-dual point and the NLP it belongs to, so that a re-solve on the same
         NLP can restart IPOPT from it.
@@ -216,6 +257,7 @@ class PlanResult(PeakMixin):
     check: Verification
     solver: SolverStats
     provenance: Provenance
+    segments: tuple = ()
     solver_state: object = dataclasses.field(default=None, repr=False, compare=False)
 
     # -------------------------------------------------------------- short cuts
@@ -321,6 +363,20 @@ class PlanResult(PeakMixin):
     def starts_converged(self) -> int:
         return self.solver.starts_converged
 
+    @property
+    def waypoint_times_s(self) -> tuple:
+        """When each waypoint is reached [s] (the start of segments 1, 2, ...)."""
+        return tuple(seg.start_s for seg in self.segments[1:])
+
+    def segment_of(self, t) -> np.ndarray:
+        """The segment index in force at times ``t`` [s], shape (n,) int (a waypoint's time belongs
+        to the segment that starts there); all zeros without segments."""
+        t = np.atleast_1d(np.asarray(t, float))
+        if len(self.segments) <= 1:
+            return np.zeros(t.shape, int)
+        starts = np.array([seg.start_s for seg in self.segments[1:]])
+        return np.searchsorted(starts, t, side="right")
+
     # ------------------------------------------------------------------ samples
     def samples(self) -> Samples:
         """The dense re-simulated trajectory as world-frame samples."""
@@ -355,7 +411,7 @@ class PlanResult(PeakMixin):
             "scheme": s.scheme, "starts_tried": s.starts_tried,
             "starts_converged": s.starts_converged,
             "start_durations_s": list(s.start_durations_s), "mesh_change": s.mesh_change,
-            "mesh_history": [list(m) for m in s.mesh_history],
+            "mesh_history": [list(m) for m in s.mesh_history], "phase_intervals": list(s.phase_intervals),
             "max_voltage_ratio": c.max_voltage_ratio, "max_traction_ratio": c.max_traction_ratio,
             "max_wheel_speed_ratio": c.max_wheel_speed_ratio,
             "goal_position_error_m": c.goal_position_error_m, "goal_phi_error_rad": c.goal_phi_error_rad,
@@ -364,6 +420,9 @@ class PlanResult(PeakMixin):
             "check": c.to_dict(), "solver_status": s.solver_status, "notes": list(self.notes),
             "peak_speed_m_s": self.peak_speed_m_s if len(self.t_s) else 0.0,
             "peak_accel_m_s2": self.peak_accel_m_s2 if len(self.t_s) else 0.0,
+            "waypoint_times_s": list(self.waypoint_times_s),
+            "min_clearance_m": None if not np.isfinite(c.min_clearance_m) else c.min_clearance_m,
+            "segments": [seg.to_dict() for seg in self.segments],
         }
 
     def describe(self) -> str:

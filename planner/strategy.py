@@ -55,6 +55,7 @@ def orientation_offsets(starts: int) -> list[float]:
 
 def _usable(job, warm_start) -> bool:
     return (warm_start is not None and warm_start.constraints == job.cset.name and warm_start.robot == job.robot
+            and job.layout.segment_count == 1 and len(warm_start.segments) <= 1
             and warm_start.duration_s > 0 and len(warm_start.t_s) > 1)
 
 
@@ -66,19 +67,18 @@ def first_attempts(job, method: Collocation, starts: int, warm_start=None) -> li
         alpha = np.diff(warm_start.times_s) / warm_start.duration_s  # the previous plan's own mesh
         job.log.note("warm-started from a previous plan")
         return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha)]
-    T_guess = max(job.cubic().duration_s, 0.05)
-    return [job.attempt(method, T_guess, amplitude=a) for a in orientation_offsets(starts)]
+    return [job.attempt(method, max(m.duration_s, 0.05), amplitude=a, motion=m) for m, a in job.guesses(starts)]
 
 
 def with_fallbacks(job, method: Collocation, attempts: list) -> list:
     """The attempts plus the fallback ladder's, when none converged."""
     if any(a.success for a in attempts):
         return attempts
-    T_guess = max(job.cubic().duration_s, 0.05)
-    job.log.note(f"no start converged from the cubic guess (T = {T_guess:.3f} s); tried 1.5x duration guess")
+    T_guess = max(job.first_motion().duration_s, 0.05)
+    job.log.note(f"no start converged from the first guess (T = {T_guess:.3f} s); tried 1.5x duration guess")
     attempts = attempts + [job.attempt(method, 1.5 * T_guess, amplitude=a) for a in orientation_offsets(2)]
     if not any(a.success for a in attempts) and method.intervals >= 8:
-        coarse = Collocation(method.intervals // 2, method.degree, method.scheme)
+        coarse = method.scaled(0.5)
         job.log.note(f"tried a coarser mesh of {coarse.intervals} intervals")
         attempts = attempts + [job.attempt(coarse, T_guess)]
     return attempts
@@ -96,7 +96,7 @@ def _finer_for_goal(job, att, method: Collocation):
     c = att.check
     if not any(r.startswith("goal") for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
         return att
-    finer = Collocation(att.intervals * 2, method.degree, method.scheme)
+    finer = att.nlp.method.scaled(2)
     nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins)
     job.log.note(f"goal missed on re-simulation ({'; '.join(c.reasons)}): re-solved on {finer.intervals} intervals")
     return nxt if nxt.success and nxt.check.verified else att
@@ -130,8 +130,7 @@ def back_off(job, att, method: Collocation):
         c = att.check
         job.log.note(f"back-off: re-solved {att.intervals} intervals with margins {new} (check found traction "
                      f"{c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
-        nxt = job.attempt(Collocation(att.intervals, method.degree, method.scheme), att.T, warm=att,
-                          alpha=att.alpha_used, margins=new)
+        nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new)
         if not nxt.success:
             return att
         att = nxt
@@ -146,6 +145,22 @@ def refine_mesh(att, robot) -> np.ndarray:
     point of the interval), or when the control switches there (a jump of more than 20 % of its
     range to a neighbour). When nothing is flagged, every interval is split.
     """
+    alpha = []
+    for a, f in zip(att.alpha, refine_flags(att, robot), strict=True):
+        alpha += [a / 2, a / 2] if f else [a]
+    return np.array(alpha)
+
+
+def refined_method(att, robot) -> Collocation:
+    """The method of :func:`refine_mesh`'s mesh: each phase gains its split intervals."""
+    method = att.nlp.method
+    flags = refine_flags(att, robot)
+    return method.with_phases([c + int(flags[method.phase_of_interval == k].sum())
+                               for k, c in enumerate(method.phase_counts)])
+
+
+def refine_flags(att, robot) -> np.ndarray:
+    """The intervals :func:`refine_mesh` splits, shape (N,) bool."""
     sim, N, ppi = att.sim, att.intervals, att.ppi
     r_t = np.abs(sim.traction_N).max(axis=1) / robot.traction_limit_N
     r_w = np.abs(sim.wheel_speeds_rad_s).max(axis=1) / robot.wheel_speed_limit_rad_s
@@ -157,10 +172,7 @@ def refine_mesh(att, robot) -> np.ndarray:
     flagged[:-1] |= jump
     if not flagged.any():
         flagged[:] = True
-    alpha = []
-    for a, f in zip(att.alpha, flagged, strict=True):
-        alpha += [a / 2, a / 2] if f else [a]
-    return np.array(alpha)
+    return flagged
 
 
 def refine(job, best, method: Collocation, history: list, until_intervals: int | None = None):
@@ -190,7 +202,7 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
         if len(alpha) > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")
             break
-        meth = Collocation(len(alpha), method.degree, method.scheme)
+        meth = refined_method(best, job.robot)
         nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha), method)
         if not nxt.success:
             job.log.note(f"refinement to {meth.intervals} intervals did not converge ({nxt.status}); "

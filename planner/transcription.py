@@ -43,19 +43,50 @@ class Collocation:
         ``"radau"`` (the last point is the interval's end), ``"legendre"``, or
         ``"hermite_simpson"`` (degree 1; Simpson quadrature with a Hermite midpoint, the control
         held over the interval, limits at both ends and the midpoint: a smaller NLP).
+    phases : tuple of int
+        Intervals per phase (segment between waypoints), summing to ``intervals``; ``()``: one
+        phase. Each phase has its own duration (its intervals keep the mesh fractions' ratios
+        among themselves only), and phase ``k`` starts at mesh point ``phase_starts[k]``.
     """
 
     intervals: int = 40
     degree: int = 3
     scheme: str = "radau"
+    phases: tuple = ()
 
     def __post_init__(self):
+        if self.phases and (sum(self.phases) != self.intervals or min(self.phases) < 1):
+            raise ValueError(f"phases {self.phases} must be >= 1 each and sum to intervals = {self.intervals}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}")
         if self.intervals < 1 or self.degree < 1:
             raise ValueError("intervals and degree must be >= 1")
         if self.scheme == "hermite_simpson" and self.degree != 1:
             raise ValueError("hermite_simpson has one midpoint per interval: degree must be 1")
+
+    @property
+    def phase_counts(self) -> tuple:
+        """Intervals per phase, shape (K,)."""
+        return tuple(self.phases) if self.phases else (self.intervals,)
+
+    @property
+    def phase_starts(self) -> np.ndarray:
+        """Mesh point where each phase starts, and ``N`` at the end: shape (K+1,) int."""
+        return np.concatenate([[0], np.cumsum(self.phase_counts)]).astype(int)
+
+    @property
+    def phase_of_interval(self) -> np.ndarray:
+        """The phase of each interval, shape (N,) int."""
+        return np.repeat(np.arange(len(self.phase_counts)), self.phase_counts)
+
+    def with_phases(self, counts) -> "Collocation":
+        """The same method on a mesh of ``counts`` intervals per phase."""
+        counts = tuple(int(c) for c in counts)
+        return dataclasses.replace(self, intervals=sum(counts), phases=counts if len(counts) > 1 else ())
+
+    def scaled(self, factor: float) -> "Collocation":
+        """Every phase's interval count multiplied by ``factor`` (at least 2 per phase)."""
+        return self.with_phases([max(2, int(round(c * factor))) for c in self.phase_counts])
 
     @cached_property
     def tau(self) -> np.ndarray:
@@ -187,37 +218,72 @@ class NLP:
         u = Uk * us
         rows = [c for c in constraints if c.where in (Where.POINTS, Where.INTERVAL)
                 and c.expression(model, Xk * xs, u) is not None]
+        everywhere = [c for c in rows if c.phase is None]
         outs = [ca.vertcat(*defects), x_end / xs]
-        for c in rows:
+        for c in everywhere:
             outs.append(ca.vertcat(*[c.expression(model, p, u) for p in self._points(c, gpts)]))
-        F = ca.Function("interval", [Xk, Xc, Uk, h, Xn], outs).map(N)
+        args = [Xk, Xc, Uk, h, Xn]
+        F = ca.Function("interval", args, outs).map(N)
 
         V = ca.MX.sym("V", self.layout.size)
         alpha = ca.MX.sym("alpha", 1, N)      # mesh: interval k has length T * alpha_k
         p = self.layout.split(V)
         H = p["H"]
         res = F(p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
-        g = [ca.vec(res[0]), ca.vec(res[1] - p["X"][:, 1:]),
-             ca.vec(H[:, 1:] * alpha[:, :-1] - H[:, :-1] * alpha[:, 1:]) * (N / 0.01)]
+        starts = method.phase_starts
+        links = [k for k in range(N - 1) if k + 1 not in set(starts.tolist())]   # within a phase only
+        g = [ca.vec(res[0]), ca.vec(res[1] - p["X"][:, 1:])]
+        if links:
+            nxt = [k + 1 for k in links]
+            g.append(ca.vec(H[:, nxt] * alpha[:, links] - H[:, links] * alpha[:, nxt]) * (N / 0.01))
         self.blocks: list[RowBlock] = []
         off = sum(int(gk.shape[0]) for gk in g)
-        for c, r in zip(rows, res[2:], strict=True):
-            per = int(r.shape[0]) // len(self._points(c, gpts))
+        evaluated = [(c, r, len(self._points(c, gpts))) for c, r in zip(everywhere, res[2:], strict=True)]
+        for c in rows:
+            if c.phase is None:
+                continue
+            if not 0 <= c.phase < len(starts) - 1:
+                raise ValueError(f"{c!r}: phase {c.phase} does not exist (the mesh has {len(starts) - 1})")
+            a, b = int(starts[c.phase]), int(starts[c.phase + 1])
+            Fc = ca.Function("phase_rows", args, [ca.vertcat(*[c.expression(model, q, u)
+                                                              for q in self._points(c, gpts)])]).map(b - a)
+            r = Fc(p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], H[:, a:b], p["X"][:, a + 1:b + 1])
+            evaluated.append((c, r, len(self._points(c, gpts))))
+            if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
+                evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1))
+        for c, r, points in evaluated:
+            per = int(r.shape[0]) // points
             g.append(ca.vec(r))
             self.blocks.append(RowBlock(c, slice(off, off + int(r.numel())), per))
             off += int(r.numel())
-        ends = {Where.START: (p["X"][:, 0], p["U"][:, 0]), Where.GOAL: (p["X"][:, N], p["U"][:, N - 1])}
         for c in constraints:
-            if c.where in ends:
-                x_node, u_node = ends[c.where]
-                e = c.expression(model, x_node * xs, u_node * us)
-                if e is not None:
-                    g.append(e)
-                    self.blocks.append(RowBlock(c, slice(off, off + int(e.shape[0])), int(e.shape[0])))
-                    off += int(e.shape[0])
+            node = self._node(c, starts)
+            if node is None:
+                continue
+            e = c.expression(model, p["X"][:, node] * xs, p["U"][:, max(node - 1, 0)] * us)
+            if e is not None:
+                g.append(e)
+                self.blocks.append(RowBlock(c, slice(off, off + int(e.shape[0])), int(e.shape[0])))
+                off += int(e.shape[0])
         self.ng = off
         self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g)}
         self._solvers = {}
+
+    @staticmethod
+    def _node(constraint, starts) -> int | None:
+        """The mesh point a node constraint (start, goal, waypoint) applies at; ``None`` for others."""
+        from .limits import Where
+
+        if constraint.where is Where.START:
+            return 0
+        if constraint.where is Where.GOAL:
+            return int(starts[-1])
+        if constraint.where is Where.WAYPOINT:
+            if not 1 <= constraint.waypoint < len(starts) - 1:
+                raise ValueError(f"{constraint!r}: waypoint {constraint.waypoint} is not a phase boundary "
+                                 f"(the mesh has {len(starts) - 1} phases)")
+            return int(starts[constraint.waypoint])
+        return None
 
     @staticmethod
     def _points(constraint, gpts: list) -> list:
@@ -286,7 +352,8 @@ class NLP:
         big = (m.x_range * m.x_scale)[:, None]
         box = Box(X_lo=np.tile(-big, (1, N + 1)), X_hi=np.tile(big, (1, N + 1)),
                   Xc_lo=np.tile(-big, (1, d * N)), Xc_hi=np.tile(big, (1, d * N)),
-                  U_lo=np.full((m.nu, N), -np.inf), U_hi=np.full((m.nu, N), np.inf))
+                  U_lo=np.full((m.nu, N), -np.inf), U_hi=np.full((m.nu, N), np.inf),
+                  phase_starts=self.method.phase_starts)
         for c in self.constraints:
             c.narrow(m, box, boundary)
         alpha = self.uniform() if alpha is None else np.asarray(alpha, float)

@@ -35,10 +35,15 @@ class Tolerances:
     ratio : float
         Largest accepted limit use (1.005: 0.5 % over a limit between grid points).
     position_m, phi_rad, velocity_m_s, omega_rad_s : float
-        Largest accepted goal errors of the re-simulated final state.
+        Largest accepted goal errors of the re-simulated final state (and waypoint errors beyond
+        a waypoint's own tolerance; ``phi_rad`` also bounds a point-at excess).
+    clearance_m : float
+        Largest accepted overlap of the footprint with an obstacle or the keep-in region's edge
+        between grid points [m].
     """
 
     ratio: float = 1.005
+    clearance_m: float = 1e-3
     position_m: float = 2e-3
     phi_rad: float = 5e-3
     velocity_m_s: float = 5e-3

@@ -1,6 +1,10 @@
 """Shared by the problem-file and robot-file tests: a minimal good problem, the CLI runner, a file writer."""
 
+import pytest
+
 from planner.cli import main
+from planner.errors import ProblemFileError
+from planner.problem import load_problem
 
 from .conftest import ROOT
 
@@ -23,3 +27,9 @@ def write(folder, text, name="p.yaml"):
     p = folder / name
     p.write_text(text)
     return p
+
+
+def load_error(path) -> ProblemFileError:
+    with pytest.raises(ProblemFileError) as info:
+        load_problem(path)
+    return info.value

@@ -29,3 +29,10 @@ def robot():
 @pytest.fixture(scope="session")
 def table3():
     return load_problem(ROOT / "problems" / "table3.yaml")
+
+
+@pytest.fixture
+def folder(tmp_path):
+    """A folder holding a copy of the shipped robot as ``robot.yaml``."""
+    (tmp_path / "robot.yaml").write_text(MODEL.read_text())
+    return tmp_path

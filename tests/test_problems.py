@@ -31,7 +31,9 @@ def test_problem_outcome_matches_expect(path):
     if p.expect is None:
         pytest.skip(f"{path.name} states no expect: entry")
     try:
-        r = solve(p, method=Collocation(30, 3), starts=1, refine=False)
+        # a field problem states its own first mesh (its obstacles need more points than a free move)
+        intervals = 30 if p.field_layout.empty else p.planner.intervals
+        r = solve(p, method=Collocation(intervals, 3), starts=1, refine=False)
     except InfeasibleProblem as exc:
         assert p.expect == "infeasible", f"{path.name}: reported infeasible: {exc}"
         assert str(exc)

@@ -15,14 +15,6 @@ from planner.problem import load_problem, load_robot, load_robot_file
 from ._yaml_helpers import GOOD, PROBLEMS_DIR, run, write
 from .conftest import MODEL, ROOT
 
-
-@pytest.fixture
-def folder(tmp_path):
-    """A folder holding a copy of the shipped robot as ``robot.yaml``."""
-    (tmp_path / "robot.yaml").write_text(MODEL.read_text())
-    return tmp_path
-
-
 # --------------------------------------------------------------------- robot-file error paths
 
 ROBOT_CASES = [

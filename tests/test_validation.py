@@ -18,28 +18,15 @@ import planner.planner
 import planner.solve
 from planner.cones import dynamics_cone, no_slip_cone, velocity_cone
 from planner.constraints import CONES, FULL
-from planner.errors import InfeasibleProblem, ProblemFileError
+from planner.errors import InfeasibleProblem
 from planner.output import atomic_directory
 from planner.problem import load_problem, load_robot
 from planner.result import Status
 from planner.solve import check_boundaries, solve
 from planner.transcription import Collocation
 
-from ._yaml_helpers import GOOD, PROBLEMS_DIR, run, write
+from ._yaml_helpers import GOOD, PROBLEMS_DIR, load_error, run, write
 from .conftest import MODEL
-
-
-@pytest.fixture
-def folder(tmp_path):
-    """A folder holding a copy of the shipped robot as ``robot.yaml``."""
-    (tmp_path / "robot.yaml").write_text(MODEL.read_text())
-    return tmp_path
-
-
-def load_error(path) -> ProblemFileError:
-    with pytest.raises(ProblemFileError) as info:
-        load_problem(path)
-    return info.value
 
 
 def test_the_good_problem_loads(folder):

@@ -1,0 +1,152 @@
+"""Planning on a field, checked independently of the optimizer: a stop waypoint splits a move into
+two separate moves, obstacle clearance and keep-in re-computed with shapely on a second integrator's
+re-simulation, segment limits from the returned states, and the up-front infeasibility checks."""
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, Polygon
+
+from planner.cli import main
+from planner.errors import InfeasibleProblem
+from planner.field import CircleObstacle, FieldLayout, KeepIn, PointAt, Segment, Waypoint
+from planner.field_baseline import SegmentedMotion
+from planner.model import HEADING, POSITION, TWIST, to_world
+from planner.pipeline import cubic_at_limits
+from planner.problem import BoundaryState, load_problem, load_robot
+from planner.solve import solve
+from planner.transcription import Collocation
+from planner.verify import resimulate_voltages
+
+from .conftest import ROOT
+
+REST = (0.0, 0.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def ssl4(table3):
+    robot = load_robot(ROOT / "models" / "ssl_4wheel.yaml")
+    return table3.replace(robot=robot, name="field test", baseline=table3.baseline)
+
+
+def _move(base, start, goal, layout=None, v_start=REST, v_goal=REST):
+    return base.replace(start=BoundaryState(pose=start, velocity=v_start),
+                        goal=BoundaryState(pose=goal, velocity=v_goal), field_layout=layout or FieldLayout())
+
+
+def _independent_resim(result, problem):
+    """The plan's held voltages through the CVODES integrator (the planner's check uses scipy)."""
+    x0 = np.concatenate([problem.start.pose, np.zeros(3)])
+    return resimulate_voltages(problem.robot, x0, result.times_s, result.voltages_V, 25, "cvodes")
+
+
+def test_stop_waypoint_splits_the_move_into_two(table3):
+    """At a stop waypoint with a fixed heading the state is fixed: the plan is two independent moves."""
+    w = Waypoint(x_m=0.6, y_m=0.4, phi_rad=0.0, stop=True)
+    p = _move(table3, (0.0, 0.0, 0.0), (1.2, -0.1, 0.0), FieldLayout(waypoints=(w,)))
+    r = solve(p, method=Collocation(40, 3), starts=1, refine=False)
+    assert r.verified, r.describe()
+    n1, n2 = r.solver.phase_intervals
+    first = solve(_move(table3, (0.0, 0.0, 0.0), (0.6, 0.4, 0.0)), method=Collocation(n1, 3), starts=1, refine=False)
+    second = solve(_move(table3, (0.6, 0.4, 0.0), (1.2, -0.1, 0.0)), method=Collocation(n2, 3), starts=1,
+                   refine=False)
+    assert r.duration_s == pytest.approx(first.duration_s + second.duration_s, rel=1e-4)
+    assert r.waypoint_times_s[0] == pytest.approx(first.duration_s, rel=1e-4)
+    # the re-simulated state at the waypoint's time: at rest there
+    k = int(np.argmin(np.abs(r.t_s - r.waypoint_times_s[0])))
+    assert np.hypot(*(r.states[k, POSITION] - [0.6, 0.4])) < 2e-3 and np.abs(r.states[k, TWIST]).max() < 5e-3
+    assert [s.index for s in r.segments] == [0, 1]
+    assert sum(s.duration_s for s in r.segments) == pytest.approx(r.duration_s)
+
+
+def test_circle_in_the_way_is_passed_with_clearance(ssl4):
+    R = ssl4.robot.footprint_radius_m
+    free = _move(ssl4, (-1.0, 0.0, 0.0), (1.0, 0.05, 0.0))
+    blocked = free.replace(field_layout=FieldLayout(obstacles=(CircleObstacle(center=(0.0, 0.0), radius_m=0.2),)))
+    r0 = solve(free, method=Collocation(40, 3), starts=1, refine=False)
+    r = solve(blocked, method=Collocation(40, 3), refine=False)
+    assert r.verified, r.describe()
+    assert r.solver.starts_tried >= 2          # both ways around were tried
+    assert r.duration_s > r0.duration_s         # the detour costs time
+    sim = _independent_resim(r, blocked)
+    disc = Point(0.0, 0.0).buffer(0.2, 256)
+    clearance = np.array([disc.distance(Point(x, y)) - R for x, y in sim.states[:, POSITION]])
+    assert clearance.min() >= -1e-3 and r.check.min_clearance_m == pytest.approx(clearance.min(), abs=2e-4)
+    assert np.hypot(*(sim.states[-1, POSITION] - [1.0, 0.05])) < 2e-3
+
+
+def test_lane_keep_in_and_segment_speed(ssl4):
+    R = ssl4.robot.footprint_radius_m
+    lane = ((-1.4, -0.3), (1.4, -0.3), (1.4, 0.3), (-1.4, 0.3))
+    layout = FieldLayout(waypoints=(Waypoint(x_m=0.0, y_m=0.1),), keep_in=KeepIn(vertices=lane),
+                         segments=(Segment(index=1, max_speed_m_s=0.6),))
+    p = _move(ssl4, (-1.2, -0.1, 0.0), (1.2, 0.1, 0.0), layout)
+    r = solve(p, method=Collocation(40, 3), starts=1, refine=False)
+    assert r.verified, r.describe()
+    inner = Polygon(lane).buffer(-R, join_style="mitre")
+    sim = _independent_resim(r, p)
+    outside = [inner.exterior.distance(Point(x, y)) for x, y in sim.states[:, POSITION]
+               if not inner.covers(Point(x, y))]
+    assert max(outside, default=0.0) < 1e-3
+    seg = r.segment_of(r.t_s)
+    v = to_world(r.states[:, HEADING], r.states[:, TWIST])
+    speed = np.hypot(v[:, 0], v[:, 1])
+    assert speed[seg == 1].max() <= 0.6 * 1.005
+    assert speed[seg == 0].max() > 0.6          # the limit is the segment's only
+
+
+def test_point_at_segment(table3):
+    target = (0.0, 1.0)
+    layout = FieldLayout(waypoints=(Waypoint(x_m=0.0, y_m=-0.5),),
+                         segments=(Segment(index=1, point_at=PointAt(x_m=0.0, y_m=1.0,
+                                                                     tolerance_rad=math.radians(5))),))
+    p = _move(table3, (-1.0, -0.5, 0.0), (1.0, -0.5, math.nan), layout)
+    p = p.replace(goal=BoundaryState(pose=(1.0, -0.5, math.nan), velocity=REST, phi_free=True))
+    r = solve(p, method=Collocation(40, 3), starts=1, refine=False)
+    assert r.verified, r.describe()
+    seg = r.segment_of(r.t_s)
+    X = r.states[seg == 1]
+    bearing = np.arctan2(target[1] - X[:, 1], target[0] - X[:, 0])
+    off = np.abs((bearing - X[:, HEADING] + np.pi) % (2 * np.pi) - np.pi)
+    assert np.degrees(off.max()) <= 5.0 + 0.3
+
+
+def test_infeasible_field_is_rejected_before_any_solve(ssl4, tmp_path):
+    ob = CircleObstacle(center=(0.0, 0.0), radius_m=0.2)
+    inside = _move(ssl4, (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0),
+                   FieldLayout(waypoints=(Waypoint(x_m=0.05, y_m=0.25),), obstacles=(ob,)))
+    with pytest.raises(InfeasibleProblem, match=r"waypoints\[0\]"):
+        solve(inside)
+    too_fast = _move(ssl4, (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0),
+                     FieldLayout(waypoints=(Waypoint(x_m=0.0, y_m=0.5, speed_m_s=9.0, heading_rad=0.0),)))
+    with pytest.raises(InfeasibleProblem, match="waypoints\\[0\\] velocity lies outside the Velocity Cone"):
+        solve(too_fast)
+    f = tmp_path / "walled.yaml"
+    f.write_text(f"name: walled\nrobot: {ROOT / 'models' / 'ssl_4wheel.yaml'}\n"
+                 "start: {x: -1.0, y: 0.0}\ngoal: {x: 1.0, y: 0.0}\n"
+                 "keep_in: {polygon: [[-1.5, -0.6], [1.5, -0.6], [1.5, 0.6], [-1.5, 0.6]]}\n"
+                 "obstacles:\n  - {polygon: [[-0.1, -0.7], [0.1, -0.7], [0.1, 0.7], [-0.1, 0.7]]}\n")
+    assert main(["solve", str(f)]) == 3
+
+
+def test_cubic_baseline_stops_at_every_waypoint(table3):
+    ws = (Waypoint(x_m=0.5, y_m=0.5, phi_rad=0.3), Waypoint(x_m=1.0, y_m=0.0))
+    p = _move(table3, (0.0, 0.0, 0.0), (1.5, 0.5, 0.0), FieldLayout(waypoints=ws))
+    c = cubic_at_limits(p)
+    assert isinstance(c, SegmentedMotion) and len(c.parts) == 3
+    s = c.sample(c.phase_times_s)
+    assert np.allclose(s.pose[1:3, :2], [[0.5, 0.5], [1.0, 0.0]]) and np.allclose(s.velocity[1:3], 0.0)
+    # each part is the eq. (33) cubic of that segment alone, computed through the no-waypoint path
+    alone = [_move(table3, (0.0, 0.0, 0.0), (0.5, 0.5, 0.3)), _move(table3, (0.5, 0.5, 0.3), (1.0, 0.0, 0.3)),
+             _move(table3, (1.0, 0.0, 0.3), (1.5, 0.5, 0.0))]
+    assert c.duration_s == pytest.approx(sum(cubic_at_limits(a).duration_s for a in alone), rel=1e-9)
+
+
+def test_field_problem_files_solve_and_report(tmp_path):
+    p = load_problem(ROOT / "problems" / "field_stop_and_turn.yaml")
+    r = solve(p, method=Collocation(p.planner.intervals, 3), starts=1, refine=False)
+    assert r.verified, r.describe()
+    s = r.summary()
+    assert len(s["waypoint_times_s"]) == len(p.field_layout.waypoints) and s["segments"][0]["start_s"] == 0.0
+    assert np.all(np.diff(s["waypoint_times_s"]) > 0)
