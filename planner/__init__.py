@@ -14,8 +14,9 @@ __version__ = "0.2.0"
 from .baselines import CubicTrajectory, Limits, Samples, TrapezoidTrajectory, minimum_time_cubic
 from .check import ConeVerdict, MotionCheck, check_motion
 from .cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
-from .constraints import CONES, FULL, NO_SLIP_OFF, ConstraintSet, constraint_set
+from .constraints import CONES, FULL, NO_SLIP_OFF, ConstraintSet, RampModel, constraint_set
 from .errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
+from .field import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
 from .integrate import ZOHIntegrator, ZOHRun, zoh_simulate
 from .limits import (
     Constraint,
@@ -33,6 +34,7 @@ from .options import SolverOptions
 from .pipeline import baseline_motion, cubic_at_limits
 from .planner import Planner
 from .problem import BoundaryState, Margins, Problem, load_problem, load_robot
+from .replanner import Replanner, ReplanResult, ReplanStatus
 from .result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
 from .simulation import ControllerGains, SimulationResult, SimulationSettings, simulate, simulate_problem
 from .solve import relaxation_lower_bound
@@ -40,6 +42,8 @@ from .transcription import Collocation
 from .verify import Tolerances
 
 __all__ = [
+    "Replanner", "ReplanResult", "ReplanStatus", "FieldLayout", "Waypoint", "CircleObstacle", "PolygonObstacle",
+    "KeepIn", "Segment", "PointAt", "RampModel",
     "ControllerGains", "SimulationResult", "SimulationSettings", "simulate", "simulate_problem",
     "CONES", "FULL", "NO_SLIP_OFF", "Collocation", "ConstraintSet", "Margins", "PlanResult", "SolverOptions",
     "Status", "Tolerances", "Verification", "constraint_set", "relaxation_lower_bound",

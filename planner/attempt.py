@@ -13,10 +13,11 @@ import math
 import numpy as np
 
 from .baselines import Samples
+from .constraints import RampModel
 from .field_check import check_field
 from .model import HEADING, POSE, TWIST, to_world
 from .transcription import NLP
-from .verify import Resimulation, resimulate_accelerations, resimulate_voltages, verify
+from .verify import Resimulation, resimulate_accelerations, resimulate_ramps, resimulate_voltages, verify
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +77,9 @@ class Attempt:
         self.times = np.concatenate([[0.0], np.cumsum(H)])
         self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
         self.ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
-        self.sim = resimulate(job, nlp, self.times, self.values["U"], self.ppi)
+        if isinstance(nlp.model, RampModel) and len(H):   # rows >= 1 kHz: held at the rows, the ramp passes too
+            self.ppi = max(self.ppi, min(int(np.ceil(H.max() * job.options.ramp_rows_hz)) + 1, 4001))
+        self.sim = resimulate(job, nlp, self.times, self.values, self.ppi)
         g = job.problem.goal
         check = verify(job.robot, self.sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
                        job.options.tolerances, job.integrator_description, job.problem.field)
@@ -92,10 +95,16 @@ class Attempt:
         return self.success and self.check.verified
 
 
-def resimulate(job, nlp: NLP, times, U, ppi: int) -> Resimulation:
-    """The dense re-simulation of held controls ``U`` (voltages, or accelerations for ``cones``)."""
+def resimulate(job, nlp: NLP, times, values: dict, ppi: int) -> Resimulation:
+    """The dense re-simulation of a solution's controls (held voltages, ramped voltages from the plan's
+    start voltages, or held accelerations for ``cones``); ``values`` as from :meth:`NLP.unpack`."""
+    U = values["U"]
+    model = nlp.model
+    if isinstance(model, RampModel):   # the plan's own start voltages, then its slew rates
+        x0 = np.concatenate([job.x_start(model), values["X"][0, len(job.x_start(model)):]])
+        return resimulate_ramps(job.robot, x0, times, U, ppi, job.planner.integrator)
     if job.cset.dynamic:
-        return resimulate_voltages(job.robot, job.x_start(nlp.model), times, U, ppi, job.planner.integrator)
+        return resimulate_voltages(job.robot, job.x_start(model), times, U, ppi, job.planner.integrator)
     return resimulate_accelerations(job.robot, job.x_start(nlp.model), times, U, ppi)
 
 
@@ -147,6 +156,8 @@ def guess_from_attempt(nlp: NLP, prev: Attempt, alpha) -> np.ndarray:
 def guess_from_result(nlp: NLP, result, alpha) -> np.ndarray:
     """Guess for ``nlp`` from a previous plan (a re-solve with new boundary conditions)."""
     X = result.states
+    if isinstance(nlp.model, RampModel):
+        X = np.column_stack([X, result.trajectory.voltages_V])
     if nlp.model.world_velocity_in_state:
         X = np.column_stack([X[:, POSE], to_world(X[:, HEADING], X[:, TWIST])])
     U = result.controls.values

@@ -371,6 +371,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .simulation import register_cli
 
     register_cli(sub)
+
+    from .replan_cli import add_parser as add_replan_bench
+
+    add_replan_bench(sub)
     return p
 
 

@@ -50,9 +50,26 @@ class ConstraintSet:
             return ("voltage", "traction", "wheel_speed") if self.traction else ("voltage", "wheel_speed")
         return ("traction", "wheel_speed")
 
-    def model(self, robot: Robot, facets: int = 16) -> "PlanningModel":
-        """The transcribable model of this set for ``robot``."""
-        return EOMModel(robot, self) if self.dynamic else ConeModel(robot, self, facets)
+    def model(self, robot: Robot, facets: int = 16, control: str = "hold",
+              slew_V_s: float | None = None) -> "PlanningModel":
+        """The transcribable model of this set for ``robot``.
+
+        Parameters
+        ----------
+        control : str
+            ``"hold"`` (voltages held per interval) or ``"ramp"`` (voltages as states, ramping
+            linearly across each interval: :class:`RampModel`); the ``cones`` set always holds its
+            accelerations.
+        slew_V_s : float, optional
+            A voltage slew-rate limit [V/s] of the ramp model.
+        """
+        if not self.dynamic:
+            return ConeModel(robot, self, facets)
+        if control == "ramp":
+            return RampModel(robot, self, slew_V_s)
+        if control != "hold":
+            raise ValueError(f"control must be 'hold' or 'ramp', got {control!r}")
+        return EOMModel(robot, self)
 
 
 FULL = ConstraintSet("full", True, True,
@@ -97,6 +114,9 @@ class PlanningModel:
     """
 
     nx = STATE_DIM
+    #: whether some states at the start are not given (the ramp model's voltages): the
+    #: transcription then also imposes the state-only rows at the first mesh point
+    free_start_states = False
 
     def boundary_state(self, pose, velocity_world) -> np.ndarray:
         """The model state (nx,) of a world pose and velocity."""
@@ -137,6 +157,18 @@ class EOMModel(PlanningModel):
         pose = np.asarray(pose, float)
         return np.concatenate([pose, to_body(pose[HEADING], velocity_world)])
 
+    def robot_inputs(self, x, u):
+        """``(robot state (6,), voltages (N,))`` of a model state and control."""
+        return x, u
+
+    def bound_voltages(self, box, e: float) -> None:
+        """``|E_i| <= e`` [V]: here bounds on the controls."""
+        box.controls(np.full(self.nu, -e), np.full(self.nu, e))
+
+    def integrator(self, backend: str):
+        """The check's integrator of this model's dynamics."""
+        return self.robot.integrator(backend)
+
     def world_velocity_expr(self, x):
         v = x[TWIST]
         c, s = ca.cos(x[HEADING]), ca.sin(x[HEADING])
@@ -149,6 +181,66 @@ class EOMModel(PlanningModel):
         v_body, dv_body, _ = body_quantities(self.robot, samples)
         _, E = self.robot.inverse_dynamics(v_body, dv_body)
         return np.column_stack([samples.pose, v_body]), E
+
+
+class RampModel(EOMModel):
+    """The coupled EOM with the voltages as states: ``x = (x, y, phi, vx_body, vy_body, omega,
+    E_1..E_N)``, ``u = dE/dt`` [V/s] held per interval, so each voltage ramps linearly across an
+    interval and is continuous in time (first-order hold). Where a state-dependent limit binds (the
+    traction while the back-EMF grows), a held voltage converges at first order in the interval
+    length; a ramped one at second order.
+
+    Parameters
+    ----------
+    robot : Robot
+    cset : ConstraintSet
+    slew_V_s : float or None
+        A voltage slew-rate limit [V/s] (``planner.smooth``); ``None``: none.
+    """
+
+    #: the time over which a typical ramp sweeps the full voltage range [s] (scales the control)
+    RAMP_SCALE_S = 0.05
+    free_start_states = True
+
+    def __init__(self, robot: Robot, cset: ConstraintSet, slew_V_s: float | None = None):
+        from .limits import SlewLimit
+
+        super().__init__(robot, cset)
+        n = robot.wheel_count
+        self.nx = STATE_DIM + n
+        e = robot.voltage_max_V
+        self.x_scale = np.concatenate([self.x_scale, np.full(n, e)])
+        self.x_range = np.concatenate([self.x_range, np.full(n, 1.0)])
+        self.u_scale = np.full(n, e / self.RAMP_SCALE_S)
+        x = ca.SX.sym("x", self.nx)
+        s = ca.SX.sym("s", n)
+        self.dynamics = ca.Function("f_ramp", [x, s], [ca.vertcat(robot.dynamics(x[:STATE_DIM], x[STATE_DIM:]), s)],
+                                    ["state", "u"], ["state_dot"])
+        self.limits = ((VoltageLimit(), WheelSpeedLimit()) + ((TractionLimit(on_state=True),) if cset.traction else ())
+                       + ((SlewLimit(slew_V_s),) if slew_V_s is not None else ()))
+
+    def robot_inputs(self, x, u):
+        return x[:STATE_DIM], x[STATE_DIM:]
+
+    def bound_voltages(self, box, e: float) -> None:
+        box.states(slice(STATE_DIM, self.nx), -e, e)
+
+    def integrator(self, backend: str):
+        from .integrate import ZOHIntegrator
+
+        robot = self.robot
+
+        def rhs(x, s):
+            return np.concatenate([robot.state_derivative(x[:STATE_DIM], x[STATE_DIM:]), s])
+
+        return ZOHIntegrator(self.dynamics, backend, rhs=rhs)
+
+    def guess_from_motion(self, samples) -> tuple[np.ndarray, np.ndarray]:
+        """States (n, 6 + N) and slew rates (n, N) of a kinematic motion (the one inverse dynamics)."""
+        X, E = super().guess_from_motion(samples)
+        t = np.asarray(samples.t, float)
+        dE = np.gradient(E, t, axis=0) if len(t) > 1 and np.ptp(t) > 0 else np.zeros_like(E)
+        return np.column_stack([X, E]), dE
 
 
 class ConeModel(PlanningModel):
@@ -185,6 +277,15 @@ class ConeModel(PlanningModel):
     def guess_from_motion(self, samples):
         return np.column_stack([samples.pose, samples.velocity]), samples.acceleration
 
+    def robot_inputs(self, x, u):
+        raise NotImplementedError("the cone model has no voltages")
+
+    def bound_voltages(self, box, e: float) -> None:
+        raise NotImplementedError("the cone model has no voltages")
+
+    def integrator(self, backend: str):
+        return self.robot.integrator(backend)
+
 
 __all__ = ["CONES", "CONSTRAINT_SETS", "FULL", "NO_SLIP_OFF", "ConeModel", "ConstraintSet", "EOMModel",
-           "PlanningModel", "constraint_set"]
+           "PlanningModel", "RampModel", "constraint_set"]

@@ -145,8 +145,13 @@ class KeepInLimit(_StateRows):
         return np.full(m, -np.inf), b - self.footprint_radius_m
 
 
+#: fraction of a segment's speed or turn-rate limit the optimizer plans to, so that the motion
+#: between its points (checked densely, 0.5 % accepted) keeps the limit
+SEGMENT_LIMIT_SHARE = 0.975
+
+
 class SpeedLimit(_StateRows):
-    """``|v|^2 / v_max^2 <= 1`` on one segment (the body speed equals the world speed).
+    """``|v|^2 / (0.975 v_max)^2 <= 1`` on one segment (the body speed equals the world speed).
 
     Parameters
     ----------
@@ -163,14 +168,14 @@ class SpeedLimit(_StateRows):
         self.max_speed_m_s = float(max_speed_m_s)
 
     def expression(self, model, x, u):
-        return ca.sumsqr(model.world_velocity_expr(x)[:2]) / self.max_speed_m_s**2
+        return ca.sumsqr(model.world_velocity_expr(x)[:2]) / (SEGMENT_LIMIT_SHARE * self.max_speed_m_s)**2
 
     def bounds(self, boundary, m):
         return np.full(m, -np.inf), np.ones(m)
 
 
 class TurnRateLimit(Constraint):
-    """``|omega| <= omega_max`` on one segment: bounds on the turn rate at its points.
+    """``|omega| <= 0.975 omega_max`` on one segment: bounds on the turn rate at its points.
 
     Parameters
     ----------
@@ -186,7 +191,7 @@ class TurnRateLimit(Constraint):
         self.max_omega_rad_s = float(max_omega_rad_s)
 
     def narrow(self, model, box, boundary):
-        w = self.max_omega_rad_s
+        w = SEGMENT_LIMIT_SHARE * self.max_omega_rad_s
         box.phase_states(TWIST.stop - 1, -w, w, self.phase)
 
 

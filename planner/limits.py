@@ -172,18 +172,47 @@ class VoltageLimit(Constraint):
 
     def narrow(self, model, box, boundary):
         e = model.robot.voltage_max_V * (1.0 - boundary.margins.voltage)
-        box.controls(np.full(model.nu, -e), np.full(model.nu, e))
+        model.bound_voltages(box, e)
 
 
 class TractionLimit(Constraint):
-    """``|T_i| <= mu m g / N``: no wheel slips; ``T`` from the EOM at the state and voltages."""
+    """``|T_i| <= mu m g / N``: no wheel slips; ``T`` from the EOM at the state and voltages.
+
+    Parameters
+    ----------
+    on_state : bool
+        The voltages are part of the state (:class:`~planner.constraints.RampModel`): the rows
+        are state-only (not repeated at an interval's start).
+    """
 
     name = "traction"
     margin = "friction"
 
+    def __init__(self, on_state: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+
     def expression(self, model, x, u):
         robot = model.robot
-        return robot.traction_function(x, u) / robot.traction_limit_N
+        return robot.traction_function(*model.robot_inputs(x, u)) / robot.traction_limit_N
+
+
+class SlewLimit(Constraint):
+    """``|dE_i/dt| <= slew`` [V/s]: bounds on the voltage slew rates (the controls of the ramp model).
+
+    Parameters
+    ----------
+    slew_V_s : float
+        Largest voltage rate of change [V/s].
+    """
+
+    name = "slew"
+
+    def __init__(self, slew_V_s: float):
+        self.slew_V_s = float(slew_V_s)
+
+    def narrow(self, model, box, boundary):
+        box.controls(np.full(model.nu, -self.slew_V_s), np.full(model.nu, self.slew_V_s))
 
 
 class WheelSpeedLimit(Constraint):
@@ -247,7 +276,7 @@ class StartState(Constraint):
     name = "start"
 
     def narrow(self, model, box, boundary):
-        box.fix(slice(None), boundary.x_start, 0)
+        box.fix(slice(0, len(boundary.x_start)), boundary.x_start, 0)   # a ramp model's voltages stay free
 
 
 class GoalState(Constraint):

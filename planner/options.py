@@ -46,6 +46,12 @@ class SolverOptions:
     field_paths : int
         On a field with obstacles, the most distinct ways around that the multi-start tries
         (each its own first guess; :func:`planner.field_geometry.candidate_paths`).
+    ramp_rows_hz : float
+        With ramped voltages, the check grid (and ``trajectory.csv``, whose rows hold their
+        voltages) has at least this many points per second [Hz]. Held at 1 kHz, a ramp that rides
+        the traction limit near top speed overshoots it by about 1 % (the back-EMF nearly cancels
+        the voltage, so the traction is very sensitive to it); at 4 kHz the rows pass the check
+        (tested).
     check_factor : int
         The check grid has ``check_factor * (degree + 1)`` points per interval (>= 10x the
         collocation points).
@@ -66,6 +72,7 @@ class SolverOptions:
     warm_mu_init: float = 1e-3
     obstacle_margin_m: float = 0.003
     field_paths: int = 3
+    ramp_rows_hz: float = 4000.0
     check_factor: int = 10
     tolerances: Tolerances = Tolerances()
 

@@ -127,6 +127,7 @@ def trajectory_rows(result) -> np.ndarray:
                             row_segments(result, t[keep])])
 
 
+
 def setpoint_rows(result, rate_hz: float) -> np.ndarray:
     """Setpoints resampled at ``rate_hz``, shape (n, 4 + 2 N), in :func:`setpoint_columns` order.
 
@@ -140,9 +141,10 @@ def setpoint_rows(result, rate_hz: float) -> np.ndarray:
     n = int(np.floor(result.duration_s * rate_hz + 1e-9)) + 1
     t = np.arange(n) / rate_hz
     v_body = result.sample_state(t)[:, TWIST]
-    held = result.voltages_V
-    k = np.clip(np.searchsorted(result.times_s, t, side="right") - 1, 0, max(len(held) - 1, 0))
-    E = held[k] if len(held) else np.zeros((n, robot.wheel_count))
+    if not len(result.voltages_V):
+        E = np.zeros((n, robot.wheel_count))
+    else:   # held, or the ramp's value at each sample
+        E = result.controls.voltages_at(t)
     return np.column_stack([t, v_body, robot.wheel_speeds(v_body), E])
 
 

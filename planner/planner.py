@@ -50,28 +50,38 @@ class Planner:
     extra_limits : tuple of Constraint
         Constraints imposed besides the set's own (:mod:`planner.limits`), e.g. a user's class.
         The check verifies the set's physical limits; what an extra limit promises is its own.
+    control : str
+        ``"ramp"`` (default: voltages ramp linearly across each interval, continuous in time:
+        :class:`~planner.constraints.RampModel`) or ``"hold"`` (voltages held per interval).
+    slew_V_s : float, optional
+        A voltage slew-rate limit [V/s] of the ramp model (``planner.smooth``).
     """
 
     def __init__(self, robot, constraints="full", options: SolverOptions | None = None, facets: int = 16,
-                 extra_limits: tuple = ()):
+                 extra_limits: tuple = (), control: str = "ramp", slew_V_s: float | None = None):
         self.robot = robot
         self.cset = constraint_set(constraints)
         self.options = SolverOptions() if options is None else options
         self.facets = int(facets)
-        self.model = self.cset.model(robot, self.facets)
+        self.control = control if self.cset.dynamic else "hold"
+        self.slew_V_s = slew_V_s if self.control == "ramp" else None
+        self.model = self.cset.model(robot, self.facets, self.control, self.slew_V_s)
         self.limits = self.model.limits + tuple(extra_limits)
-        self.integrator = robot.integrator(self.options.check_integrator)
+        self.integrator = self.model.integrator(self.options.check_integrator)
         self._nlps: dict = {}
 
     @classmethod
     def for_problem(cls, problem: Problem, options: SolverOptions | None = None) -> "Planner":
-        """The planner of a problem's robot, constraint set and facets."""
-        return cls(problem.robot, problem.planner.constraints, options, problem.planner.facets)
+        """The planner of a problem's robot, constraint set, facets and voltage control."""
+        ps = problem.planner
+        return cls(problem.robot, ps.constraints, options, ps.facets, control=ps.control, slew_V_s=ps.smooth_V_s)
 
     def accepts(self, problem: Problem) -> bool:
-        """Whether ``problem`` has this planner's robot, constraint set and facets."""
-        return (problem.robot == self.robot and problem.planner.constraints == self.cset.name
-                and problem.planner.facets == self.facets)
+        """Whether ``problem`` has this planner's robot, constraint set, facets and voltage control."""
+        ps = problem.planner
+        control = ps.control if self.cset.dynamic else "hold"
+        return (problem.robot == self.robot and ps.constraints == self.cset.name and ps.facets == self.facets
+                and control == self.control and (ps.smooth_V_s if control == "ramp" else None) == self.slew_V_s)
 
     def nlp(self, method: Collocation, constraints: tuple) -> NLP:
         """The NLP of a mesh and constraint list (transcribed on first use, then kept)."""
@@ -141,6 +151,8 @@ class Planner:
                             starts_tried=len(attempts), starts_converged=sum(a.success for a in attempts),
                             start_durations_s=tuple(sorted(a.T for a in first)),
                             mesh_change=0.0 if np.isnan(change) else float(change),
+                            duration_error_estimate_s=strategy.duration_error_estimate(
+                                history, 2 if self.control == "ramp" else 1)[0],
                             mesh_history=tuple(history), solver_status=best.status,
                             phase_intervals=best.nlp.method.phase_counts)
         return job.result(best, stats)
@@ -305,9 +317,14 @@ class Job:
         else:
             status = Status.UNVERIFIED
         sim, U = best.sim, best.values["U"]
-        volts = U if self.cset.dynamic else sim.voltages_V[::best.ppi]
-        controls = ControlPlan(times_s=best.times, values=U, kind="voltage" if self.cset.dynamic else "acceleration",
-                               voltages_V=volts)
+        if self.planner.control == "ramp":
+            nodes = best.values["X"][:, -self.robot.wheel_count:]
+            controls = ControlPlan(times_s=best.times, values=U, kind="voltage_ramp", voltages_V=nodes[:-1],
+                                   node_voltages_V=nodes)
+        else:
+            volts = U if self.cset.dynamic else sim.voltages_V[::best.ppi]
+            controls = ControlPlan(times_s=best.times, values=U,
+                                   kind="voltage" if self.cset.dynamic else "acceleration", voltages_V=volts)
         return PlanResult(status=status, duration_s=best.T, trajectory=sim.trajectory(), controls=controls,
                           check=best.check, solver=stats, provenance=self._provenance(),
                           segments=segment_summaries(sim, best.phase_times_s), solver_state=best.solver_state)

@@ -131,12 +131,15 @@ class PlannerSettings:
     starts: int = _PLANNER.starts
     facets: int = _PLANNER.facets
     refine: bool = _PLANNER.refine
+    control: str = _PLANNER.control
+    smooth_V_s: float | None = _PLANNER.smooth
     margins: Margins = Margins()
 
     @classmethod
     def from_spec(cls, spec: PlannerSpec) -> "PlannerSettings":
-        """From a validated ``planner:`` (same field names)."""
-        return cls(**spec.model_dump(exclude={"margins"}), margins=Margins.from_spec(spec.margins))
+        """From a validated ``planner:`` (same field names; ``smooth`` is ``smooth_V_s``)."""
+        return cls(**spec.model_dump(exclude={"margins", "smooth"}), smooth_V_s=spec.smooth,
+                   margins=Margins.from_spec(spec.margins))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -126,17 +126,38 @@ class ControlPlan:
     times_s : ndarray, shape (K+1,)
         Switching times [s]; control ``k`` holds on ``[times_s[k], times_s[k+1])``.
     values : ndarray, shape (K, nu)
-        Voltages [V] (dynamic sets) or world accelerations [m/s^2, m/s^2, rad/s^2] (``cones``).
+        Voltages [V] (``kind="voltage"``), voltage slew rates [V/s] (``"voltage_ramp"``: the
+        voltages ramp linearly between ``node_voltages_V``) or world accelerations
+        [m/s^2, m/s^2, rad/s^2] (``"acceleration"``, the ``cones`` set).
     kind : str
-        ``"voltage"`` or ``"acceleration"``.
+        ``"voltage"``, ``"voltage_ramp"`` or ``"acceleration"``.
     voltages_V : ndarray, shape (K, N)
-        Held voltages [V] (for ``cones``: the voltages the EOM needs at each interval start).
+        Held voltages [V]; for a ramp, the voltage at each interval's start; for ``cones``, the
+        voltages the EOM needs at each interval start. :meth:`voltages_at` gives them at any time.
+    node_voltages_V : ndarray, shape (K+1, N), or None
+        A ramp's voltages at the switching times [V] (``None`` for held controls).
     """
 
     times_s: np.ndarray
     values: np.ndarray
     kind: str
     voltages_V: np.ndarray
+    node_voltages_V: np.ndarray | None = None
+
+    @property
+    def continuous(self) -> bool:
+        """The voltages ramp linearly between the switching times (``kind == "voltage_ramp"``)."""
+        return self.node_voltages_V is not None
+
+    def voltages_at(self, t) -> np.ndarray:
+        """The voltages [V] in force at times ``t`` [s], shape (n, N): held, or ramped between nodes."""
+        t = np.atleast_1d(np.asarray(t, float))
+        if self.continuous:
+            E = self.node_voltages_V
+            return np.column_stack([np.interp(t, self.times_s, E[:, i]) for i in range(E.shape[1])])
+        held = self.voltages_V
+        k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, max(len(held) - 1, 0))
+        return held[k]
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -164,6 +185,9 @@ class SolverStats:
         IPOPT's return status of the kept solve.
     phase_intervals : tuple of int
         Intervals of each segment's phase on the final mesh (``(intervals,)`` with one segment).
+    duration_error_estimate_s : float
+        Richardson's estimate of the final duration's discretisation error from the last two
+        meshes (:func:`planner.strategy.duration_error_estimate`) [s]; ``nan`` after one mesh.
     """
 
     solve_time_s: float
@@ -178,6 +202,7 @@ class SolverStats:
     mesh_history: tuple = ()
     solver_status: str = ""
     phase_intervals: tuple = ()
+    duration_error_estimate_s: float = float("nan")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -412,6 +437,8 @@ class PlanResult(PeakMixin):
             "starts_converged": s.starts_converged,
             "start_durations_s": list(s.start_durations_s), "mesh_change": s.mesh_change,
             "mesh_history": [list(m) for m in s.mesh_history], "phase_intervals": list(s.phase_intervals),
+            "duration_error_estimate_s": (None if not np.isfinite(s.duration_error_estimate_s)
+                                          else s.duration_error_estimate_s),
             "max_voltage_ratio": c.max_voltage_ratio, "max_traction_ratio": c.max_traction_ratio,
             "max_wheel_speed_ratio": c.max_wheel_speed_ratio,
             "goal_position_error_m": c.goal_position_error_m, "goal_phi_error_rad": c.goal_phi_error_rad,

@@ -213,7 +213,18 @@ class PlannerSpec(_Strict):
     starts: Int = Field(3, ge=1, le=20, description="the number of multi-start initial guesses")
     facets: Int = Field(16, ge=8, le=512, description="the facets of the inscribed cones")
     refine: Bool = True
+    control: Literal["hold", "ramp"] = Field(
+        "ramp", description="the voltage between mesh points: 'hold' (held per interval, as a motor driver holds "
+                            "a setpoint) or 'ramp' (a state ramping linearly, continuous in time)")
+    smooth: Num | None = Field(
+        None, gt=0, description="a voltage slew-rate limit [V/s] (with control: ramp); null: none")
     margins: MarginsSpec = MarginsSpec()
+
+    @model_validator(mode="after")
+    def _smooth_needs_ramp(self):
+        if self.smooth is not None and self.control != "ramp":
+            raise KeyPathError("smooth", "a slew-rate limit needs the voltages as states: add control: ramp")
+        return self
 
 
 class FieldSpec(_Strict):

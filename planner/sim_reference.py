@@ -145,9 +145,10 @@ def body_reference(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
 def feedforward_voltages(robot: Robot, reference, samples: Samples) -> np.ndarray:
     """Feed-forward voltages [V], shape (n, N), at the instants of ``samples``.
 
-    A plan's own held voltages when it carries them (``times_s`` (K+1,), ``voltages_V`` (K, N)),
-    the one held at each instant; past the plan's end, and for every other reference, the
-    inverse dynamics (:meth:`Robot.inverse_dynamics`) of the reference's body motion.
+    A plan's own voltages when it carries them (``times_s`` (K+1,), ``voltages_V`` (K, N)): the
+    one held at each instant, or a ramped plan's ramp (``controls.voltages_at``); past the plan's
+    end, and for every other reference, the inverse dynamics (:meth:`Robot.inverse_dynamics`) of
+    the reference's body motion.
 
     Parameters
     ----------
@@ -166,5 +167,8 @@ def feedforward_voltages(robot: Robot, reference, samples: Samples) -> np.ndarra
     if volts.ndim != 2 or volts.shape[1] != robot.wheel_count:
         raise SimulationError(f"the plan's voltages have shape {volts.shape}; "
                               f"the robot has {robot.wheel_count} wheels")
+    controls = getattr(reference, "controls", None)
+    if getattr(controls, "continuous", False):   # a ramp: its value at each instant
+        return np.where((t >= times[-1])[:, None], E, controls.voltages_at(t))
     k = np.clip(np.searchsorted(times, t + 1e-9, side="right") - 1, 0, len(volts) - 1)  # float-noise safe
     return np.where((t >= times[-1])[:, None], E, volts[k])

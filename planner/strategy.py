@@ -92,9 +92,11 @@ def pick_best(attempts: list):
 
 
 def _finer_for_goal(job, att, method: Collocation):
-    """One re-solve on a twice finer mesh when the re-simulation missed the goal."""
+    """One re-solve on a twice finer mesh when the re-simulation missed the goal or a waypoint, or
+    crossed a segment limit or an obstacle between the collocation points."""
     c = att.check
-    if not any(r.startswith("goal") for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
+    between = ("goal", "waypoint", "segment", "the footprint")
+    if not any(r.startswith(between) for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
         return att
     finer = att.nlp.method.scaled(2)
     nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins)
@@ -103,35 +105,45 @@ def _finer_for_goal(job, att, method: Collocation):
 
 
 def tightened_margins(job, att):
-    """Margins with each limit found exceeded between points tightened by its excess (+0.1 %); or None."""
+    """Margins with each limit found exceeded between points tightened by its excess (+0.1 %); or None.
+
+    A limit counts as exceeded when the check finds it above the problem's own reserve by more
+    than the ratio tolerance (``(1 - margin) * 1.005``), so that the user's margins hold between
+    the collocation points too.
+    """
     c, m = att.check, att.margins
     tol = job.options.tolerances.ratio
     over = {"traction": c.max_traction_ratio, "wheel_speed": c.max_wheel_speed_ratio}
+    user = job.problem.planner.margins
+    kept = {"traction": 1.0 - user.friction, "wheel_speed": 1.0 - user.wheel_speed}
     limits = job.cset.checked_limits
-    if not any(over[k] > tol for k in over if k in limits):
+    if not any(over[k] > tol * kept[k] for k in over if k in limits):
         return None
     new = m
     for name, field in (("traction", "friction"), ("wheel_speed", "wheel_speed")):
-        if name in limits and over[name] > tol:
+        if name in limits and over[name] > tol * kept[name]:
             allowed = 1.0 - getattr(m, field)
-            kept = 1.0 - getattr(job.problem.planner.margins, field)
-            new = dataclasses.replace(new, **{field: 1.0 - allowed / (over[name] / kept) + 0.001})
+            new = dataclasses.replace(new, **{field: 1.0 - allowed / (over[name] / kept[name]) + 0.001})
     return new
 
 
 def back_off(job, att, method: Collocation):
-    """Re-solve with the limits the check found exceeded between grid points tightened (<= 3 rounds)."""
+    """Re-solve with the limits the check found exceeded between grid points tightened (<= 3 rounds).
+
+    Also when the plan is verified but eats into the problem's own margins between points; a
+    verified plan is never traded for an unverified one.
+    """
     for _ in range(3):
-        if not att.success or att.check.verified:
+        if not att.success:
             return att
         new = tightened_margins(job, att)
-        if new is None:  # not a limit crossed between points: the mesh is too coarse for the dynamics
-            return _finer_for_goal(job, att, method)
+        if new is None:  # nothing crossed between points, or the mesh is too coarse for the dynamics
+            return att if att.check.verified else _finer_for_goal(job, att, method)
         c = att.check
         job.log.note(f"back-off: re-solved {att.intervals} intervals with margins {new} (check found traction "
                      f"{c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
         nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new)
-        if not nxt.success:
+        if not nxt.success or (att.check.verified and not nxt.check.verified):
             return att
         att = nxt
     return att
@@ -255,3 +267,30 @@ def race(job, attempts: list, method: Collocation, until_intervals: int):
                      + ", ".join(f"{h[-1][1]:.4f} s" for _, h in legs))
     verified = [leg for leg in legs if leg[0].verified] or legs
     return min(verified, key=lambda leg: leg[0].T)
+
+
+def duration_error_estimate(history, order: int) -> tuple[float, float]:
+    """Richardson's estimate of the last mesh's duration error, from its last two meshes.
+
+    With ``T(N) = T* + C N^-p`` (``p`` the observed convergence order: 2 for ramped voltages, 1 for
+    held ones), ``T* ~ T_N - (T_M - T_N) / ((N / M)^p - 1)`` for the last two meshes ``M < N``.
+
+    Parameters
+    ----------
+    history : sequence of (int, float)
+        ``(intervals, duration_s)`` of the meshes solved, in order.
+    order : int
+
+    Returns
+    -------
+    error_s : float
+        ``T_N - T*`` [s] (``nan`` with fewer than two distinct meshes).
+    extrapolated_s : float
+        ``T*`` [s].
+    """
+    pts = [(int(n), float(t)) for n, t in history]
+    if len(pts) < 2 or pts[-1][0] <= pts[-2][0]:
+        return math.nan, math.nan
+    (m, tm), (n, tn) = pts[-2], pts[-1]
+    err = (tm - tn) / ((n / m) ** order - 1.0)
+    return abs(err), tn - err

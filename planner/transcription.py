@@ -239,6 +239,9 @@ class NLP:
         self.blocks: list[RowBlock] = []
         off = sum(int(gk.shape[0]) for gk in g)
         evaluated = [(c, r, len(self._points(c, gpts))) for c, r in zip(everywhere, res[2:], strict=True)]
+        if model.free_start_states:   # the first interval's start is not all given: state-only rows there too
+            evaluated += [(c, c.expression(model, p["X"][:, 0] * xs, p["U"][:, 0] * us), 1)
+                          for c in everywhere if not c.uses_control and c.where is Where.POINTS]
         for c in rows:
             if c.phase is None:
                 continue

@@ -22,8 +22,8 @@ from .integrate import INTEGRATORS, ZOHIntegrator
 from .model import HEADING, POSE, POSITION, TWIST, Robot, to_world
 from .result import Trajectory, Verification
 
-__all__ = ["INTEGRATORS", "Resimulation", "Tolerances", "resimulate_accelerations", "resimulate_voltages",
-           "verify"]
+__all__ = ["INTEGRATORS", "Resimulation", "Tolerances", "resimulate_accelerations", "resimulate_ramps",
+           "resimulate_voltages", "verify"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,6 +104,31 @@ def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interv
     a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
     return Resimulation(t_s=run.t_s, states=X, controls=U, accelerations=to_world(X[:, HEADING], a_body),
                         wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=U)
+
+
+def resimulate_ramps(robot: Robot, x0, times_s, slew_V_s, points_per_interval: int,
+                     integrator: ZOHIntegrator) -> Resimulation:
+    """Integrate ramped voltages: the state ``(pose, body velocity, E)`` under slew rates held per interval.
+
+    Parameters
+    ----------
+    robot : Robot
+    x0 : array_like, shape (6 + N,)
+        Start state and the start voltages [V].
+    times_s : array_like, shape (K+1,)
+    slew_V_s : array_like, shape (K, N)
+        Voltage slew rates [V/s] held per interval.
+    points_per_interval : int
+    integrator : ZOHIntegrator
+        Of the ramp model's augmented dynamics (:meth:`planner.constraints.RampModel.integrator`).
+    """
+    run = integrator.run(x0, times_s, slew_V_s, points_per_interval=points_per_interval)
+    n = robot.wheel_count
+    X, E = run.states[:, :-n], run.states[:, -n:]
+    xdot, T = robot.f(X, E), robot.traction_from_controls(X, E)
+    a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
+    return Resimulation(t_s=run.t_s, states=X, controls=run.controls, accelerations=to_world(X[:, HEADING], a_body),
+                        wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=E)
 
 
 def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interval: int) -> Resimulation:

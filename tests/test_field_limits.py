@@ -11,6 +11,7 @@ from shapely.geometry import Point, Polygon
 from planner.constraints import constraint_set
 from planner.field import Waypoint
 from planner.field_limits import (
+    SEGMENT_LIMIT_SHARE,
     CircleClearance,
     KeepInLimit,
     PointAtLimit,
@@ -111,7 +112,7 @@ def test_speed_limit_rows_are_world_speed(model):
     X = _states(50)
     g = _eval(c, model, X)[:, 0]
     v = to_world(X[:, HEADING], X[:, TWIST])
-    assert np.allclose(g, (v[:, 0] ** 2 + v[:, 1] ** 2) / 0.25)
+    assert np.allclose(g, (v[:, 0] ** 2 + v[:, 1] ** 2) / (SEGMENT_LIMIT_SHARE * 0.5) ** 2)
     assert c.phase == 1 and not c.uses_control
 
 
@@ -132,8 +133,9 @@ def test_turn_rate_limit_narrows_its_phase_only(model):
     box = _box(model.nu, 5, 3, phases)
     TurnRateLimit(1, 2.0).narrow(model, box, None)
     w = TWIST.stop - 1
-    assert np.all(np.isinf(box.X_hi[w, :3])) and np.all(box.X_hi[w, 3:] == 2.0)
-    assert np.all(np.isinf(box.Xc_hi[w, :9])) and np.all(box.Xc_lo[w, 9:] == -2.0)
+    share = SEGMENT_LIMIT_SHARE * 2.0
+    assert np.all(np.isinf(box.X_hi[w, :3])) and np.all(box.X_hi[w, 3:] == share)
+    assert np.all(np.isinf(box.Xc_hi[w, :9])) and np.all(box.Xc_lo[w, 9:] == -share)
 
 
 def test_waypoint_limit_fixes_its_node(model):

@@ -9,6 +9,7 @@ import pytest
 from shapely.geometry import Point, Polygon
 
 from planner.cli import main
+from planner.constraints import FULL, RampModel
 from planner.errors import InfeasibleProblem
 from planner.field import CircleObstacle, FieldLayout, KeepIn, PointAt, Segment, Waypoint
 from planner.field_baseline import SegmentedMotion
@@ -17,7 +18,7 @@ from planner.pipeline import cubic_at_limits
 from planner.problem import BoundaryState, load_problem, load_robot
 from planner.solve import solve
 from planner.transcription import Collocation
-from planner.verify import resimulate_voltages
+from planner.verify import resimulate_ramps, resimulate_voltages
 
 from .conftest import ROOT
 
@@ -36,14 +37,22 @@ def _move(base, start, goal, layout=None, v_start=REST, v_goal=REST):
 
 
 def _independent_resim(result, problem):
-    """The plan's held voltages through the CVODES integrator (the planner's check uses scipy)."""
+    """The plan's voltages (held, or ramped from its start voltages) through the CVODES integrator
+    (the planner's check uses scipy); the problems here start at rest."""
     x0 = np.concatenate([problem.start.pose, np.zeros(3)])
+    c = result.controls
+    if c.continuous:
+        integrator = RampModel(problem.robot, FULL).integrator("cvodes")
+        return resimulate_ramps(problem.robot, np.concatenate([x0, c.node_voltages_V[0]]), c.times_s, c.values,
+                                25, integrator)
     return resimulate_voltages(problem.robot, x0, result.times_s, result.voltages_V, 25, "cvodes")
 
 
 def test_stop_waypoint_splits_the_move_into_two(table3):
-    """At a stop waypoint with a fixed heading the state is fixed: the plan is two independent moves."""
+    """At a stop waypoint with a fixed heading the state is fixed: with held voltages (no voltage
+    state carried across the waypoint) the plan is two independent moves."""
     w = Waypoint(x_m=0.6, y_m=0.4, phi_rad=0.0, stop=True)
+    table3 = table3.with_planner(control="hold")
     p = _move(table3, (0.0, 0.0, 0.0), (1.2, -0.1, 0.0), FieldLayout(waypoints=(w,)))
     r = solve(p, method=Collocation(40, 3), starts=1, refine=False)
     assert r.verified, r.describe()

@@ -23,7 +23,8 @@ COARSE = Collocation(40, 3, "radau")
 
 @pytest.fixture(scope="module")
 def full40(table3):
-    return solve(table3, method=COARSE, starts=1, refine=False)
+    """Held voltages: these tests re-simulate ``voltages_V`` held per interval (ramps: test_ramp.py)."""
+    return solve(table3.with_planner(control="hold"), method=COARSE, starts=1, refine=False)
 
 
 def test_constraint_sets_are_named_objects():
@@ -221,6 +222,7 @@ def test_the_two_check_integrators_agree(full40, table3):
 
 def test_hermite_simpson_agrees_with_radau(full40, table3):
     """The extra Hermite-Simpson transcription reaches the Radau duration within the mesh tolerance."""
+    table3 = table3.with_planner(control="hold")      # as full40
     hs = solve(table3, method=Collocation(40, 1, "hermite_simpson"), starts=1, refine=False)
     assert hs.verified
     assert hs.duration_s == pytest.approx(full40.duration_s, rel=0.005)

@@ -132,13 +132,23 @@ def test_constraints_are_values_and_key_the_nlp_cache(robot, table3):
 
 def test_the_transcription_walks_the_list(robot, table3):
     """Rows per constraint: N wheels x constraint points x intervals; none for box constraints."""
-    planner = Planner(robot)
-    nlp = planner.nlp(Collocation(10, 3, "radau"), Job(planner, table3).constraints)
-    rows = {blk.constraint.name: blk.rows.stop - blk.rows.start for blk in nlp.blocks}
-    assert rows == {"wheel_speed": 3 * 3 * 10, "traction": 3 * 4 * 10}   # a state-only row skips the start
-    nlp = planner.nlp(Collocation(10, 3, "legendre"), Job(planner, table3).constraints)
+    def rows(nlp):
+        out = {}
+        for blk in nlp.blocks:
+            out[blk.constraint.name] = out.get(blk.constraint.name, 0) + blk.rows.stop - blk.rows.start
+        return out
+
+    planner = Planner(robot, control="hold")
+    hold = table3.with_planner(control="hold")
+    nlp = planner.nlp(Collocation(10, 3, "radau"), Job(planner, hold).constraints)
+    assert rows(nlp) == {"wheel_speed": 3 * 3 * 10, "traction": 3 * 4 * 10}   # a state-only row skips the start
+    nlp = planner.nlp(Collocation(10, 3, "legendre"), Job(planner, hold).constraints)
     assert {blk.constraint.name: blk.per_evaluation for blk in nlp.blocks} == {"wheel_speed": 3, "traction": 3}
     assert nlp.blocks[1].rows.stop - nlp.blocks[1].rows.start == 3 * 5 * 10   # Legendre adds the end point
+    # ramped voltages: the traction is state-only too, and the start's free voltages add the first point
+    ramp = Planner(robot, control="ramp")
+    nlp = ramp.nlp(Collocation(10, 3, "radau"), Job(ramp, table3).constraints)
+    assert rows(nlp) == {"wheel_speed": 3 * 3 * 10 + 3, "traction": 3 * 3 * 10 + 3}
 
 
 # ------------------------------------------------------------------ strategy steps alone

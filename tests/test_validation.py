@@ -188,8 +188,9 @@ def test_dataclasses_mirror_the_schema():
     from planner.problem import Margins, PlannerSettings
     from planner.schema import MarginsSpec, PlannerSpec
 
+    renamed = {"smooth": "smooth_V_s"}          # the dataclass field carries its unit
     for cls, spec in ((Margins, MarginsSpec), (PlannerSettings, PlannerSpec)):
-        assert [f.name for f in dataclasses.fields(cls)] == list(spec.model_fields)
+        assert [f.name for f in dataclasses.fields(cls)] == [renamed.get(k, k) for k in spec.model_fields]
     assert PlannerSettings.from_spec(PlannerSpec()) == PlannerSettings()
     assert Margins.from_spec(MarginsSpec()) == Margins()
 
@@ -412,7 +413,9 @@ def test_exit_1_on_internal_error_one_line_no_traceback_on_stdout(capsys, monkey
 
 @pytest.fixture(scope="module")
 def mu18():
-    p = load_problem(PROBLEMS_DIR / "hard_mu18.yaml")
+    # held voltages: a ramp cannot drop its voltage at once, and touches the traction limit in the
+    # last instant of the braking (0.2 % of the time, same duration to 3e-4)
+    p = load_problem(PROBLEMS_DIR / "hard_mu18.yaml").with_planner(control="hold")
     return p, solve(p, method=Collocation(30, 3), starts=1, refine=False)
 
 

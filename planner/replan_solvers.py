@@ -1,0 +1,99 @@
+"""NLP solver variants of the re-planner, all on one compiled :class:`~planner.transcription.NLP`.
+
+Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0`` and the bounds of
+:meth:`NLP.bounds <planner.transcription.NLP.bounds>`:
+
+``ipopt``
+    IPOPT, NLP expanded to SX, restarted from the previous primal-dual point (the default: fastest
+    measured, see ``benchmarks/replan.py``).
+``ipopt-mx``
+    The same, not expanded (MX function evaluations).
+``sqp-qrqp`` / ``sqp-osqp``
+    CasADi's ``sqpmethod`` (exact Hessian, regularised) with the sparse active-set QP ``qrqp`` or
+    the ADMM QP ``osqp``, up to 20 SQP iterations.
+``rti-qrqp``
+    The real-time iteration: one SQP step per update (``max_iter`` 1).
+``fatrop``
+    Not available: FATROP's ``structure_detection: "auto"`` needs the decision variables ordered
+    stage by stage (``x0, u0, x1, u1, ...``) with gap-closing rows ``x_{k+1} - F(x_k, u_k)``; the
+    transcription stores ``[H, X, Xc, U]`` by kind and couples the interval lengths ``H`` across
+    stages, so detection fails ("constraint found depending on a state of the previous
+    interval"). Making it work means a stage-ordered transcription, not an adapter here.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .options import SolverOptions
+
+#: The variants :func:`build_solver` knows.
+VARIANTS = ("ipopt", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti-qrqp", "fatrop")
+
+#: IPOPT options of a warm restart: a moderate barrier and bound pushes (measured best of
+#: ``mu_init`` 1e-5/1e-4/1e-3 with pushes 1e-9/1e-5/1e-3 on Table III, 100 intervals).
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-3, "warm_start_bound_push": 1e-3,
+              "warm_start_mult_bound_push": 1e-3, "warm_start_slack_bound_push": 1e-3}
+
+
+def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None) -> dict:
+    """The ``nlpsol`` options of IPOPT, for a warm restart or a cold solve."""
+    base = options.ipopt()
+    ip = {**base["ipopt"], **(WARM_IPOPT if warm else {})}
+    return {**base, "expand": options.expand if expand is None else expand, "ipopt": ip}
+
+
+def _problem(nlp, options: SolverOptions) -> dict:
+    """The ``{x, p, f, g}`` dict of ``nlp`` (through the public ``oracle()`` of its IPOPT function)."""
+    oracle = nlp.solver(ipopt_options(options, warm=False)).oracle()
+    x = ca.MX.sym("x", oracle.sparsity_in(0))
+    p = ca.MX.sym("p", oracle.sparsity_in(1))
+    out = oracle(x, p)
+    return {"x": x, "p": p, "f": out[0], "g": out[1]}
+
+
+def _sqp(nlp, options: SolverOptions, qpsol: str, max_iter: int) -> ca.Function:
+    qp_opts = {"error_on_fail": False}
+    if qpsol == "qrqp":
+        qp_opts.update(print_iter=False, print_header=False, print_info=False)
+    elif qpsol == "osqp":
+        qp_opts.update(osqp={"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 10000},
+                       warm_start_primal=True)
+    opts = {"qpsol": qpsol, "qpsol_options": qp_opts, "max_iter": int(max_iter), "print_header": False,
+            "print_iteration": False, "print_status": False, "print_time": False,
+            "hessian_approximation": "exact", "convexify_strategy": "regularize", "tol_pr": options.tol,
+            "tol_du": options.tol, "error_on_fail": False, "expand": True}
+    return ca.nlpsol("omniplan_sqp", "sqpmethod", _problem(nlp, options), opts)
+
+
+def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Function:
+    """The warm-restart solver ``variant`` (:data:`VARIANTS`) of ``nlp``.
+
+    Raises
+    ------
+    ValueError
+        An unknown variant.
+    NotImplementedError
+        ``fatrop`` (see the module docstring).
+    """
+    if variant == "ipopt":
+        return nlp.solver(ipopt_options(options, warm=True, expand=True))
+    if variant == "ipopt-mx":
+        return nlp.solver(ipopt_options(options, warm=True, expand=False))
+    if variant in ("sqp-qrqp", "sqp-osqp"):
+        return _sqp(nlp, options, variant.split("-")[1], 20)
+    if variant == "rti-qrqp":
+        return _sqp(nlp, options, "qrqp", 1)
+    if variant == "fatrop":
+        raise NotImplementedError("fatrop: the NLP's variables are ordered by kind ([H, X, Xc, U]), not stage by "
+                                  "stage, and H couples the stages: structure detection fails (see "
+                                  "planner.replan_solvers)")
+    raise ValueError(f"solver must be one of {VARIANTS}, got {variant!r}")
+
+
+def converged(stats: dict) -> bool:
+    """Whether a solve of any variant succeeded (IPOPT's acceptable level included)."""
+    return bool(stats.get("success")) or stats.get("return_status") == "Solved_To_Acceptable_Level"
+
+
+__all__ = ["VARIANTS", "WARM_IPOPT", "build_solver", "converged", "ipopt_options"]
