@@ -33,3 +33,12 @@ def load_error(path) -> ProblemFileError:
     with pytest.raises(ProblemFileError) as info:
         load_problem(path)
     return info.value
+
+
+def assert_names(err, path, field, words) -> None:
+    """``err`` names the file, the key path ``field`` and has every one of ``words`` in its reason."""
+    assert err.path == str(path)
+    assert err.field == field, str(err)
+    for w in words:
+        assert w in err.reason, str(err)
+    assert str(err).startswith(f"{path}: {field}: ")

@@ -14,7 +14,7 @@ from planner import schema
 from planner.field import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
 from planner.problem import load_problem
 
-from ._yaml_helpers import GOOD, PROBLEMS_DIR, load_error, run, write
+from ._yaml_helpers import GOOD, PROBLEMS_DIR, assert_names, load_error, run, write
 
 FIELD_SPECS = (schema.WaypointSpec, schema.CircleSpec, schema.ObstacleSpec, schema.KeepInSpec,
                schema.PointAtSpec, schema.SegmentSpec)
@@ -214,12 +214,7 @@ FIELD_CASES = [
 @pytest.mark.parametrize("extra, field, words", [c[1:] for c in FIELD_CASES], ids=[c[0] for c in FIELD_CASES])
 def test_field_file_errors_name_the_key_path_and_the_reason(folder, extra, field, words):
     path = write(folder, GOOD + extra + "\n")
-    err = load_error(path)
-    assert err.path == str(path)
-    assert err.field == field, str(err)
-    for w in words:
-        assert w in err.reason, str(err)
-    assert str(err).startswith(f"{path}: {field}: ")
+    assert_names(load_error(path), path, field, words)
 
 
 @pytest.mark.parametrize("extra", [

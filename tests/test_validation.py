@@ -25,7 +25,7 @@ from planner.result import Status
 from planner.solve import check_boundaries, solve
 from planner.transcription import Collocation
 
-from ._yaml_helpers import GOOD, PROBLEMS_DIR, load_error, run, write
+from ._yaml_helpers import GOOD, PROBLEMS_DIR, assert_names, load_error, run, write
 from .conftest import MODEL
 
 
@@ -92,12 +92,7 @@ def test_problem_file_errors_name_file_field_and_expectation(folder, change, fie
         text += "baseline: {kind: trapezoid}\n"
     assert text != GOOD
     path = write(folder, text)
-    err = load_error(path)
-    assert err.path == str(path)
-    assert err.field == field, str(err)
-    for w in words:
-        assert w in err.reason, str(err)
-    assert str(err).startswith(f"{path}: {field}: ")
+    assert_names(load_error(path), path, field, words)
 
 
 @pytest.mark.parametrize("text, words", [
