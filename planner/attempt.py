@@ -77,7 +77,7 @@ class Attempt:
         self.times = np.concatenate([[0.0], np.cumsum(H)])
         self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
         self.ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
-        if isinstance(nlp.model, RampModel) and len(H):   # rows >= 1 kHz: held at the rows, the ramp passes too
+        if isinstance(nlp.model, RampModel) and len(H):   # rows >= ramp_rows_hz: held at the rows, it passes too
             self.ppi = max(self.ppi, min(int(np.ceil(H.max() * job.options.ramp_rows_hz)) + 1, 4001))
         self.sim = resimulate(job, nlp, self.times, self.values, self.ppi)
         g = job.problem.goal
@@ -101,7 +101,8 @@ def resimulate(job, nlp: NLP, times, values: dict, ppi: int) -> Resimulation:
     U = values["U"]
     model = nlp.model
     if isinstance(model, RampModel):   # the plan's own start voltages, then its slew rates
-        x0 = np.concatenate([job.x_start(model), values["X"][0, len(job.x_start(model)):]])
+        start = job.x_start(model)
+        x0 = np.concatenate([start, values["X"][0, len(start):]])
         return resimulate_ramps(job.robot, x0, times, U, ppi, job.planner.integrator)
     if job.cset.dynamic:
         return resimulate_voltages(job.robot, job.x_start(model), times, U, ppi, job.planner.integrator)

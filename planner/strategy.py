@@ -157,18 +157,18 @@ def refine_mesh(att, robot) -> np.ndarray:
     point of the interval), or when the control switches there (a jump of more than 20 % of its
     range to a neighbour). When nothing is flagged, every interval is split.
     """
-    alpha = []
-    for a, f in zip(att.alpha, refine_flags(att, robot), strict=True):
-        alpha += [a / 2, a / 2] if f else [a]
-    return np.array(alpha)
+    return refined(att, robot)[1]
 
 
-def refined_method(att, robot) -> Collocation:
-    """The method of :func:`refine_mesh`'s mesh: each phase gains its split intervals."""
+def refined(att, robot) -> tuple[Collocation, np.ndarray]:
+    """:func:`refine_mesh`'s mesh fractions and its method (each phase gains its split intervals)."""
     method = att.nlp.method
     flags = refine_flags(att, robot)
-    return method.with_phases([c + int(flags[method.phase_of_interval == k].sum())
-                               for k, c in enumerate(method.phase_counts)])
+    alpha = []
+    for a, f in zip(att.alpha, flags, strict=True):
+        alpha += [a / 2, a / 2] if f else [a]
+    counts = [c + int(flags[method.phase_of_interval == k].sum()) for k, c in enumerate(method.phase_counts)]
+    return method.with_phases(counts), np.array(alpha)
 
 
 def refine_flags(att, robot) -> np.ndarray:
@@ -210,11 +210,10 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
     opts = job.options
     change = math.nan
     while until_intervals is None or best.intervals < 0.9 * until_intervals:
-        alpha = refine_mesh(best, job.robot)
+        meth, alpha = refined(best, job.robot)
         if len(alpha) > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")
             break
-        meth = refined_method(best, job.robot)
         nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha), method)
         if not nxt.success:
             job.log.note(f"refinement to {meth.intervals} intervals did not converge ({nxt.status}); "

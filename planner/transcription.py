@@ -231,7 +231,8 @@ class NLP:
         H = p["H"]
         res = F(p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
         starts = method.phase_starts
-        links = [k for k in range(N - 1) if k + 1 not in set(starts.tolist())]   # within a phase only
+        boundaries = set(starts.tolist())
+        links = [k for k in range(N - 1) if k + 1 not in boundaries]   # within a phase only
         g = [ca.vec(res[0]), ca.vec(res[1] - p["X"][:, 1:])]
         if links:
             nxt = [k + 1 for k in links]

@@ -99,11 +99,16 @@ def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interv
     if isinstance(integrator, str):
         integrator = robot.integrator(integrator)
     run = integrator.run(x0, times_s, voltages_V, points_per_interval=points_per_interval)
-    X, U = run.states, run.controls
-    xdot, T = robot.f(X, U), robot.traction_from_controls(X, U)
+    return _through_eom(robot, run.t_s, run.states, run.controls, run.controls)
+
+
+def _through_eom(robot: Robot, t_s, X, E, controls) -> Resimulation:
+    """The record of re-simulated states ``X`` (n, 6) under voltages ``E`` (n, N): accelerations,
+    wheel speeds and traction from the one EOM."""
+    xdot, T = robot.f(X, E), robot.traction_from_controls(X, E)
     a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
-    return Resimulation(t_s=run.t_s, states=X, controls=U, accelerations=to_world(X[:, HEADING], a_body),
-                        wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=U)
+    return Resimulation(t_s=t_s, states=X, controls=controls, accelerations=to_world(X[:, HEADING], a_body),
+                        wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=E)
 
 
 def resimulate_ramps(robot: Robot, x0, times_s, slew_V_s, points_per_interval: int,
@@ -124,11 +129,7 @@ def resimulate_ramps(robot: Robot, x0, times_s, slew_V_s, points_per_interval: i
     """
     run = integrator.run(x0, times_s, slew_V_s, points_per_interval=points_per_interval)
     n = robot.wheel_count
-    X, E = run.states[:, :-n], run.states[:, -n:]
-    xdot, T = robot.f(X, E), robot.traction_from_controls(X, E)
-    a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
-    return Resimulation(t_s=run.t_s, states=X, controls=run.controls, accelerations=to_world(X[:, HEADING], a_body),
-                        wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=E)
+    return _through_eom(robot, run.t_s, run.states[:, :-n], run.states[:, -n:], run.controls)
 
 
 def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interval: int) -> Resimulation:

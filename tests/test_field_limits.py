@@ -84,14 +84,17 @@ def test_polygon_rows_are_differentiable_across_the_vertex_region(model):
     x = ca.SX.sym("x", STATE_DIM)
     g = c.expression(model, x, ca.SX.sym("u", model.nu))
     J = ca.Function("J", [x], [ca.jacobian(g, x)])
-    # the gradient is continuous where the projection clips at a vertex: compare both sides
-    for t in (0.0, 1.0):
-        a = np.array([0, 0, 0, 0, 0, 0.0])
-        b = a.copy()
-        vert = np.array([0.0, 0.0]) if t == 0.0 else np.array([1.0, 0.0])
-        a[:2] = vert + np.array([0.3, -0.2]) + np.array([1e-7, 0])
-        b[:2] = vert + np.array([0.3, -0.2]) - np.array([1e-7, 0])
-        assert np.allclose(np.asarray(J(a)), np.asarray(J(b)), atol=1e-5)
+    # the gradient is continuous where the projection onto an edge clips at a vertex (t* crosses 0
+    # or 1 under the vertex): compare both sides, and make sure the two sides do clip differently
+    edge = (np.array([0.0, 0.0]), np.array([1.0, 0.0]))
+    for vert in edge:
+        a = np.zeros(STATE_DIM)
+        b = np.zeros(STATE_DIM)
+        a[:2] = vert + np.array([1e-7, -0.2])
+        b[:2] = vert + np.array([-1e-7, -0.2])
+        ja, jb = np.asarray(J(a)), np.asarray(J(b))
+        assert np.allclose(ja, jb, atol=1e-4)          # O(1e-7 / R^2): no jump
+        assert np.abs(ja[0, :2]).max() > 0.1          # row 0 (this edge) does depend on the position there
 
 
 def test_keep_in_rows_match_shapely_inner_buffer(model):
