@@ -7,6 +7,7 @@ earlier attempt (a finer mesh) or an earlier plan (re-planning) into an NLP star
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -59,9 +60,14 @@ class Attempt:
         The margins this solve used.
     alpha_used : ndarray, shape (N,)
         The mesh fractions of the solve.
+    dense : bool
+        Check on the dense grid of a returned plan (with ramped voltages at least
+        ``ramp_rows_hz`` points per second, so that the rows of ``trajectory.csv`` pass too);
+        ``False``: on ``check_factor * (degree + 1) + 1`` points per interval only (the
+        multi-start and the race, whose plans are not returned; :meth:`rechecked` makes it dense).
     """
 
-    def __init__(self, job, nlp: NLP, sol: dict, stats: dict, margins, alpha_used):
+    def __init__(self, job, nlp: NLP, sol: dict, stats: dict, margins, alpha_used, dense: bool = True):
         self.nlp = nlp
         self.margins = margins
         self.alpha_used = np.asarray(alpha_used)
@@ -76,14 +82,29 @@ class Attempt:
         H = np.maximum(self.values["H"], 0.0)
         self.times = np.concatenate([[0.0], np.cumsum(H)])
         self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
+        self.dense = bool(dense)
+        self._check(job)
+
+    def _check(self, job) -> None:
+        """Re-simulate the controls on this attempt's grid and judge the result."""
+        nlp, H = self.nlp, np.diff(self.times)
         self.ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
-        if isinstance(nlp.model, RampModel) and len(H):   # rows >= ramp_rows_hz: held at the rows, it passes too
+        if self.dense and isinstance(nlp.model, RampModel) and len(H):   # rows >= ramp_rows_hz: held, they pass
             self.ppi = max(self.ppi, min(int(np.ceil(H.max() * job.options.ramp_rows_hz)) + 1, 4001))
         self.sim = resimulate(job, nlp, self.times, self.values, self.ppi)
         g = job.problem.goal
         check = verify(job.robot, self.sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
                        job.options.tolerances, job.integrator_description, job.problem.field)
         self.check = check_field(check, self.sim, job.problem, self.phase_times_s, job.options.tolerances)
+
+    def rechecked(self, job) -> "Attempt":
+        """This attempt, checked on the dense grid (itself when it already was)."""
+        if self.dense:
+            return self
+        out = copy.copy(self)
+        out.dense = True
+        out._check(job)
+        return out
 
     @property
     def phase_times_s(self) -> np.ndarray:

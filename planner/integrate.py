@@ -4,8 +4,10 @@ Used by :meth:`planner.model.Robot.simulate`, the verification of every plan
 (:mod:`planner.verify`) and the CLI alike. Two backends, both at ``rtol = atol = 1e-10`` by
 default:
 
-* ``"scipy"`` -- ``scipy.integrate.solve_ivp`` with DOP853 (explicit Runge-Kutta 8(5,3));
-* ``"cvodes"`` -- CasADi's CVODES (BDF), several times faster for long plans.
+* ``"cvodes"`` -- CasADi's CVODES (BDF), the default of the check: several times faster for
+  long plans;
+* ``"scipy"`` -- ``scipy.integrate.solve_ivp`` with DOP853 (explicit Runge-Kutta 8(5,3)),
+  imported when first used.
 
 The two are independent implementations: they are tested against each other.
 """
@@ -16,7 +18,6 @@ import dataclasses
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 #: Backends of :class:`ZOHIntegrator`, with what the verification reports.
 INTEGRATORS = {
@@ -95,6 +96,8 @@ class ZOHIntegrator:
                 rest = self._cvodes_on(taus[1:])(x0=x, p=np.append(u, t1 - t0))["xf"] if len(taus) > 1 else None
                 return np.vstack([x[None]] + ([np.asarray(rest).T] if rest is not None else []))
             return np.asarray(self._cvodes_on(taus)(x0=x, p=np.append(u, t1 - t0))["xf"]).T
+        from scipy.integrate import solve_ivp   # only for this backend (0.4 s to import)
+
         f = self.dynamics
         if self.rhs is not None:
             def rhs(t, y, fn=self.rhs):

@@ -23,23 +23,34 @@ class SolverOptions:
         IPOPT's linear solver (``mumps`` ships with CasADi).
     mumps_pivot_order : int
         MUMPS ordering; 0 (AMD) measured ~30 % faster than the default on these banded KKT systems.
+    mumps_scaling : bool
+        MUMPS's own row/column scaling and permuting scaling; off (the NLP is scaled by the model)
+        measured ~20 % faster per iteration on Table III's 200-interval mesh, same iterates.
     expand : bool
         Expand the NLP to CasADi SX before solving: building takes ~1 s longer (100 intervals)
         but each IPOPT iteration evaluates ~2x faster; worth it when one mesh is re-solved many
         times (re-planning with new boundary conditions), not for a single solve.
     check_integrator : str
-        Integrator of the verification: ``"scipy"`` (``solve_ivp`` DOP853, default) or
-        ``"cvodes"`` (CasADi's CVODES, about 5x faster; agrees with scipy to ~1e-7 on Table III).
+        Integrator of the verification: ``"cvodes"`` (CasADi's CVODES, default; agrees with scipy
+        to ~1e-7 on Table III) or ``"scipy"`` (``solve_ivp`` DOP853, about 1.3x slower on the
+        4 kHz grid of a ramped plan, and 0.4 s to import).
     mesh_tolerance : float
-        Relative duration change between meshes that ends refinement (0.005 = 0.5 %).
+        Relative Richardson error estimate of the duration that ends refinement (0.002 = 0.2 %).
     max_intervals : int
         Finest mesh refinement may reach.
     warm_mu_init : float
         IPOPT's initial barrier parameter when a solve starts from an earlier solution (a finer mesh,
         tighter margins): small, so that IPOPT stays in that solution's basin.
-    race_intervals : int
-        Every distinct converged start is refined to about this many intervals before the best
-        one is kept (:func:`planner.strategy.race`).
+    warm_bound_push : float
+        IPOPT's ``bound_push``/``bound_frac`` (and the slacks') for those solves: the earlier
+        solution sits on its active limits and is pushed off them by this little only (IPOPT's
+        1e-2 cost 53 instead of 34 iterations on Table III's 200-interval mesh).
+    race_factor : float
+        Every distinct converged start is re-solved on a mesh this many times finer than the
+        first before the best one is kept (:func:`planner.strategy.race`).
+    race_distinct : float
+        Relative duration difference above which two converged starts count as distinct local
+        optima (and both race).
     obstacle_margin_m : float
         Extra distance [m] the optimizer keeps from obstacles and the keep-in edge at its points, so
         that the path between points (checked densely, -1 mm accepted) stays clear.
@@ -64,12 +75,15 @@ class SolverOptions:
     print_level: int = 0
     linear_solver: str = "mumps"
     mumps_pivot_order: int = 0
+    mumps_scaling: bool = False
     expand: bool = False
-    check_integrator: str = "scipy"
-    mesh_tolerance: float = 0.005
+    check_integrator: str = "cvodes"
+    mesh_tolerance: float = 0.002
     max_intervals: int = 320
-    race_intervals: int = 100
-    warm_mu_init: float = 1e-3
+    race_factor: float = 2.5
+    race_distinct: float = 1e-4
+    warm_mu_init: float = 1e-4
+    warm_bound_push: float = 1e-6
     obstacle_margin_m: float = 0.003
     field_paths: int = 3
     ramp_rows_hz: float = 4000.0
@@ -82,4 +96,12 @@ class SolverOptions:
                 "ipopt": {"max_iter": self.max_iter, "tol": self.tol, "print_level": self.print_level,
                           "sb": "yes", "linear_solver": self.linear_solver,
                           "mumps_pivot_order": self.mumps_pivot_order,
+                          **({} if self.mumps_scaling else {"mumps_scaling": 0, "mumps_permuting_scaling": 0}),
                           "acceptable_tol": 1e-6, "acceptable_iter": 10}}
+
+    def warm_ipopt(self) -> dict:
+        """:meth:`ipopt` for a solve from an earlier solution (small barrier, small bound push)."""
+        base = self.ipopt()
+        push = self.warm_bound_push
+        return {**base, "ipopt": {**base["ipopt"], "mu_init": self.warm_mu_init, "bound_push": push,
+                                  "bound_frac": push, "slack_bound_push": push, "slack_bound_frac": push}}

@@ -139,12 +139,13 @@ class Planner:
         attempts = strategy.with_fallbacks(job, method, attempts)
         change = float("nan")
         if (ps.refine if refine is None else refine) and any(a.success for a in attempts):
-            best, history = strategy.race(job, attempts, method, self.options.race_intervals)
+            best, history = strategy.race(job, attempts, self.options.race_factor)
             if best.success:
                 best, change = strategy.refine(job, best, method, history)
         else:
             best = strategy.back_off(job, strategy.pick_best(attempts), method)
             history = [(best.intervals, best.T)]
+        best = strategy.finish(job, best, method)
         first = [a for a in attempts if a.success and a.intervals == attempts[0].intervals]
         stats = SolverStats(solve_time_s=time.perf_counter() - t0, iterations=best.iterations,
                             intervals=best.intervals, degree=method.degree, scheme=method.scheme,
@@ -271,14 +272,16 @@ class Job:
         return self._cubic
 
     def attempt(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
-                alpha=None, margins=None, previous: PlanResult | None = None, motion=None) -> Attempt:
+                alpha=None, margins=None, previous: PlanResult | None = None, motion=None,
+                dense: bool = True) -> Attempt:
         """One IPOPT solve on ``method``'s mesh from a guess, and its check.
 
         The guess is ``warm`` (an earlier attempt), else ``previous`` (an earlier plan), else
         ``motion`` (default :meth:`first_motion`) stretched to ``T`` with its heading bent by
         ``amplitude`` [rad]. When ``warm`` or ``previous`` was solved on the same NLP and mesh (a
         back-off with tighter margins, a re-plan with new boundary conditions), IPOPT restarts
-        from its primal-dual point.
+        from its primal-dual point. ``dense``: check on the returned plan's grid (else on the
+        collocation's own, coarser: the multi-start and the race).
         """
         planner = self.planner
         nlp = planner.nlp(method, self.constraints)
@@ -292,7 +295,7 @@ class Job:
         state = warm.solver_state if warm is not None else getattr(previous, "solver_state", None)
         if warm is not None:   # a finer mesh or tighter margins: near the solution already, keep its basin
             x0 = guess_from_attempt(nlp, warm, b["p"])
-            opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": self.options.warm_mu_init}}
+            opts = self.options.warm_ipopt()
         elif previous is not None:
             x0 = guess_from_result(nlp, previous, b["p"])
             opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}  # near the solution already
@@ -306,7 +309,7 @@ class Job:
                                       "warm_start_slack_bound_push": 1e-9}}
         solver = nlp.solver(opts)
         sol = solver(x0=x0, **b, **duals)
-        return Attempt(self, nlp, sol, solver.stats(), margins, b["p"])
+        return Attempt(self, nlp, sol, solver.stats(), margins, b["p"], dense=dense)
 
     def result(self, best: Attempt, stats: SolverStats) -> PlanResult:
         """The :class:`PlanResult` of the kept attempt."""

@@ -126,7 +126,7 @@ class PlannerSettings:
 
     constraints: str = _PLANNER.constraints
     intervals: int = _PLANNER.intervals
-    degree: int = _PLANNER.degree
+    degree: int = _PLANNER.resolved_degree
     scheme: str = _PLANNER.scheme
     starts: int = _PLANNER.starts
     facets: int = _PLANNER.facets
@@ -138,7 +138,8 @@ class PlannerSettings:
     @classmethod
     def from_spec(cls, spec: PlannerSpec) -> "PlannerSettings":
         """From a validated ``planner:`` (same field names; ``smooth`` is ``smooth_V_s``)."""
-        return cls(**spec.model_dump(exclude={"margins", "smooth"}), smooth_V_s=spec.smooth,
+        return cls(**spec.model_dump(exclude={"margins", "smooth", "degree"}), degree=spec.resolved_degree,
+                   smooth_V_s=spec.smooth,
                    margins=Margins.from_spec(spec.margins))
 
 

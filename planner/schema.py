@@ -208,8 +208,11 @@ class PlannerSpec(_Strict):
 
     constraints: Literal["full", "cones", "no_slip_off"] = "full"
     intervals: Int = Field(40, ge=4, le=2000, description="the number of mesh intervals")
-    degree: Int = Field(3, ge=1, le=9, description="the collocation degree")
-    scheme: Literal["radau", "legendre", "hermite_simpson"] = "radau"
+    degree: Int | None = Field(
+        None, ge=1, le=9, description="the collocation degree (null: 1 for hermite_simpson, 3 for radau and legendre)")
+    scheme: Literal["radau", "legendre", "hermite_simpson"] = Field(
+        "hermite_simpson", description="the transcription: separated Hermite-Simpson (default), or Radau or Legendre "
+                                       "collocation of any degree")
     starts: Int = Field(3, ge=1, le=20, description="the number of multi-start initial guesses")
     facets: Int = Field(16, ge=8, le=512, description="the facets of the inscribed cones")
     refine: Bool = True
@@ -219,6 +222,20 @@ class PlannerSpec(_Strict):
     smooth: Num | None = Field(
         None, gt=0, description="a voltage slew-rate limit [V/s] (with control: ramp); null: none")
     margins: MarginsSpec = MarginsSpec()
+
+    @model_validator(mode="after")
+    def _degree_of_scheme(self):
+        if self.scheme == "hermite_simpson" and self.degree not in (None, 1):
+            raise KeyPathError("degree", "hermite_simpson has one midpoint per interval: the degree must be 1 "
+                                         "(or left out)")
+        return self
+
+    @property
+    def resolved_degree(self) -> int:
+        """The collocation degree: the given one, else 1 for hermite_simpson and 3 otherwise."""
+        if self.degree is not None:
+            return int(self.degree)
+        return 1 if self.scheme == "hermite_simpson" else 3
 
     @model_validator(mode="after")
     def _smooth_needs_ramp(self):

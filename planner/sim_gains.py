@@ -32,7 +32,6 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.linalg
 
 from .errors import ProblemFileError
 from .model import Robot
@@ -95,6 +94,8 @@ def translational_mode(robot: Robot) -> WheelMode:
     r = robot.wheel_radius_m
     Mt = r**2 * robot.effective_mass_matrix[:2, :2]
     Gt = (robot.J.T @ robot.J)[:2, :2]
+    import scipy.linalg   # only here (0.2 s to import)
+
     inertia = float(scipy.linalg.eigh(Mt, Gt, eigvals_only=True).max())
     return WheelMode(inertia, float(robot.axle_friction_N_m_s), float(robot.torque_per_volt_N_m_V))
 

@@ -13,11 +13,15 @@ Back-off (:func:`back_off`)
     points, the margin of that limit is tightened by the excess and the mesh re-solved (three
     rounds at most). A goal missed on re-simulation gets one re-solve on a twice finer mesh.
 Race (:func:`race`)
-    Every distinct converged start is refined to about ``race_intervals`` intervals (the coarse
-    mesh ranks local optima poorly); the shortest verified one goes on.
-Refinement (:func:`refine`, :func:`refine_mesh`)
-    The kept solution is re-solved on meshes whose flagged intervals are halved until the duration
-    changes by less than ``mesh_tolerance`` or ``max_intervals`` is reached.
+    Every distinct converged start is re-solved on a mesh ``race_factor`` times finer (the first
+    mesh ranks local optima poorly); the shortest goes on. The multi-start and the race are checked
+    on the collocation grid only, the meshes after them on the returned plan's dense grid.
+Refinement (:func:`refine`)
+    The kept solution is re-solved on meshes twice as fine (uniform within each segment, warm)
+    until the Richardson estimate of the duration's error (:func:`duration_error_estimate`, at
+    the order the meshes show) is at most ``mesh_tolerance`` or ``max_intervals`` is reached.
+    :func:`refine_mesh` (halve the intervals where the held control costs time) is kept for
+    adaptive meshes built by hand.
 
 Every step writes what it did to the job's :class:`SolveLog`; nothing is captured in closures.
 """
@@ -66,8 +70,9 @@ def first_attempts(job, method: Collocation, starts: int, warm_start=None) -> li
         meth = Collocation(w.intervals, w.degree, w.scheme)
         alpha = np.diff(warm_start.times_s) / warm_start.duration_s  # the previous plan's own mesh
         job.log.note("warm-started from a previous plan")
-        return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha)]
-    return [job.attempt(method, max(m.duration_s, 0.05), amplitude=a, motion=m) for m, a in job.guesses(starts)]
+        return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha, dense=False)]
+    return [job.attempt(method, max(m.duration_s, 0.05), amplitude=a, motion=m, dense=False)
+            for m, a in job.guesses(starts)]
 
 
 def with_fallbacks(job, method: Collocation, attempts: list) -> list:
@@ -76,11 +81,11 @@ def with_fallbacks(job, method: Collocation, attempts: list) -> list:
         return attempts
     T_guess = max(job.first_motion().duration_s, 0.05)
     job.log.note(f"no start converged from the first guess (T = {T_guess:.3f} s); tried 1.5x duration guess")
-    attempts = attempts + [job.attempt(method, 1.5 * T_guess, amplitude=a) for a in orientation_offsets(2)]
+    attempts = attempts + [job.attempt(method, 1.5 * T_guess, amplitude=a, dense=False) for a in orientation_offsets(2)]
     if not any(a.success for a in attempts) and method.intervals >= 8:
         coarse = method.scaled(0.5)
         job.log.note(f"tried a coarser mesh of {coarse.intervals} intervals")
-        attempts = attempts + [job.attempt(coarse, T_guess)]
+        attempts = attempts + [job.attempt(coarse, T_guess, dense=False)]
     return attempts
 
 
@@ -99,7 +104,8 @@ def _finer_for_goal(job, att, method: Collocation):
     if not any(r.startswith(between) for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
         return att
     finer = att.nlp.method.scaled(2)
-    nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins)
+    nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins,
+                      dense=att.dense)
     job.log.note(f"goal missed on re-simulation ({'; '.join(c.reasons)}): re-solved on {finer.intervals} intervals")
     return nxt if nxt.success and nxt.check.verified else att
 
@@ -142,7 +148,7 @@ def back_off(job, att, method: Collocation):
         c = att.check
         job.log.note(f"back-off: re-solved {att.intervals} intervals with margins {new} (check found traction "
                      f"{c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
-        nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new)
+        nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new, dense=att.dense)
         if not nxt.success or (att.check.verified and not nxt.check.verified):
             return att
         att = nxt
@@ -187,8 +193,23 @@ def refine_flags(att, robot) -> np.ndarray:
     return flagged
 
 
-def refine(job, best, method: Collocation, history: list, until_intervals: int | None = None):
-    """Refine the mesh of ``best`` until the duration settles.
+def rescaled(att, factor: float) -> tuple[Collocation, np.ndarray]:
+    """``att``'s mesh with every phase's interval count times ``factor``, uniform within each phase
+    at ``att``'s phase durations: the method and its mesh fractions, shape (N',)."""
+    method = att.nlp.method.scaled(factor)
+    durations = np.maximum(np.diff(att.phase_times_s), 1e-9)
+    counts = np.asarray(method.phase_counts)
+    return method, np.repeat(durations / counts, counts) / durations.sum()
+
+
+def refine(job, best, method: Collocation, history: list):
+    """Solve ``best`` on meshes twice as fine until the Richardson error estimate is small enough.
+
+    Each mesh is warm-started from the previous one and backed off (:func:`back_off`); it is
+    checked on the returned plan's dense grid. Refinement stops when
+    :func:`duration_error_estimate` over the meshes solved is at most ``mesh_tolerance`` of the
+    duration, or at ``max_intervals``. At least one mesh is solved (the estimate then rests on the
+    two finest meshes, past the race).
 
     Parameters
     ----------
@@ -198,8 +219,6 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
         Degree and scheme of the meshes.
     history : list
         ``(intervals, duration_s)`` of each mesh solved is appended here.
-    until_intervals : int, optional
-        Also stop once the mesh has at least 90 % of this many intervals (a race's first leg).
 
     Returns
     -------
@@ -208,10 +227,11 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
         The last relative change of the duration (``nan`` when no mesh was refined).
     """
     opts = job.options
+    order = 2 if job.planner.control == "ramp" else 1
     change = math.nan
-    while until_intervals is None or best.intervals < 0.9 * until_intervals:
-        meth, alpha = refined(best, job.robot)
-        if len(alpha) > opts.max_intervals:
+    while True:
+        meth, alpha = rescaled(best, 2.0)
+        if meth.intervals > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")
             break
         nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha), method)
@@ -221,14 +241,17 @@ def refine(job, best, method: Collocation, history: list, until_intervals: int |
             break
         change = abs(nxt.T - best.T) / nxt.T
         history.append((nxt.intervals, nxt.T))
-        if not nxt.check.verified and best.check.verified:
-            job.log.note(f"the {meth.intervals}-interval solution failed the check; kept {best.intervals}")
-            break
+        if not nxt.check.verified:
+            kept = best.rechecked(job)
+            if kept.check.verified:
+                job.log.note(f"the {meth.intervals}-interval solution failed the check; kept {best.intervals}")
+                return kept, change
         best = nxt
-        if change < opts.mesh_tolerance:
+        if duration_error_estimate(history, order)[0] <= opts.mesh_tolerance * best.T:
             break
-    if until_intervals is None and not math.isnan(change) and change >= opts.mesh_tolerance:
-        job.log.note(f"mesh change {100 * change:.2f} % still above {100 * opts.mesh_tolerance:.1f} % "
+    err = duration_error_estimate(history, order)[0]
+    if not err <= opts.mesh_tolerance * best.T:
+        job.log.note(f"error estimate {err:.4f} s still above {100 * opts.mesh_tolerance:.2f} % "
                      f"at {best.intervals} intervals")
     return best, change
 
@@ -242,11 +265,14 @@ def distinct(attempts: list, rel_tol: float = 1e-6) -> list:
     return out
 
 
-def race(job, attempts: list, method: Collocation, until_intervals: int):
-    """Refine every distinct converged start to about ``until_intervals`` intervals; keep the best.
+def race(job, attempts: list, factor: float):
+    """Solve every distinct converged start on a mesh ``factor`` times finer; keep the shortest.
 
-    The coarse mesh ranks local optima poorly (on Table III the start that is slowest on 40
-    intervals is the fastest once refined), so the starts race through the cheap meshes first.
+    The first mesh ranks local optima poorly (on Table III with held voltages the start that was
+    slowest on 40 intervals was the fastest once refined), so each distinct start (durations
+    apart by more than ``race_distinct``) is re-solved, warm, on the race mesh before one is kept.
+    The race is checked on the collocation grid only; the shortest converged leg goes on
+    (verified ones first when they are within 0.5 % of it).
 
     Returns
     -------
@@ -255,41 +281,84 @@ def race(job, attempts: list, method: Collocation, until_intervals: int):
         The winner's meshes, from its first.
     """
     legs = []
-    for a in distinct(attempts):
-        a = back_off(job, a, method)
-        history = [(a.intervals, a.T)]
-        if a.success:
-            a, _ = refine(job, a, method, history, until_intervals)
-        legs.append((a, history))
+    for a in distinct(attempts, job.options.race_distinct):
+        meth, alpha = rescaled(a, factor)
+        leg = job.attempt(meth, a.T, warm=a, alpha=alpha, dense=False)
+        legs.append((leg, [(a.intervals, a.T), (leg.intervals, leg.T)]) if leg.success else (a, [(a.intervals, a.T)]))
     if len(legs) > 1:
-        job.log.note(f"raced {len(legs)} distinct starts to ~{until_intervals} intervals: "
+        job.log.note(f"raced {len(legs)} distinct starts on ~{legs[0][0].intervals} intervals: "
                      + ", ".join(f"{h[-1][1]:.4f} s" for _, h in legs))
-    verified = [leg for leg in legs if leg[0].verified] or legs
+    fastest = min(leg[0].T for leg in legs)
+    verified = [leg for leg in legs if leg[0].verified and leg[0].T <= 1.005 * fastest] or legs
     return min(verified, key=lambda leg: leg[0].T)
+
+
+def finish(job, best, method: Collocation):
+    """``best`` checked on the dense grid; backed off there when only the coarser check passed."""
+    dense = best.rechecked(job)
+    if dense is best or dense.check.verified or not best.check.verified:
+        return dense
+    job.log.note(f"the dense check found {'; '.join(dense.check.reasons)}: backed off")
+    return back_off(job, dense, method)
+
+
+def observed_order(history, nominal: int) -> float:
+    """The convergence order the last three meshes show, clipped to ``[1, nominal]``; ``nominal``
+    with fewer than three meshes.
+
+    With ``T(N) = T* + C N^-p``, ``p`` solves ``(M^-p - N^-p) / (N^-p - K^-p) = (T_M - T_N) / (T_N - T_K)``
+    for meshes ``M < N < K`` (bisection). Changes of different signs or a ratio outside the
+    range give 1 (the most cautious estimate).
+    """
+    pts = [(int(n), float(t)) for n, t in history]
+    if len(pts) < 3 or not pts[-3][0] < pts[-2][0] < pts[-1][0]:
+        return float(nominal)
+    (m, tm), (n, tn), (k, tk) = pts[-3:]
+    d1, d2 = tm - tn, tn - tk
+    if d1 * d2 <= 0:
+        return 1.0
+
+    def ratio(p):
+        return (m ** -p - n ** -p) / (n ** -p - k ** -p)
+
+    target = d1 / d2
+    lo, hi = 1.0, float(nominal)
+    if target <= ratio(lo):
+        return lo
+    if target >= ratio(hi):
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ratio(mid) < target else (lo, mid)
+    return 0.5 * (lo + hi)
 
 
 def duration_error_estimate(history, order: int) -> tuple[float, float]:
     """Richardson's estimate of the last mesh's duration error, from its last two meshes.
 
-    With ``T(N) = T* + C N^-p`` (``p`` the observed convergence order: 2 for ramped voltages, 1 for
-    held ones), ``T* ~ T_N - (T_M - T_N) / ((N / M)^p - 1)`` for the last two meshes ``M < N``.
+    With ``T(N) = T* + C N^-p``, ``T* ~ T_N - (T_M - T_N) / ((N / M)^p - 1)`` for the last two
+    meshes ``M < N``. ``p`` is the order the last three meshes show (:func:`observed_order`),
+    never above ``order`` (2 for ramped voltages, 1 for held ones) nor below 1: a lower order gives
+    a larger, more cautious estimate.
 
     Parameters
     ----------
     history : sequence of (int, float)
         ``(intervals, duration_s)`` of the meshes solved, in order.
     order : int
+        The nominal convergence order.
 
     Returns
     -------
     error_s : float
-        ``T_N - T*`` [s] (``nan`` with fewer than two distinct meshes).
+        ``|T_N - T*|`` [s] (``nan`` with fewer than two distinct meshes).
     extrapolated_s : float
         ``T*`` [s].
     """
     pts = [(int(n), float(t)) for n, t in history]
     if len(pts) < 2 or pts[-1][0] <= pts[-2][0]:
         return math.nan, math.nan
+    p = observed_order(pts, order)
     (m, tm), (n, tn) = pts[-2], pts[-1]
-    err = (tm - tn) / ((n / m) ** order - 1.0)
+    err = (tm - tn) / ((n / m) ** p - 1.0)
     return abs(err), tn - err
