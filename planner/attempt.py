@@ -65,11 +65,15 @@ class Attempt:
         ``ramp_rows_hz`` points per second, so that the rows of ``trajectory.csv`` pass too);
         ``False``: on ``check_factor * (degree + 1) + 1`` points per interval only (the
         multi-start and the race, whose plans are not returned; :meth:`rechecked` makes it dense).
+    interval_scale : dict or None
+        The per-interval limit factors of the solve (:attr:`planner.limits.Boundary.interval_scale`).
     """
 
-    def __init__(self, job, nlp: NLP, sol: dict, stats: dict, margins, alpha_used, dense: bool = True):
+    def __init__(self, job, nlp: NLP, sol: dict, stats: dict, margins, alpha_used, dense: bool = True,
+                 interval_scale: dict | None = None):
         self.nlp = nlp
         self.margins = margins
+        self.interval_scale = interval_scale
         self.alpha_used = np.asarray(alpha_used)
         self.solver_state = SolverState(job.planner, nlp, self.alpha_used, np.asarray(sol["x"]).ravel(),
                                         np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel())

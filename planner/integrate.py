@@ -96,7 +96,7 @@ class ZOHIntegrator:
                 rest = self._cvodes_on(taus[1:])(x0=x, p=np.append(u, t1 - t0))["xf"] if len(taus) > 1 else None
                 return np.vstack([x[None]] + ([np.asarray(rest).T] if rest is not None else []))
             return np.asarray(self._cvodes_on(taus)(x0=x, p=np.append(u, t1 - t0))["xf"]).T
-        from scipy.integrate import solve_ivp   # only for this backend (0.4 s to import)
+        from scipy.integrate import solve_ivp  # only for this backend (0.4 s to import)
 
         f = self.dynamics
         if self.rhs is not None:

@@ -107,6 +107,9 @@ class Boundary:
         Fractions of the limits kept in reserve.
     field : tuple ((x_min, x_max), (y_min, y_max)) or None
         Field bounds [m].
+    interval_scale : dict or None
+        ``{limit name: ndarray (N,)}``: factors (<= 1) on that limit's row bounds in each mesh
+        interval, on top of the margin (the local back-off of :func:`planner.strategy.back_off`).
     """
 
     x_start: np.ndarray
@@ -114,6 +117,7 @@ class Boundary:
     goal_velocity_world: np.ndarray
     margins: object
     field: tuple | None = None
+    interval_scale: dict | None = None
 
 
 class Constraint:

@@ -51,6 +51,9 @@ class SolverOptions:
     race_distinct : float
         Relative duration difference above which two converged starts count as distinct local
         optima (and both race).
+    race_window : float
+        Starts more than this fraction slower than the fastest converged one do not race (on the
+        field benchmark the two others were 4 % and 4.5 % slower and stayed slower once refined).
     obstacle_margin_m : float
         Extra distance [m] the optimizer keeps from obstacles and the keep-in edge at its points, so
         that the path between points (checked densely, -1 mm accepted) stays clear.
@@ -82,6 +85,7 @@ class SolverOptions:
     max_intervals: int = 320
     race_factor: float = 2.5
     race_distinct: float = 1e-4
+    race_window: float = 0.02
     warm_mu_init: float = 1e-4
     warm_bound_push: float = 1e-6
     obstacle_margin_m: float = 0.003

@@ -244,11 +244,12 @@ class Job:
         """The start as a model state."""
         return model.boundary_state(self.problem.start.pose, self.problem.start.velocity)
 
-    def boundary(self, margins) -> Boundary:
-        """The numbers of one solve (boundary states, margins, field)."""
+    def boundary(self, margins, interval_scale: dict | None = None) -> Boundary:
+        """The numbers of one solve (boundary states, margins, field, per-interval limit factors)."""
         model, g = self.planner.model, self.problem.goal
         return Boundary(x_start=self.x_start(model), x_goal=model.boundary_state(self.goal_pose, g.velocity),
-                        goal_velocity_world=np.asarray(g.velocity, float), margins=margins, field=self.problem.field)
+                        goal_velocity_world=np.asarray(g.velocity, float), margins=margins, field=self.problem.field,
+                        interval_scale=interval_scale)
 
     def no_motion(self) -> bool:
         """Start equals goal, both at rest."""
@@ -273,7 +274,7 @@ class Job:
 
     def attempt(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
                 alpha=None, margins=None, previous: PlanResult | None = None, motion=None,
-                dense: bool = True) -> Attempt:
+                dense: bool = True, interval_scale: dict | None = None) -> Attempt:
         """One IPOPT solve on ``method``'s mesh from a guess, and its check.
 
         The guess is ``warm`` (an earlier attempt), else ``previous`` (an earlier plan), else
@@ -281,7 +282,8 @@ class Job:
         ``amplitude`` [rad]. When ``warm`` or ``previous`` was solved on the same NLP and mesh (a
         back-off with tighter margins, a re-plan with new boundary conditions), IPOPT restarts
         from its primal-dual point. ``dense``: check on the returned plan's grid (else on the
-        collocation's own, coarser: the multi-start and the race).
+        collocation's own, coarser: the multi-start and the race). ``interval_scale``: per-interval
+        factors on limits (:attr:`~planner.limits.Boundary.interval_scale`; the local back-off).
         """
         planner = self.planner
         nlp = planner.nlp(method, self.constraints)
@@ -289,7 +291,7 @@ class Job:
         if alpha is None and warm is None and previous is None:
             alpha = self.motion_alpha(method, motion)
         margins = self.problem.planner.margins if margins is None else margins
-        b = nlp.bounds(self.boundary(margins), (1e-3, 50 * T + 10), alpha)
+        b = nlp.bounds(self.boundary(margins, interval_scale), (1e-3, 50 * T + 10), alpha)
         opts = self.options.ipopt()
         duals = {}
         state = warm.solver_state if warm is not None else getattr(previous, "solver_state", None)
@@ -309,7 +311,7 @@ class Job:
                                       "warm_start_slack_bound_push": 1e-9}}
         solver = nlp.solver(opts)
         sol = solver(x0=x0, **b, **duals)
-        return Attempt(self, nlp, sol, solver.stats(), margins, b["p"], dense=dense)
+        return Attempt(self, nlp, sol, solver.stats(), margins, b["p"], dense=dense, interval_scale=interval_scale)
 
     def result(self, best: Attempt, stats: SolverStats) -> PlanResult:
         """The :class:`PlanResult` of the kept attempt."""

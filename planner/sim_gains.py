@@ -94,7 +94,7 @@ def translational_mode(robot: Robot) -> WheelMode:
     r = robot.wheel_radius_m
     Mt = r**2 * robot.effective_mass_matrix[:2, :2]
     Gt = (robot.J.T @ robot.J)[:2, :2]
-    import scipy.linalg   # only here (0.2 s to import)
+    import scipy.linalg  # only here (0.2 s to import)
 
     inertia = float(scipy.linalg.eigh(Mt, Gt, eigvals_only=True).max())
     return WheelMode(inertia, float(robot.axle_friction_N_m_s), float(robot.torque_per_volt_N_m_V))

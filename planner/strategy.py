@@ -110,45 +110,102 @@ def _finer_for_goal(job, att, method: Collocation):
     return nxt if nxt.success and nxt.check.verified else att
 
 
-def tightened_margins(job, att):
+#: The limits the check can find exceeded between points, and their margin field.
+_BETWEEN_LIMITS = (("traction", "friction"), ("wheel_speed", "wheel_speed"))
+
+
+def _exceeded(job, att) -> dict:
+    """``{limit: (per-interval check ratio (N,), kept fraction)}`` of each checked limit found above
+    the problem's own reserve by more than the ratio tolerance somewhere."""
+    sim, N, robot = att.sim, att.intervals, job.robot
+    tol = job.options.tolerances.ratio
+    user = job.problem.planner.margins
+    ratios = {"traction": np.abs(sim.traction_N).max(axis=1) / robot.traction_limit_N,
+              "wheel_speed": np.abs(sim.wheel_speeds_rad_s).max(axis=1) / robot.wheel_speed_limit_rad_s}
+    out = {}
+    for name, field in _BETWEEN_LIMITS:
+        kept = 1.0 - getattr(user, field)
+        r = ratios[name].reshape(N, -1).max(axis=1)
+        if name in job.cset.checked_limits and r.max() > tol * kept:
+            out[name] = (r, kept)
+    return out
+
+
+def _rows_per_interval(nlp) -> set:
+    """Names of the limits with rows in every mesh interval of ``nlp`` (those a local back-off can tighten)."""
+    return {b.constraint.name for b in nlp.blocks if b.intervals is not None}
+
+
+def tightened_margins(job, att, limits=None):
     """Margins with each limit found exceeded between points tightened by its excess (+0.1 %); or None.
 
     A limit counts as exceeded when the check finds it above the problem's own reserve by more
     than the ratio tolerance (``(1 - margin) * 1.005``), so that the user's margins hold between
-    the collocation points too.
+    the collocation points too. ``limits``: the names to consider (default: all).
     """
     c, m = att.check, att.margins
     tol = job.options.tolerances.ratio
     over = {"traction": c.max_traction_ratio, "wheel_speed": c.max_wheel_speed_ratio}
     user = job.problem.planner.margins
     kept = {"traction": 1.0 - user.friction, "wheel_speed": 1.0 - user.wheel_speed}
-    limits = job.cset.checked_limits
-    if not any(over[k] > tol * kept[k] for k in over if k in limits):
+    names = [k for k in over if k in job.cset.checked_limits and (limits is None or k in limits)]
+    if not any(over[k] > tol * kept[k] for k in names):
         return None
     new = m
-    for name, field in (("traction", "friction"), ("wheel_speed", "wheel_speed")):
-        if name in limits and over[name] > tol * kept[name]:
+    for name, field in _BETWEEN_LIMITS:
+        if name in names and over[name] > tol * kept[name]:
             allowed = 1.0 - getattr(m, field)
             new = dataclasses.replace(new, **{field: 1.0 - allowed / (over[name] / kept[name]) + 0.001})
     return new
 
 
+def tightened_scales(job, att):
+    """Per-interval factors on the limits found exceeded between points, or None.
+
+    In each interval where the check finds a limit above the problem's own reserve ``kept`` by more
+    than the ratio tolerance, that interval's factor ``s_k`` and its neighbours' (the interval
+    before ends at its start) are multiplied by ``kept / r_k - 0.001`` (``r_k`` the interval's largest
+    ratio on the check grid): the limit is tightened where the plan bulges between the collocation
+    points, not along the whole plan. Limits whose rows the NLP
+    does not hold per interval (the ``cones`` set) are left to :func:`tightened_margins`.
+    """
+    N = att.intervals
+    old = att.interval_scale or {}
+    local = _rows_per_interval(att.nlp)
+    new, changed = dict(old), False
+    for name, (r, kept) in _exceeded(job, att).items():
+        if name not in local:
+            continue
+        over = r > job.options.tolerances.ratio * kept
+        f = np.where(over, kept / r - 0.001, 1.0)
+        f[:-1] = np.minimum(f[:-1], f[1:])   # the interval before: its end is this one's start
+        f[1:] = np.minimum(f[1:], f[:-1].copy())
+        new[name], changed = np.array(old.get(name, np.ones(N)), float) * f, True
+    return new if changed else None
+
+
 def back_off(job, att, method: Collocation):
     """Re-solve with the limits the check found exceeded between grid points tightened (<= 3 rounds).
 
-    Also when the plan is verified but eats into the problem's own margins between points; a
-    verified plan is never traded for an unverified one.
+    Tightened in the intervals where they were exceeded (:func:`tightened_scales`), else (a limit
+    without per-interval rows) through its margin (:func:`tightened_margins`). Also when the plan
+    is verified but eats into the problem's own margins between points; a verified plan is never
+    traded for an unverified one.
     """
     for _ in range(3):
         if not att.success:
             return att
-        new = tightened_margins(job, att)
-        if new is None:  # nothing crossed between points, or the mesh is too coarse for the dynamics
+        scale = tightened_scales(job, att)
+        new = tightened_margins(job, att, limits=set(_exceeded(job, att)) - _rows_per_interval(att.nlp))
+        if scale is None and new is None:  # nothing crossed between points, or the mesh is too coarse
             return att if att.check.verified else _finer_for_goal(job, att, method)
         c = att.check
-        job.log.note(f"back-off: re-solved {att.intervals} intervals with margins {new} (check found traction "
-                     f"{c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
-        nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new, dense=att.dense)
+        tight = ", ".join(f"{k} in {int((v < 1).sum())} intervals (down to {v.min():.4f})"
+                          for k, v in (scale or {}).items())
+        job.log.note(f"back-off: re-solved {att.intervals} intervals with " + (tight or f"margins {new}")
+                     + f" (check found traction {c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
+        nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new or att.margins,
+                          dense=att.dense, interval_scale=scale if scale is not None else att.interval_scale)
         if not nxt.success or (att.check.verified and not nxt.check.verified):
             return att
         att = nxt
@@ -268,9 +325,10 @@ def distinct(attempts: list, rel_tol: float = 1e-6) -> list:
 def race(job, attempts: list, factor: float):
     """Solve every distinct converged start on a mesh ``factor`` times finer; keep the shortest.
 
-    The first mesh ranks local optima poorly (on Table III with held voltages the start that was
-    slowest on 40 intervals was the fastest once refined), so each distinct start (durations
-    apart by more than ``race_distinct``) is re-solved, warm, on the race mesh before one is kept.
+    The first mesh ranks close local optima poorly (on Table III with held voltages the start that
+    was slowest on 40 intervals, by 0.01 %, was the fastest once refined), so each distinct start
+    (durations apart by more than ``race_distinct``) within ``race_window`` of the fastest is
+    re-solved, warm, on the race mesh before one is kept.
     The race is checked on the collocation grid only; the shortest converged leg goes on
     (verified ones first when they are within 0.5 % of it).
 
@@ -281,7 +339,12 @@ def race(job, attempts: list, factor: float):
         The winner's meshes, from its first.
     """
     legs = []
-    for a in distinct(attempts, job.options.race_distinct):
+    starts = distinct(attempts, job.options.race_distinct)
+    window = (1.0 + job.options.race_window) * starts[0].T
+    if len(starts) > 1 and starts[-1].T > window:
+        job.log.note(f"{sum(a.T > window for a in starts)} of {len(starts)} distinct starts more than "
+                     f"{100 * job.options.race_window:g} % slower than the fastest: not raced")
+    for a in (a for a in starts if a.T <= window):
         meth, alpha = rescaled(a, factor)
         leg = job.attempt(meth, a.T, warm=a, alpha=alpha, dense=False)
         legs.append((leg, [(a.intervals, a.T), (leg.intervals, leg.T)]) if leg.success else (a, [(a.intervals, a.T)]))

@@ -178,11 +178,15 @@ class RowBlock:
         Its rows in ``g``.
     per_evaluation : int
         Rows of one evaluation (one state and control).
+    intervals : tuple of int or None
+        ``(first, stop)``: the mesh intervals its rows cover, in order and the same number of rows
+        each; ``None`` for rows at one point (a node, a phase's first point).
     """
 
     constraint: object
     rows: slice
     per_evaluation: int
+    intervals: tuple | None = None
 
 
 class NLP:
@@ -239,9 +243,9 @@ class NLP:
             g.append(ca.vec(H[:, nxt] * alpha[:, links] - H[:, links] * alpha[:, nxt]) * (N / 0.01))
         self.blocks: list[RowBlock] = []
         off = sum(int(gk.shape[0]) for gk in g)
-        evaluated = [(c, r, len(self._points(c, gpts))) for c, r in zip(everywhere, res[2:], strict=True)]
+        evaluated = [(c, r, len(self._points(c, gpts)), (0, N)) for c, r in zip(everywhere, res[2:], strict=True)]
         if model.free_start_states:   # the first interval's start is not all given: state-only rows there too
-            evaluated += [(c, c.expression(model, p["X"][:, 0] * xs, p["U"][:, 0] * us), 1)
+            evaluated += [(c, c.expression(model, p["X"][:, 0] * xs, p["U"][:, 0] * us), 1, None)
                           for c in everywhere if not c.uses_control and c.where is Where.POINTS]
         for c in rows:
             if c.phase is None:
@@ -252,13 +256,13 @@ class NLP:
             Fc = ca.Function("phase_rows", args, [ca.vertcat(*[c.expression(model, q, u)
                                                               for q in self._points(c, gpts)])]).map(b - a)
             r = Fc(p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], H[:, a:b], p["X"][:, a + 1:b + 1])
-            evaluated.append((c, r, len(self._points(c, gpts))))
+            evaluated.append((c, r, len(self._points(c, gpts)), (a, b)))
             if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
-                evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1))
-        for c, r, points in evaluated:
+                evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1, None))
+        for c, r, points, span in evaluated:
             per = int(r.shape[0]) // points
             g.append(ca.vec(r))
-            self.blocks.append(RowBlock(c, slice(off, off + int(r.numel())), per))
+            self.blocks.append(RowBlock(c, slice(off, off + int(r.numel())), per, span))
             off += int(r.numel())
         for c in constraints:
             node = self._node(c, starts)
@@ -365,10 +369,17 @@ class NLP:
         ubx = L.join(H=T_bounds[1] * alpha, X=box.X_hi / xs, Xc=box.Xc_hi / xs, U=box.U_hi / us)
         lbg = np.zeros(self.ng)
         ubg = np.zeros(self.ng)
+        scales = boundary.interval_scale or {}
         for b in self.blocks:
             lo, hi = b.constraint.bounds(boundary, b.per_evaluation)
             reps = (b.rows.stop - b.rows.start) // b.per_evaluation
-            lbg[b.rows], ubg[b.rows] = np.tile(lo, reps), np.tile(hi, reps)
+            lo, hi = np.tile(lo, reps), np.tile(hi, reps)
+            scale = scales.get(b.constraint.name)
+            if scale is not None and b.intervals is not None:
+                first, stop = b.intervals
+                f = np.repeat(np.asarray(scale, float)[first:stop], len(lo) // (stop - first))
+                lo, hi = lo * f, hi * f
+            lbg[b.rows], ubg[b.rows] = lo, hi
         return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": alpha}
 
     def uniform(self) -> np.ndarray:

@@ -18,5 +18,4 @@ obstacles:
   - {circle: {x: 2.0, y: 0.0, radius: 0.2}}       # on waypoints[2] -> goal
   - {circle: {x: 0.0, y: 1.0, radius: 0.18}}      # off the path
 keep_in: {polygon: [[-3, -2], [3, -2], [3, 2], [-3, 2]]}
-planner: {intervals: 120}
 expect: {status: verified}

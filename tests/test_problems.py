@@ -31,9 +31,12 @@ def test_problem_outcome_matches_expect(path):
     if p.expect is None:
         pytest.skip(f"{path.name} states no expect: entry")
     try:
-        # a field problem states its own first mesh (its obstacles need more points than a free move)
-        intervals = 30 if p.field_layout.empty else p.planner.intervals
-        r = solve(p, method=Collocation(intervals, 3), starts=1, refine=False)
+        # a free move on one coarse mesh; a field problem (its obstacles need more points) through the
+        # default pipeline from its own first mesh, one start
+        if p.field_layout.empty:
+            r = solve(p, method=Collocation(30, 3), starts=1, refine=False)
+        else:
+            r = solve(p, starts=1)
     except InfeasibleProblem as exc:
         assert p.expect == "infeasible", f"{path.name}: reported infeasible: {exc}"
         assert str(exc)

@@ -1,0 +1,122 @@
+"""The main job's mesh strategy alone: the observed convergence order and Richardson's estimate
+(closed forms), per-interval limit factors in the NLP bounds (recomputed from the solution's
+points), the local back-off's factors, and the default transcription of a problem file."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from planner import Planner
+from planner.planner import Job
+from planner.strategy import duration_error_estimate, observed_order, rescaled, tightened_scales
+from planner.transcription import Collocation
+
+from ._yaml_helpers import GOOD, assert_names, load_error, write
+
+MESH = Collocation(30, 1, "hermite_simpson")
+
+
+def _history(T_star, C, p, meshes):
+    return [(n, T_star + C * n ** -p) for n in meshes]
+
+
+@pytest.mark.parametrize("p", [1.0, 1.3, 1.5, 2.0])
+def test_observed_order_and_richardson_recover_a_closed_form(p):
+    hist = _history(4.0, 3.0, p, (40, 100, 200))
+    assert observed_order(hist, 2) == pytest.approx(p, abs=1e-9)
+    err, T_star = duration_error_estimate(hist, 2)
+    assert T_star == pytest.approx(4.0, abs=1e-12)
+    assert err == pytest.approx(3.0 * 200 ** -p, rel=1e-9)
+
+
+def test_error_estimate_is_cautious_outside_the_nominal_order():
+    # converging faster than the nominal order: clipped to it (a larger error than the truth)
+    hist = _history(4.0, 3.0, 3.0, (40, 100, 200))
+    assert observed_order(hist, 2) == 2.0
+    assert duration_error_estimate(hist, 2)[0] > 3.0 * 200 ** -3.0
+    # the change changes sign (not converging yet): order 1, the most cautious
+    assert observed_order([(40, 4.1), (100, 4.05), (200, 4.06)], 2) == 1.0
+    # two meshes: the nominal order; one mesh: no estimate
+    (m, tm), (n, tn) = _history(4.0, 3.0, 2.0, (100, 200))
+    assert duration_error_estimate([(m, tm), (n, tn)], 2)[0] == pytest.approx((tm - tn) / 3)
+    assert math.isnan(duration_error_estimate([(100, 4.1)], 2)[0])
+
+
+@pytest.fixture(scope="module")
+def solved(table3):
+    planner = Planner.for_problem(table3)
+    job = Job(planner, table3)
+    att = job.attempt(MESH, job.cubic().duration_s)
+    assert att.success
+    return job, att
+
+
+def _traction_at_points(job, att):
+    """Traction ratio at every constraint point of every interval, shape (N, points), recomputed with
+    the robot's own EOM from the solution's states (the NLP's rows not used)."""
+    robot, v = job.robot, att.values
+    X, Xc, N = v["X"], v["Xc"], att.intervals
+    pts = np.stack([X[1:N + 1], Xc], axis=1)               # end and midpoint of each interval
+    nE = robot.wheel_count
+    T = robot.traction_from_controls(pts[..., :-nE].reshape(-1, 6), pts[..., -nE:].reshape(-1, nE))
+    return (np.abs(T).max(axis=1) / robot.traction_limit_N).reshape(N, 2)
+
+
+def test_interval_scale_tightens_only_its_intervals(solved):
+    job, att = solved
+    N = att.intervals
+    scale = np.ones(N)
+    scale[24:28] = 0.9                                   # the braking, where traction rides the limit
+    assert _traction_at_points(job, att)[24:28].max(axis=1).min() > 0.99
+    tight = job.attempt(MESH, att.T, warm=att, alpha=att.alpha_used, interval_scale={"traction": scale})
+    assert tight.success
+    r = _traction_at_points(job, tight)
+    assert r[24:28].max() <= 0.9 + 1e-6                  # the factor holds at those points
+    assert r[:5].max() > 0.99 and r[29:].max() > 0.99    # the rest still rides the limit
+    assert tight.T > att.T                                # a tighter limit costs time
+    # the bounds themselves: only the traction rows of those intervals changed
+    nlp = att.nlp
+    b0 = nlp.bounds(job.boundary(att.margins))
+    b1 = nlp.bounds(job.boundary(att.margins, {"traction": scale}))
+    changed = np.flatnonzero(b0["ubg"] != b1["ubg"])
+    block = next(b for b in nlp.blocks if b.constraint.name == "traction" and b.intervals == (0, N))
+    per = (block.rows.stop - block.rows.start) // N
+    assert set(changed) == set(range(block.rows.start + 24 * per, block.rows.start + 28 * per))
+    assert np.allclose(b1["ubg"][changed], 0.9 * b0["ubg"][changed])
+
+
+def test_tightened_scales_follow_the_intervals_that_bulge(solved):
+    job, att = solved
+    N, ppi = att.intervals, att.ppi
+    traction = np.array(att.sim.traction_N) * 0.0 + 0.5 * job.robot.traction_limit_N
+    traction[7 * ppi + ppi // 2] = 1.02 * job.robot.traction_limit_N      # one bulge in interval 7
+    slow = np.zeros_like(att.sim.wheel_speeds_rad_s)
+    fake = dataclasses.replace(att.sim, traction_N=traction, wheel_speeds_rad_s=slow)
+    a = type("A", (), {"sim": fake, "intervals": N, "nlp": att.nlp, "interval_scale": None})()
+    s = tightened_scales(job, a)["traction"]
+    want = 1 / 1.02 - 0.001
+    assert s[6:9] == pytest.approx([want] * 3)                         # it and its neighbours
+    assert np.all(np.delete(s, [6, 7, 8]) == 1.0)
+    traction[7 * ppi + ppi // 2] = 1.004 * job.robot.traction_limit_N  # within the tolerance: none
+    a.sim = dataclasses.replace(att.sim, traction_N=traction, wheel_speeds_rad_s=slow)
+    assert tightened_scales(job, a) is None
+
+
+def test_rescaled_mesh_keeps_each_phase_duration(solved):
+    _, att = solved
+    meth, alpha = rescaled(att, 2.5)
+    assert meth.intervals == 75 and alpha.sum() == pytest.approx(1.0)
+    assert np.allclose(alpha, 1 / 75)
+
+
+def test_problem_file_default_transcription_and_degree(folder):
+    from planner.problem import load_problem
+
+    p = load_problem(write(folder, GOOD))
+    assert (p.planner.scheme, p.planner.degree) == ("hermite_simpson", 1)
+    p = load_problem(write(folder, GOOD + "planner: {scheme: radau}\n"))
+    assert (p.planner.scheme, p.planner.degree) == ("radau", 3)
+    path = write(folder, GOOD + "planner: {degree: 3}\n")
+    assert_names(load_error(path), path, "planner.degree", ["hermite_simpson", "degree must be 1"])
