@@ -112,16 +112,36 @@ def simulate_problem(problem, plan: str | None = None, gains: ControllerGains | 
     return simulate(problem.robot, reference, gains, settings, label=f"{problem.name}: {kind}")
 
 
+def _replanned(problem, plan, replan_hz: float, intervals: int):
+    """:func:`planner.sim_replan.simulate_replanning` for the CLI (the re-planned motion is the optimal one)."""
+    from .sim_replan import simulate_replanning
+
+    if plan not in (None, "optimal"):
+        raise SimulationError(f"--replan-hz re-plans the optimal motion; --plan {plan} cannot be re-planned")
+    if problem.start is None or problem.goal is None:
+        raise InfeasibleProblem(f"{problem.name} has no start and goal to re-plan between")
+    try:
+        return simulate_replanning(problem, replan_hz, intervals=intervals)
+    except ValueError as exc:   # a constraint set the re-planner cannot hold (e.g. cones)
+        raise SimulationError(f"{problem.name}: cannot re-plan: {exc}") from exc
+
+
 def register_cli(subparsers) -> None:
     """Add ``simulate`` to an ``argparse`` subparsers object (``func=`` the handler).
 
-    ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--json] [--plot DIR]``
+    ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--replan-hz HZ [--replan-intervals N]]
+    [--json] [--plot DIR]``
     """
     p = subparsers.add_parser("simulate", help="execute a problem's motion with the paper's controller "
                                                "(saturation and wheel slip)")
     p.add_argument("problem", help="problem file (problems/*.yaml)")
     p.add_argument("--plan", choices=list(PLAN_KINDS),
                    help="motion to execute (default: the tracking reference, else the problem's baseline kind)")
+    p.add_argument("--replan-hz", type=float, metavar="HZ",
+                   help="re-plan the time-optimal motion from the measured state at HZ "
+                        "(a divisor of the 1 kHz control rate; planner.sim_replan)")
+    p.add_argument("--replan-intervals", type=int, default=30, metavar="N",
+                   help="mesh intervals of the re-planner (default 30)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--plot", metavar="DIR", help="write commanded-vs-actual PNGs into DIR")
     p.set_defaults(func=cli_simulate)
@@ -137,13 +157,21 @@ def cli_simulate(args) -> int:
     from .problem import load_problem
 
     problem = load_problem(args.problem)
-    result = simulate_problem(problem, args.plan)
-    rep = {"problem": problem.name, "plan": result.label.split(": ", 1)[-1], **result.summary()}
-    text = result.describe()
+    hz = getattr(args, "replan_hz", None)
+    if hz is None:
+        result = simulate_problem(problem, args.plan)
+        rep = {"problem": problem.name, "plan": result.label.split(": ", 1)[-1], **result.summary()}
+        text = result.describe()
+    else:
+        run = _replanned(problem, args.plan, hz, getattr(args, "replan_intervals", 30))
+        result = run.result
+        rep = {"problem": problem.name, "plan": "optimal", **result.summary(), "replan": run.summary()}
+        text = run.describe()
     if getattr(args, "plot", None):
         from .sim_plots import write_simulation_plots
 
-        paths = write_simulation_plots(result, args.plot, stem=f"{problem.name}_{rep['plan']}")
+        stem = f"{problem.name}_{rep['plan']}" + ("" if hz is None else f"_replan{hz:g}hz")
+        paths = write_simulation_plots(result, args.plot, stem=stem)
         rep["plots"] = [str(p) for p in paths]
         text += "\n  plots: " + ", ".join(str(p) for p in paths)
     if getattr(args, "json", False):

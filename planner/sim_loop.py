@@ -124,8 +124,15 @@ def _measurements(settings: SimulationSettings, n: int):
     return delay, noise
 
 
-def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: SimulationSettings) -> dict:
-    """The loop over the control instants; histories as arrays (keys: the result's fields)."""
+def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: SimulationSettings, hook=None) -> dict:
+    """The loop over the control instants; histories as arrays (keys: the result's fields).
+
+    ``hook`` (optional, e.g. :class:`planner.sim_replan.ReplanHook`): before the controller runs
+    at instant ``k``, if ``hook.due(k)``, ``hook.update(k, measured_pose, wheel_speeds, ref_pose,
+    ref_velocity, E_ff)`` may rewrite the rows ``k:`` of the reference (lists of ``[x, y, phi]``
+    lists) and of ``E_ff`` (ndarray, (n, N)) in place; the histories then also hold the reference
+    as run (``reference_pose``, ``reference_velocity``). Without a hook nothing changes.
+    """
     n, N = len(ref.t), plant.wheel_count
     Z = np.empty((n, STATE_DIM + N))
     WC, U, TR, SV, PW = (np.zeros((n, N)) for _ in range(5))
@@ -138,6 +145,8 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
         Z[k] = z
         pm = Z[k - delay, POSE] if k >= delay else Z[0, POSE]
         pm = (pm + noise[k]).tolist() if noise is not None else pm.tolist()
+        if hook is not None and hook.due(k):
+            hook.update(k, pm, z[STATE_DIM:], ref_pose, ref_vel, E_ff)
         E, WC[k], SAT[k] = ctrl.update(ref_pose[k], ref_vel[k], pm, z[STATE_DIM:], E_ff[k])
         U[k] = E
         for j in range(m):
@@ -150,9 +159,45 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
                 PW[k] += out.slip_power_W / m
         if not math.isfinite(z @ z):
             raise SimulationError(f"the simulation diverged at t = {ref.t[k]:.4f} s")
-    return dict(pose=Z[:, POSE], velocity=to_world(Z[:, HEADING], Z[:, TWIST]), wheel_speeds_rad_s=Z[:, STATE_DIM:],
+    hist = dict(pose=Z[:, POSE], velocity=to_world(Z[:, HEADING], Z[:, TWIST]), wheel_speeds_rad_s=Z[:, STATE_DIM:],
                 wheel_speed_commands_rad_s=WC, voltages_V=U, saturated=SAT, traction_N=TR,
                 slip_velocity_m_s=SV, slipping=SL, slip_power_W=PW)
+    if hook is not None:   # the reference as the hook left it
+        hist.update(reference_pose=np.array(ref_pose, float), reference_velocity=np.array(ref_vel, float))
+    return hist
+
+
+def prepare_run(robot: Robot, reference, gains: ControllerGains, settings: SimulationSettings, n: int,
+                initial_state=None):
+    """What :func:`_run` needs for ``n`` control instants along ``reference`` (shared by :func:`simulate`).
+
+    Returns
+    -------
+    ref : Samples
+        The reference on the grid ``k dt``, ``k < n`` (:func:`reference_on_grid`).
+    E_ff : ndarray, shape (n, N)
+        Feed-forward voltages [V] (zero unless ``gains.voltage_feedforward > 0``).
+    plant : SlipPlant
+    ctrl : PIController
+        With the bumpless start's wheel integrators.
+    z0 : ndarray, shape (6 + N,)
+        Initial plant state, every wheel rolling.
+    """
+    dt = settings.dt_s
+    ref = reference_on_grid(reference, np.arange(n) * dt)
+    ff = gains.voltage_feedforward
+    E_ff = ff * feedforward_voltages(robot, reference, ref) if ff > 0 else np.zeros((n, robot.wheel_count))
+    x0 = _initial_state(ref.pose[0], ref.velocity[0], initial_state)
+    # bumpless start: the wheel integrators hold the voltage that keeps the initial body velocity
+    hold_V = (1.0 - ff) * robot.voltages(x0[TWIST], np.zeros(3))
+    plant = SlipPlant(robot, settings.kinetic_friction, settings.slip)
+    ctrl = PIController(robot, gains, hold_V, dt)
+    return ref, E_ff, plant, ctrl, plant.rolling_state(x0)
+
+
+def run_length(duration_s: float, settings: SimulationSettings) -> int:
+    """Number of control instants that cover ``duration_s`` [s] plus ``settings.settle_s``."""
+    return int(math.floor((duration_s + settings.settle_s) / settings.dt_s + 1e-9)) + 1
 
 
 def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
@@ -191,16 +236,9 @@ def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
     settings = SimulationSettings() if settings is None else settings
     T_ref = reference_duration_s(reference)
     dt = settings.dt_s
-    n = int(math.floor((T_ref + settings.settle_s) / dt + 1e-9)) + 1
-    ref = reference_on_grid(reference, np.arange(n) * dt)
-    ff = gains.voltage_feedforward
-    E_ff = ff * feedforward_voltages(robot, reference, ref) if ff > 0 else np.zeros((n, robot.wheel_count))
-    x0 = _initial_state(ref.pose[0], ref.velocity[0], initial_state)
-    # bumpless start: the wheel integrators hold the voltage that keeps the initial body velocity
-    hold_V = (1.0 - ff) * robot.voltages(x0[TWIST], np.zeros(3))
-    plant = SlipPlant(robot, settings.kinetic_friction, settings.slip)
-    ctrl = PIController(robot, gains, hold_V, dt)
-    hist = _run(plant, ctrl, ref, E_ff, plant.rolling_state(x0), settings)
+    n = run_length(T_ref, settings)
+    ref, E_ff, plant, ctrl, z0 = prepare_run(robot, reference, gains, settings, n, initial_state)
+    hist = _run(plant, ctrl, ref, E_ff, z0, settings)
     return SimulationResult(t_s=ref.t, reference_pose=ref.pose, reference_velocity=ref.velocity, **hist,
                             dt_s=dt, reference_duration_s=T_ref, gains=gains, settings=settings,
                             voltage_max_V=robot.voltage_max_V, traction_limit_N=robot.traction_limit_N,
