@@ -26,7 +26,6 @@ import numpy as np
 from .model import to_body
 from .planner import Planner
 from .replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner, held_problem
-from .transcription import Collocation
 
 SCENARIOS = ("goal_moves", "mpc")
 #: The MPC period [s] and the remaining duration below which an episode restarts [s].
@@ -116,7 +115,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     scenario : str
         ``"goal_moves"`` or ``"mpc"``.
     intervals : int
-        Mesh intervals (degree 3 Radau).
+        Mesh intervals (of the re-planner's scheme, ``replanner_kw``; degree-3 Radau by default).
     solver : str
         A :data:`planner.replan_solvers.VARIANTS` name.
     seed : int
@@ -143,7 +142,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     build_s = time.perf_counter() - t0
     rng = np.random.default_rng(seed)
     gen = _GoalMoves(problem, rng) if scenario == "goal_moves" else _Mpc(problem, rng)
-    reference, method = held_planner(problem), Collocation(intervals, 3, "radau")
+    reference, method = held_planner(problem), rp.method   # the reference solves on the same mesh
     ms, its, statuses, ratios, split, plan, fallbacks = [], [], [], [], [], None, 0
     for i in range(count):
         start, goal, dt, reset = gen.next(plan)
@@ -169,7 +168,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
             "duration_ratio_samples": {"count": len(ratios), "every": int(reference_every),
                                        "reference": "cold Planner.solve, default multi-start, refine=False, "
                                                     "same mesh, held voltages, tol 1e-8"},
-            "solver": solver, "intervals": int(intervals), "iterations_median": float(np.median(its)),
+            "solver": solver, "intervals": int(intervals), "scheme": rp.method.scheme, "degree": rp.method.degree,
+            "iterations_median": float(np.median(its)),
             "iterations_p99": float(np.percentile(its, 99)),
             "status_counts": {s: statuses.count(s) for s in sorted(set(statuses))},
             "fallbacks": int(fallbacks), "time_split_ms_median": dict(zip(("bounds", "solve", "check"),

@@ -35,6 +35,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--scenario", choices=SCENARIOS, default="goal_moves",
                    help="goal_moves: the goal moves by up to 0.3 m / 0.3 rad; mpc: the start advances 20 ms")
     r.add_argument("--intervals", type=_positive, default=100, help="mesh intervals (default 100)")
+    r.add_argument("--scheme", choices=["radau", "hermite_simpson", "legendre"], default="radau",
+                   help="the re-planner's transcription (default radau, degree 3; hermite_simpson is degree 1)")
     r.add_argument("--solver", choices=[v for v in VARIANTS if v != "fatrop"], default="ipopt")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--reference-every", type=int, default=50, metavar="N",
@@ -55,13 +57,15 @@ def run(args) -> int:
     rep = run_benchmark(load_problem(args.problem), count=args.count, scenario=args.scenario,
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
-                        check_backend=args.check_backend)
+                        check_backend=args.check_backend, scheme=args.scheme,
+                        degree=1 if args.scheme == "hermite_simpson" else 3)
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))
     else:
         ratio = rep["duration_ratio_median"]
         print(f"{rep['problem']} {rep['scenario']}: {rep['count']} updates ({rep['solver']}, {rep['intervals']} "
-              f"intervals): p50 {rep['p50_ms']:.1f} ms, p90 {rep['p90_ms']:.1f} ms, p99 {rep['p99_ms']:.1f} ms, "
+              f"{rep['scheme']} intervals): p50 {rep['p50_ms']:.1f} ms, p90 {rep['p90_ms']:.1f} ms, "
+              f"p99 {rep['p99_ms']:.1f} ms, "
               f"max {rep['max_ms']:.1f} ms; verified {100 * rep['verified_fraction']:.1f} %; "
               f"{rep['iterations_median']:.0f} iterations (median); duration / cold "
               f"{'n/a' if ratio is None else f'{ratio:.4f}'} (median of {rep['duration_ratio_samples']['count']})")

@@ -146,3 +146,11 @@ def test_replan_bench_cli_json(capsys):
     assert rep["count"] == 5 and rep["solver"] == "ipopt" and rep["duration_ratio_samples"]["count"] == 2
     assert 0.0 <= rep["verified_fraction"] <= 1.0 and rep["p50_ms"] <= rep["max_ms"]
     assert 0.9 < rep["duration_ratio_median"] < 1.1
+    assert (rep["scheme"], rep["degree"]) == ("radau", 3)
+
+
+def test_replan_bench_cli_scheme(capsys):
+    code = main(["replan-bench", str(ROOT / "problems" / "table3.yaml"), "--count", "2", "--intervals", "20",
+                 "--reference-every", "0", "--scheme", "hermite_simpson", "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 0 and (rep["scheme"], rep["degree"], rep["intervals"]) == ("hermite_simpson", 1, 20)
