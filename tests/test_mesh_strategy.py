@@ -120,3 +120,51 @@ def test_problem_file_default_transcription_and_degree(folder):
     assert (p.planner.scheme, p.planner.degree) == ("radau", 3)
     path = write(folder, GOOD + "planner: {degree: 3}\n")
     assert_names(load_error(path), path, "planner.degree", ["hermite_simpson", "degree must be 1"])
+
+
+class _StubJob:
+    """What :func:`planner.strategy.race` asks of a job: options, a log and ``attempt`` (recorded)."""
+
+    def __init__(self, legs):
+        from planner import SolverOptions
+        from planner.strategy import SolveLog
+
+        self.options, self.log, self.legs, self.calls = SolverOptions(), SolveLog(), legs, []
+
+    def attempt(self, method, T, **kw):
+        self.calls.append((method.intervals, T, kw["dense"]))
+        return self.legs[T]
+
+
+class _Leg:
+    def __init__(self, T, intervals, success=True, verified=False):
+        self.T, self.intervals, self.success, self.verified = T, intervals, success, verified
+        self.nlp = type("N", (), {"method": Collocation(intervals, 1, "hermite_simpson")})()
+        self.phase_times_s = np.array([0.0, T])
+
+
+def test_race_solves_close_starts_finer_and_keeps_the_shortest():
+    from planner.strategy import race
+
+    starts = [_Leg(4.10, 40), _Leg(4.10 * (1 + 1e-6), 40), _Leg(4.15, 40), _Leg(4.30, 40)]
+    legs = {4.10: _Leg(4.08, 100), 4.15: _Leg(4.07, 100)}
+    job = _StubJob(legs)
+    best, history = race(job, starts, 2.5)
+    # 4.10 and 4.100004 are one optimum; 4.15 is within 2 %; 4.30 is not raced
+    assert [c[:2] for c in job.calls] == [(100, 4.10), (100, 4.15)]
+    assert all(dense is False for *_, dense in job.calls)          # the race is checked cheaply
+    assert best is legs[4.15] and history == [(40, 4.15), (100, 4.07)]
+    assert any("not raced" in n for n in job.log.notes)
+
+
+def test_rechecked_is_dense_and_agrees_with_the_coarse_check(solved):
+    job, att = solved
+    coarse = job.attempt(MESH, att.T, warm=att, alpha=att.alpha_used, dense=False)
+    dense = coarse.rechecked(job)
+    assert not coarse.dense and dense.dense and dense.rechecked(job) is dense
+    h = np.diff(coarse.times).max()
+    assert dense.ppi >= h * job.options.ramp_rows_hz and coarse.ppi == job.options.check_factor * 2 + 1
+    assert len(dense.sim.t_s) == dense.intervals * dense.ppi
+    # the same controls: the ratios agree to the grid's resolution, the end state exactly
+    assert dense.check.max_traction_ratio == pytest.approx(coarse.check.max_traction_ratio, abs=2e-3)
+    assert np.allclose(dense.sim.states[-1], coarse.sim.states[-1], atol=1e-8)
