@@ -192,7 +192,8 @@ class TurnRateLimit(Constraint):
 
     def narrow(self, model, box, boundary):
         w = SEGMENT_LIMIT_SHARE * self.max_omega_rad_s
-        box.phase_states(TWIST.stop - 1, -w, w, self.phase)
+        factor = (getattr(boundary, "interval_scale", None) or {}).get(self.name)   # the local back-off
+        box.phase_states(TWIST.stop - 1, -w, w, self.phase, factor)
 
 
 class PointAtLimit(_StateRows):

@@ -67,12 +67,21 @@ class Box:
         """The mesh point of phase boundary ``waypoint`` (where phase ``waypoint`` starts)."""
         return int(self.phase_starts[waypoint])
 
-    def phase_states(self, index, lo, hi, phase: int) -> None:
-        """Intersect the bounds of state components ``index`` with ``[lo, hi]`` on one phase."""
+    def phase_states(self, index, lo, hi, phase: int, interval_factor=None) -> None:
+        """Intersect the bounds of state components ``index`` with ``[lo, hi]`` on one phase.
+
+        ``interval_factor`` (N,), optional: ``lo`` and ``hi`` times the factor of each interval at
+        its collocation points, and times the smaller of the two adjacent intervals' at a mesh point.
+        """
         nodes, cols = self.phase_nodes(phase)
-        for X_lo, X_hi, sl in ((self.X_lo, self.X_hi, nodes), (self.Xc_lo, self.Xc_hi, cols)):
-            X_lo[index, sl] = np.maximum(X_lo[index, sl], lo)
-            X_hi[index, sl] = np.minimum(X_hi[index, sl], hi)
+        f_nodes = f_cols = 1.0
+        if interval_factor is not None:
+            f = np.asarray(interval_factor, float)[nodes.start:nodes.stop - 1]
+            f_cols = np.repeat(f, (cols.stop - cols.start) // max(len(f), 1))
+            f_nodes = np.minimum(np.append(f, f[-1]), np.insert(f, 0, f[0]))
+        for X_lo, X_hi, sl, fac in ((self.X_lo, self.X_hi, nodes, f_nodes), (self.Xc_lo, self.Xc_hi, cols, f_cols)):
+            X_lo[index, sl] = np.maximum(X_lo[index, sl], lo * fac)
+            X_hi[index, sl] = np.minimum(X_hi[index, sl], hi * fac)
 
     def states(self, index, lo, hi, nodes=slice(None), collocation: bool = True) -> None:
         """Intersect the bounds of state components ``index`` with ``[lo, hi]`` at mesh ``nodes``."""

@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 
+from .model import HEADING, TWIST, to_world
 from .transcription import Collocation
 
 
@@ -114,9 +115,32 @@ def _finer_for_goal(job, att, method: Collocation):
 _BETWEEN_LIMITS = (("traction", "friction"), ("wheel_speed", "wheel_speed"))
 
 
+#: Segment limits the local back-off tightens: constraint name, attribute of the limit, and the
+#: power of the ratio in its rows (the speed row is squared).
+_SEGMENT_LIMITS = {"segment_speed": ("max_speed_m_s", 2), "segment_omega": ("max_omega_rad_s", 1)}
+
+
+def _segment_ratios(job, att) -> dict:
+    """``{name: per-interval ratio (N,)}`` of the segment speed and turn-rate limits on the check grid
+    (0 outside a limit's segment)."""
+    sim, N = att.sim, att.intervals
+    v = to_world(sim.states[:, HEADING], sim.states[:, TWIST])
+    peaks = {"segment_speed": np.hypot(v[:, 0], v[:, 1]).reshape(N, -1).max(axis=1),
+             "segment_omega": np.abs(v[:, 2]).reshape(N, -1).max(axis=1)}
+    starts = att.nlp.method.phase_starts
+    out = {}
+    for c in job.constraints:
+        if c.name in _SEGMENT_LIMITS:
+            a, b = int(starts[c.phase]), int(starts[c.phase + 1])
+            r = out.setdefault(c.name, np.zeros(N))
+            r[a:b] = peaks[c.name][a:b] / getattr(c, _SEGMENT_LIMITS[c.name][0])
+    return out
+
+
 def _exceeded(job, att) -> dict:
-    """``{limit: (per-interval check ratio (N,), kept fraction)}`` of each checked limit found above
-    the problem's own reserve by more than the ratio tolerance somewhere."""
+    """``{limit: (per-interval check ratio (N,), kept fraction, power)}`` of each checked limit found
+    above the problem's own reserve (a segment limit: above itself) by more than the ratio tolerance
+    somewhere; ``power``: of the ratio in the limit's rows."""
     sim, N, robot = att.sim, att.intervals, job.robot
     tol = job.options.tolerances.ratio
     user = job.problem.planner.margins
@@ -127,13 +151,17 @@ def _exceeded(job, att) -> dict:
         kept = 1.0 - getattr(user, field)
         r = ratios[name].reshape(N, -1).max(axis=1)
         if name in job.cset.checked_limits and r.max() > tol * kept:
-            out[name] = (r, kept)
+            out[name] = (r, kept, 1)
+    for name, r in _segment_ratios(job, att).items():
+        if r.max() > tol:
+            out[name] = (r, 1.0, _SEGMENT_LIMITS[name][1])
     return out
 
 
 def _rows_per_interval(nlp) -> set:
-    """Names of the limits with rows in every mesh interval of ``nlp`` (those a local back-off can tighten)."""
-    return {b.constraint.name for b in nlp.blocks if b.intervals is not None}
+    """Names of the limits a local back-off can tighten in ``nlp``: those with rows per mesh interval,
+    and the segment turn rate (a bound that reads the factors itself)."""
+    return {b.constraint.name for b in nlp.blocks if b.intervals is not None} | {"segment_omega"}
 
 
 def tightened_margins(job, att, limits=None):
@@ -173,11 +201,11 @@ def tightened_scales(job, att):
     old = att.interval_scale or {}
     local = _rows_per_interval(att.nlp)
     new, changed = dict(old), False
-    for name, (r, kept) in _exceeded(job, att).items():
+    for name, (r, kept, power) in _exceeded(job, att).items():
         if name not in local:
             continue
         over = r > job.options.tolerances.ratio * kept
-        f = np.where(over, kept / r - 0.001, 1.0)
+        f = np.where(over, (kept / np.maximum(r, 1e-12)) ** power - 0.001, 1.0)
         f[:-1] = np.minimum(f[:-1], f[1:])   # the interval before: its end is this one's start
         f[1:] = np.minimum(f[1:], f[:-1].copy())
         new[name], changed = np.array(old.get(name, np.ones(N)), float) * f, True
@@ -209,7 +237,7 @@ def back_off(job, att, method: Collocation):
         if not nxt.success or (att.check.verified and not nxt.check.verified):
             return att
         att = nxt
-    return att
+    return att if att.check.verified else _finer_for_goal(job, att, method)
 
 
 def refine_mesh(att, robot) -> np.ndarray:

@@ -168,3 +168,42 @@ def test_rechecked_is_dense_and_agrees_with_the_coarse_check(solved):
     # the same controls: the ratios agree to the grid's resolution, the end state exactly
     assert dense.check.max_traction_ratio == pytest.approx(coarse.check.max_traction_ratio, abs=2e-3)
     assert np.allclose(dense.sim.states[-1], coarse.sim.states[-1], atol=1e-8)
+
+
+def test_turn_rate_bound_takes_the_interval_factors():
+    from planner.field_limits import SEGMENT_LIMIT_SHARE, TurnRateLimit
+    from planner.limits import Box
+    from planner.model import TWIST
+
+    N, d, nx = 6, 1, 9
+    box = Box(X_lo=np.full((nx, N + 1), -9.0), X_hi=np.full((nx, N + 1), 9.0), Xc_lo=np.full((nx, d * N), -9.0),
+              Xc_hi=np.full((nx, d * N), 9.0), U_lo=np.zeros((3, N)), U_hi=np.zeros((3, N)),
+              phase_starts=np.array([0, 2, 6]))
+    f = np.array([1.0, 1.0, 1.0, 0.8, 1.0, 1.0])
+    b = type("B", (), {"interval_scale": {"segment_omega": f}})()
+    TurnRateLimit(1, 2.0).narrow(None, box, b)
+    w = SEGMENT_LIMIT_SHARE * 2.0
+    om = TWIST.stop - 1
+    assert np.allclose(box.Xc_hi[om], [9, 9, w, 0.8 * w, w, w])            # phase 1 = intervals 2..5
+    assert np.allclose(box.X_hi[om], [9, 9, w, 0.8 * w, 0.8 * w, w, w])    # a mesh point: the smaller neighbour
+    assert np.allclose(box.X_lo[om], -box.X_hi[om])
+
+
+def test_segment_speed_bulge_is_tightened_squared(solved):
+    from planner.field_limits import SpeedLimit
+
+    job, att = solved
+    N, ppi = att.intervals, att.ppi
+    v_max = 1.0
+    states = np.array(att.sim.states)
+    states[:, 3:] = 0.0
+    states[5 * ppi + 3, 3] = 1.02 * v_max                               # a bulge to 1.02 v_max in interval 5
+    fake_sim = dataclasses.replace(att.sim, states=states, traction_N=np.zeros_like(att.sim.traction_N),
+                                   wheel_speeds_rad_s=np.zeros_like(att.sim.wheel_speeds_rad_s))
+    limit = SpeedLimit(0, v_max)
+    nlp = job.planner.nlp(MESH, job.constraints + (limit,))          # with the segment's rows
+    a = type("A", (), {"sim": fake_sim, "intervals": N, "nlp": nlp, "interval_scale": None})()
+    fake_job = type("J", (), {"constraints": (limit,), "robot": job.robot, "options": job.options,
+                              "problem": job.problem, "cset": job.cset})()
+    s = tightened_scales(fake_job, a)["segment_speed"]
+    assert s[4:7] == pytest.approx([(1 / 1.02) ** 2 - 0.001] * 3) and np.all(np.delete(s, [4, 5, 6]) == 1.0)
