@@ -83,6 +83,12 @@ class Planner:
         return (problem.robot == self.robot and ps.constraints == self.cset.name and ps.facets == self.facets
                 and control == self.control and (ps.smooth_V_s if control == "ramp" else None) == self.slew_V_s)
 
+    @property
+    def convergence_order(self) -> int:
+        """The nominal order at which the duration converges with the mesh: 2 for ramped voltages,
+        1 for held ones (the Richardson estimate's ceiling)."""
+        return 2 if self.control == "ramp" else 1
+
     def nlp(self, method: Collocation, constraints: tuple) -> NLP:
         """The NLP of a mesh and constraint list (transcribed on first use, then kept)."""
         key = (method, constraints)
@@ -153,7 +159,7 @@ class Planner:
                             start_durations_s=tuple(sorted(a.T for a in first)),
                             mesh_change=0.0 if np.isnan(change) else float(change),
                             duration_error_estimate_s=strategy.duration_error_estimate(
-                                history, 2 if self.control == "ramp" else 1)[0],
+                                history, self.convergence_order)[0],
                             mesh_history=tuple(history), solver_status=best.status,
                             phase_intervals=best.nlp.method.phase_counts)
         return job.result(best, stats)

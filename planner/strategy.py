@@ -10,8 +10,10 @@ Fallbacks (:func:`with_fallbacks`)
     If no start converges: a 1.5x longer duration guess, then a mesh half as fine.
 Back-off (:func:`back_off`)
     The collocation enforces limits at its points only; when the check finds one crossed between
-    points, the margin of that limit is tightened by the excess and the mesh re-solved (three
-    rounds at most). A goal missed on re-simulation gets one re-solve on a twice finer mesh.
+    points, that limit is tightened by the excess in the intervals where it was crossed and their
+    neighbours (:func:`tightened_scales`; through its margin for a limit without per-interval rows)
+    and the mesh re-solved (three rounds at most). A plan still unverified, or a goal missed on
+    re-simulation, gets one re-solve on a twice finer mesh.
 Race (:func:`race`)
     Every distinct converged start is re-solved on a mesh ``race_factor`` times finer (the first
     mesh ranks local optima poorly); the shortest goes on. The multi-start and the race are checked
@@ -187,7 +189,7 @@ def tightened_margins(job, att, limits=None):
     return new
 
 
-def tightened_scales(job, att):
+def tightened_scales(job, att, exceeded: dict | None = None):
     """Per-interval factors on the limits found exceeded between points, or None.
 
     In each interval where the check finds a limit above the problem's own reserve ``kept`` by more
@@ -196,12 +198,13 @@ def tightened_scales(job, att):
     ratio on the check grid): the limit is tightened where the plan bulges between the collocation
     points, not along the whole plan. Limits whose rows the NLP
     does not hold per interval (the ``cones`` set) are left to :func:`tightened_margins`.
+    ``exceeded``: :func:`_exceeded` of ``att`` when already computed.
     """
     N = att.intervals
     old = att.interval_scale or {}
     local = _rows_per_interval(att.nlp)
     new, changed = dict(old), False
-    for name, (r, kept, power) in _exceeded(job, att).items():
+    for name, (r, kept, power) in (_exceeded(job, att) if exceeded is None else exceeded).items():
         if name not in local:
             continue
         over = r > job.options.tolerances.ratio * kept
@@ -223,8 +226,9 @@ def back_off(job, att, method: Collocation):
     for _ in range(3):
         if not att.success:
             return att
-        scale = tightened_scales(job, att)
-        new = tightened_margins(job, att, limits=set(_exceeded(job, att)) - _rows_per_interval(att.nlp))
+        exceeded = _exceeded(job, att)
+        scale = tightened_scales(job, att, exceeded)
+        new = tightened_margins(job, att, limits=set(exceeded) - _rows_per_interval(att.nlp))
         if scale is None and new is None:  # nothing crossed between points, or the mesh is too coarse
             return att if att.check.verified else _finer_for_goal(job, att, method)
         c = att.check
@@ -312,7 +316,7 @@ def refine(job, best, method: Collocation, history: list):
         The last relative change of the duration (``nan`` when no mesh was refined).
     """
     opts = job.options
-    order = 2 if job.planner.control == "ramp" else 1
+    order = job.planner.convergence_order
     change = math.nan
     while True:
         meth, alpha = rescaled(best, 2.0)
