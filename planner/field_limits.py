@@ -113,7 +113,10 @@ class PolygonClearance(_StateRows):
 class KeepInLimit(_StateRows):
     """The footprint stays inside a convex polygon: ``n_i . p <= b_i - R`` for every edge.
 
-    Rows are the signed distances (unit outward normals ``n_i``) [m].
+    Rows are the signed distances (unit outward normals ``n_i``) [m]. An axis-aligned rectangle
+    needs no rows: it becomes bounds on the positions of every mesh and collocation point
+    (:meth:`narrow`), the same constraint at the same points, which IPOPT handles without slacks
+    or Jacobian rows.
 
     Parameters
     ----------
@@ -129,6 +132,16 @@ class KeepInLimit(_StateRows):
         self.vertices = _tuple2(_ccw(vertices))
         self.footprint_radius_m = float(footprint_radius_m)
 
+    @property
+    def rectangle(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """``((x_min, x_max), (y_min, y_max))`` [m] of the polygon when it is an axis-aligned
+        rectangle (every edge horizontal or vertical), else ``None``."""
+        v = np.asarray(self.vertices)
+        e = np.roll(v, -1, axis=0) - v
+        if len(v) != 4 or not np.all((e[:, 0] == 0) ^ (e[:, 1] == 0)):
+            return None
+        return (float(v[:, 0].min()), float(v[:, 0].max())), (float(v[:, 1].min()), float(v[:, 1].max()))
+
     def halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
         """``(n (m, 2), b (m,))``: unit outward normals and offsets, inside is ``n p <= b``."""
         v = np.asarray(self.vertices)
@@ -137,12 +150,21 @@ class KeepInLimit(_StateRows):
         return n, np.einsum("ij,ij->i", n, v)
 
     def expression(self, model, x, u):
+        if self.rectangle is not None:
+            return None
         n, _ = self.halfplanes()
         return ca.mtimes(ca.DM(n), x[POSITION])
 
     def bounds(self, boundary, m):
         _, b = self.halfplanes()
         return np.full(m, -np.inf), b - self.footprint_radius_m
+
+    def narrow(self, model, box, boundary):
+        rect, R = self.rectangle, self.footprint_radius_m
+        if rect is None:
+            return
+        for i, (lo, hi) in zip(range(POSITION.start, POSITION.stop), rect, strict=True):
+            box.states(i, lo + R, hi - R)
 
 
 #: fraction of a segment's speed or turn-rate limit the optimizer plans to, so that the motion

@@ -98,9 +98,10 @@ def test_polygon_rows_are_differentiable_across_the_vertex_region(model):
 
 
 def test_keep_in_rows_match_shapely_inner_buffer(model):
-    verts = [(-3, -2), (3, -2), (3, 2), (-3, 2)][::-1]       # clockwise on purpose
+    verts = [(-3, -2), (3, -2), (2, 2.5), (-3, 2)][::-1]       # clockwise on purpose; not a rectangle
     R = 0.2
     c = KeepInLimit(verts, R)
+    assert c.rectangle is None
     inner = Polygon(verts).buffer(-R, join_style="mitre")
     X = _states(300, -3.5, 3.5)
     g = _eval(c, model, X)
@@ -108,6 +109,24 @@ def test_keep_in_rows_match_shapely_inner_buffer(model):
     ok = np.all(g <= hi, axis=1) & np.all(g >= lo, axis=1)
     truth = np.array([inner.covers(Point(x[0], x[1])) for x in X])
     assert np.array_equal(ok, truth)
+
+
+def test_keep_in_rectangle_is_position_bounds_matching_shapely(model):
+    verts = [(-3, -2), (3, -2), (3, 2), (-3, 2)][::-1]       # axis-aligned, clockwise on purpose
+    R = 0.2
+    c = KeepInLimit(verts, R)
+    assert c.rectangle == ((-3.0, 3.0), (-2.0, 2.0))
+    assert c.expression(model, ca.SX.sym("x", STATE_DIM), ca.SX.sym("u", model.nu)) is None   # no rows
+    N, d = 6, 3
+    box = _box(model.nu, N, d)
+    c.narrow(model, box, None)
+    inner = Polygon(verts).buffer(-R, join_style="mitre")
+    X = _states(300, -3.5, 3.5)
+    for lo, hi in ((box.X_lo, box.X_hi), (box.Xc_lo, box.Xc_hi)):     # every mesh and collocation point
+        ok = np.all((X[:, POSITION] >= lo[POSITION, 0]) & (X[:, POSITION] <= hi[POSITION, 0]), axis=1)
+        assert np.array_equal(ok, [inner.covers(Point(x[0], x[1])) for x in X])
+        assert np.all(lo[POSITION] == lo[POSITION, :1]) and np.all(hi[POSITION] == hi[POSITION, :1])
+        assert np.all(np.isinf(lo[HEADING:])) and np.all(np.isinf(hi[HEADING:]))   # only the positions
 
 
 def test_speed_limit_rows_are_world_speed(model):
