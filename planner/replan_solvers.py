@@ -14,11 +14,13 @@ Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0``
 ``rti-qrqp``
     The real-time iteration: one SQP step per update (``max_iter`` 1).
 ``fatrop``
-    Not available: FATROP's ``structure_detection: "auto"`` needs the decision variables ordered
-    stage by stage (``x0, u0, x1, u1, ...``) with gap-closing rows ``x_{k+1} - F(x_k, u_k)``; the
-    transcription stores ``[H, X, Xc, U]`` by kind and couples the interval lengths ``H`` across
-    stages, so detection fails ("constraint found depending on a state of the previous
-    interval"). Making it work means a stage-ordered transcription, not an adapter here.
+    Not available here: FATROP needs the decision variables ordered stage by stage
+    (``s0, u0, s1, u1, ...``) with each stage's gap-closing rows ``s_{k+1} - F(s_k, u_k)`` first;
+    the transcription stores ``[H, X, Xc, U]`` by kind and couples the interval lengths ``H``
+    across stages, so its structure detection fails ("constraint found depending on a state of the
+    previous interval"). ``benchmarks/fatrop_compare.py`` builds a stage-ordered Hermite-Simpson
+    NLP of the same physics by hand and measures FATROP against IPOPT on it (README, "Re-planning"):
+    FATROP's iterations are cheaper but about 2.5x as many, and it was not faster.
 """
 
 from __future__ import annotations
