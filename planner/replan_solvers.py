@@ -20,7 +20,7 @@ Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0``
     across stages, so its structure detection fails ("constraint found depending on a state of the
     previous interval"). ``benchmarks/fatrop_compare.py`` builds a stage-ordered Hermite-Simpson
     NLP of the same physics by hand and measures FATROP against IPOPT on it (README, "Re-planning"):
-    FATROP's iterations are cheaper but about 2.5x as many, and it was not faster.
+    FATROP's iterations are cheaper but 1.6-2x as many, and it was not faster.
 """
 
 from __future__ import annotations
