@@ -110,6 +110,22 @@ class Limits:
         return cls(math.inf if v_max_m_s is None else float(v_max_m_s),
                    math.inf if a_max_m_s2 is None else float(a_max_m_s2), vel, acc)
 
+    def shortest_duration_s(self, displacement) -> float:
+        """A lower bound [s] on the duration of any motion within these limits over ``displacement``.
+
+        Inside the velocity cone ``|v_xy| / D' + |omega| / P' <= 1`` at every instant; integrated over
+        the motion, ``|d_xy| / D' + |d_phi| / P' <= T``; and ``|d_xy| <= v_max T``.
+
+        Parameters
+        ----------
+        displacement : array_like, shape (3,)
+            ``(dx [m], dy [m], dphi [rad])``.
+        """
+        d = np.asarray(displacement, float)
+        dist, turn = float(np.hypot(d[0], d[1])), abs(float(d[2]))
+        cone = dist / self.velocity.radius + turn / self.velocity.apex
+        return max(cone, dist / self.v_max_m_s if self.v_max_m_s > 0 else math.inf)
+
     def ratio(self, s: Samples) -> float:
         """Largest use of the limits along ``s`` (<= 1 when the motion respects them)."""
         vlim = np.minimum(self.v_max_m_s, self.velocity.limit(s.velocity[:, 2]))
@@ -169,8 +185,10 @@ def minimum_time_cubic(pose0, vel0, pose1, vel1, limits: Limits, grid_points: in
                        rel_tol: float = 1e-7) -> CubicTrajectory:
     """Eq. (33): the shortest cubic whose speed and acceleration stay within ``limits``.
 
-    A geometric scan in ``Delta t`` brackets the first feasible duration, then bisection
-    narrows the bracket to ``rel_tol``; feasibility is evaluated on ``grid_points`` samples.
+    A geometric scan in ``Delta t`` (``1e-3 * 1.05^k`` s, its points below 0.9 of
+    :meth:`Limits.shortest_duration_s` skipped without evaluation: none of them can pass) brackets
+    the first feasible duration, then bisection narrows the bracket to ``rel_tol``; feasibility is
+    evaluated on ``grid_points`` samples.
 
     Raises
     ------
@@ -185,6 +203,9 @@ def minimum_time_cubic(pose0, vel0, pose1, vel1, limits: Limits, grid_points: in
         return limits.ratio(CubicTrajectory.through(p0, v0, p1, v1, T).samples(grid_points)) <= 1.0
 
     lo, T = 0.0, 1e-3
+    floor = min(0.9 * limits.shortest_duration_s(p1 - p0), 1e4)   # no duration below it passes: skip there
+    while T * 1.05 <= floor:
+        lo, T = T, T * 1.05
     while not ok(T):
         lo, T = T, T * 1.05
         if T > 1e4:

@@ -93,3 +93,39 @@ def test_table_IV_classification(case, velocity, no_slip):
         _, _, a_body = body_quantities(c, s)
         outside = no_slip_cone(c).invariant.margin(a_body) < 0
         assert outside[s.t < 0.3].all() and outside[s.t > m.duration_s - 0.3].all()
+
+
+def _scan_from_start(p0, v0, p1, v1, lim, rel_tol=1e-7):
+    """The minimum-time cubic's duration by the plain scan from 1 ms (no lower bound), then bisection."""
+    def ok(T):
+        return lim.ratio(CubicTrajectory.through(p0, v0, p1, v1, T).samples(2001)) <= 1.0
+
+    lo, T = 0.0, 1e-3
+    while not ok(T):
+        lo, T = T, T * 1.05
+    hi = T
+    while hi - lo > rel_tol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi
+
+
+def test_cubic_lower_bound_holds_and_skipping_below_it_changes_nothing(robot):
+    """The velocity cone integrated over a motion bounds its duration from below: every sampled
+    duration below the bound fails the limits, and the cubic found with the skipped scan is the one
+    the full scan finds, on random boundary conditions."""
+    rng = np.random.default_rng(4)
+    lim = Limits.for_robot(robot)
+    R, P = lim.velocity.radius, lim.velocity.apex
+    for _ in range(6):
+        p0, p1 = np.append(rng.uniform(-2, 2, 2), 0.0), np.append(rng.uniform(-2, 2, 2), rng.uniform(-3, 3))
+        v0, v1 = (np.array([*rng.uniform(-0.2, 0.2, 2) * R, 0.0]) for _ in range(2))
+        bound = lim.shortest_duration_s(p1 - p0)
+        assert bound == pytest.approx(np.hypot(*(p1 - p0)[:2]) / R + abs(p1[2] - p0[2]) / P)
+        for T in bound * np.array([0.5, 0.9, 0.99]):
+            assert lim.ratio(CubicTrajectory.through(p0, v0, p1, v1, T).samples(2001)) > 1.0
+        c = minimum_time_cubic(p0, v0, p1, v1, lim)
+        assert c.duration_s >= bound
+        assert c.duration_s == _scan_from_start(p0, v0, p1, v1, lim)
+    # with a speed limit below the cone's: |d| / v_max
+    assert Limits.for_robot(robot, 0.5).shortest_duration_s([3.0, 4.0, 0.0]) == pytest.approx(10.0)
