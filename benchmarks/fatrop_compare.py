@@ -20,7 +20,13 @@ update within 0.6 of the problem's goal), each restarted from the previous prima
 Only the solve is timed (no check). The package's own ``Replanner`` (Hermite-Simpson, same mesh,
 check on) runs the same goals as the reference of the same run.
 
-Run: ``python benchmarks/fatrop_compare.py [PROBLEM] [--intervals 100] [--count 200] [--fatrop-mu-init MU] [--json]``.
+With ``--hpipm-count K`` it also runs CasADi's ``sqpmethod`` with HPIPM (a structured, Riccati-based
+QP interior point; the issue's "structured QP") on the first ``K`` goals, from IPOPT's cold point:
+a full SQP (up to 30 steps) and a real-time iteration (one step per update), reporting the rows'
+largest violation too (a real-time iteration's plan is not converged).
+
+Run: ``python benchmarks/fatrop_compare.py [PROBLEM] [--intervals 100] [--count 200] [--fatrop-mu-init MU]
+[--hpipm-count K] [--json]``.
 """
 
 from __future__ import annotations
@@ -107,11 +113,35 @@ def solvers(built: dict, tol: float = 1e-6, fatrop_mu_init: float | None = None)
     fatrop = ca.nlpsol("fatrop", "fatrop", nlp, {"expand": True, "structure_detection": "manual",
                                                  **built["structure"], "print_time": False,
                                                  "fatrop": fopts})
-    base = {"print_level": 0, "tol": tol, "mumps_scaling": 0}
+    base = {"print_level": 0, "sb": "yes", "tol": tol, "mumps_scaling": 0}   # sb: no banner on stdout (--json)
     ipopt = ca.nlpsol("ipopt", "ipopt", nlp, {"expand": True, "print_time": False, "ipopt": base})
     ipopt_warm = ca.nlpsol("ipopt_warm", "ipopt", nlp, {"expand": True, "print_time": False,
                                                          "ipopt": {**base, **WARM_IPOPT}})
     return {"fatrop": (fatrop, fatrop), "ipopt": (ipopt, ipopt_warm)}
+
+
+def hpipm_solvers(built: dict, tol: float = 1e-6) -> dict:
+    """``{name: sqpmethod}`` with HPIPM (a Riccati-based structured QP interior point) as the QP solver:
+    ``sqp_hpipm`` iterates up to 30 SQP steps, ``rti_hpipm`` takes one step per update (a real-time
+    iteration). The exact Hessian is regularized to be convex (``convexify_strategy`` ``regularize``)."""
+    st = built["structure"]
+    hp = {"iter_max": 50, "mode": "speed", **{k: 1e-7 for k in ("res_g_max", "res_b_max", "res_d_max", "res_m_max")}}
+    qp = {"N": st["N"], "nx": st["nx"], "nu": st["nu"], "ng": st["ng"], "print_time": False,
+          "error_on_fail": False, "hpipm": hp}
+    out = {}
+    for name, steps in (("sqp_hpipm", 30), ("rti_hpipm", 1)):
+        out[name] = ca.nlpsol(name, "sqpmethod", built["nlp"], {
+            "expand": True, "print_time": False, "print_header": False, "print_iteration": False,
+            "print_status": False, "error_on_fail": False, "qpsol": "hpipm", "qpsol_options": qp,
+            "convexify_strategy": "regularize", "convexify_margin": 1e-7, "max_iter": steps,
+            "tol_pr": tol, "tol_du": tol})
+    return out
+
+
+def _violation(built: dict, g) -> float:
+    """Largest constraint violation of a point's rows ``g`` (scaled rows, as in the NLP)."""
+    g = np.asarray(g, float).ravel()
+    return float(max(np.max(np.asarray(built["lbg"]) - g), np.max(g - np.asarray(built["ubg"])), 0.0))
 
 
 def goals(problem, count: int, seed: int = 0) -> list:
@@ -126,16 +156,38 @@ def goals(problem, count: int, seed: int = 0) -> list:
     return out
 
 
-def _summary(ms: list, its: list, durations: list, ok: list) -> dict:
+def _summary(ms: list, its: list, durations: list, ok: list, violations: list | None = None) -> dict:
     a = np.asarray(ms)
-    return {"p50_ms": float(np.median(a)), "p90_ms": float(np.percentile(a, 90)),
+    extra = {} if violations is None else {"max_violation": float(np.max(violations)),
+                                           "median_violation": float(np.median(violations))}
+    return {**extra, "p50_ms": float(np.median(a)), "p90_ms": float(np.percentile(a, 90)),
             "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max()),
             "iterations_median": float(np.median(its)), "ms_per_iteration": float(a.sum() / max(sum(its), 1)),
             "converged_fraction": float(np.mean(ok)), "durations_s": durations}
 
 
-def run(problem, intervals: int, count: int, fatrop_mu_init: float | None = None) -> dict:
-    """Cold solve and ``count`` warm updates per solver, and the package's Replanner on the same goals."""
+def _walk(solver, point, built: dict, start, walk, keep_own: bool) -> dict:
+    """``solver`` over the goals of ``walk`` from the primal-dual ``point``: each update restarts from
+    the previous converged point (``keep_own``: from the previous iterate, converged or not)."""
+    bounds = {k: built[k] for k in ("lbx", "ubx", "lbg", "ubg")}
+    ms, its, durations, ok, viol = [], [], [], [], []
+    for g in walk:
+        t = time.perf_counter()
+        s2 = solver(x0=point[0], lam_x0=point[1], lam_g0=point[2], p=np.concatenate([start, g]), **bounds)
+        ms.append(1e3 * (time.perf_counter() - t))
+        st = solver.stats()
+        its.append(int(st["iter_count"]))
+        ok.append(bool(st["success"]))
+        viol.append(_violation(built, s2["g"]))
+        durations.append(float(s2["f"]) if st["success"] or keep_own else float("nan"))
+        if st["success"] or keep_own:
+            point = (s2["x"], s2["lam_x"], s2["lam_g"])
+    return _summary(ms, its, durations, ok, viol)
+
+
+def run(problem, intervals: int, count: int, fatrop_mu_init: float | None = None, hpipm_count: int = 0) -> dict:
+    """Cold solve and ``count`` warm updates per solver, and the package's Replanner on the same goals;
+    with ``hpipm_count``, that many updates of :func:`hpipm_solvers` from IPOPT's cold point."""
     built = stage_nlp(problem, intervals)
     start = np.array(problem.start.pose + problem.start.velocity, float)
     goal0 = np.array(problem.goal.pose + problem.goal.velocity, float)
@@ -149,18 +201,14 @@ def run(problem, intervals: int, count: int, fatrop_mu_init: float | None = None
         row = {"cold_ms": 1e3 * (time.perf_counter() - t), "cold_iterations": int(st["iter_count"]),
                "cold_duration_s": float(sol["f"]), "cold_converged": bool(st["success"])}
         point = (sol["x"], sol["lam_x"], sol["lam_g"])
-        ms, its, durations, ok = [], [], [], []
-        for g in walk:
-            t = time.perf_counter()
-            s2 = warm(x0=point[0], lam_x0=point[1], lam_g0=point[2], p=np.concatenate([start, g]), **bounds)
-            ms.append(1e3 * (time.perf_counter() - t))
-            st = warm.stats()
-            its.append(int(st["iter_count"]))
-            ok.append(bool(st["success"]))
-            durations.append(float(s2["f"]) if st["success"] else float("nan"))
-            if st["success"]:
-                point = (s2["x"], s2["lam_x"], s2["lam_g"])
-        out[name] = {**row, **_summary(ms, its, durations, ok)}
+        out[name] = {**row, **_walk(warm, point, built, start, walk, keep_own=False)}
+        if name == "ipopt":
+            ipopt_point = point
+    if hpipm_count:
+        for name, solver in hpipm_solvers(built).items():
+            out[name] = _walk(solver, ipopt_point, built, start, walk[:hpipm_count], keep_own=True)
+            i = np.array(out["ipopt"]["durations_s"][:hpipm_count])
+            out[name]["duration_over_ipopt_median"] = float(np.nanmedian(np.array(out[name].pop("durations_s")) / i))
     rp = Replanner(problem, intervals=intervals, degree=1, scheme="hermite_simpson")
     ms, its, durations, ok = [], [], [], []
     for g in walk:
@@ -218,20 +266,27 @@ def main(argv=None) -> int:
     ap.add_argument("--intervals", type=int, default=100)
     ap.add_argument("--count", type=int, default=200)
     ap.add_argument("--fatrop-mu-init", type=float, default=None, help="FATROP's initial barrier (default: its own)")
+    ap.add_argument("--hpipm-count", type=int, default=0,
+                    help="also run sqpmethod with HPIPM (full SQP and one real-time iteration) on this many updates")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = ap.parse_args(argv)
-    res = run(load_problem(args.problem), args.intervals, args.count, args.fatrop_mu_init)
+    res = run(load_problem(args.problem), args.intervals, args.count, args.fatrop_mu_init, args.hpipm_count)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
     print(f"{res['problem']}, {res['intervals']} intervals, {res['count']} updates ({res['machine']}, "
           f"Python {res['python']}, CasADi {res['casadi']})")
-    for name in ("fatrop", "ipopt", "replanner"):
+    for name in ("fatrop", "ipopt", "replanner", "sqp_hpipm", "rti_hpipm"):
+        if name not in res:
+            continue
         r = res[name]
         cold = f"cold {r['cold_ms']:.0f} ms / {r['cold_iterations']} it; " if "cold_ms" in r else ""
         print(f"  {name:9s} {cold}warm p50 {r['p50_ms']:.1f} p90 {r['p90_ms']:.1f} p99 {r['p99_ms']:.1f} ms, "
               f"{r['iterations_median']:.0f} it, {r['ms_per_iteration']:.2f} ms/it, "
-              f"converged {100 * r['converged_fraction']:.1f} %")
+              f"converged {100 * r['converged_fraction']:.1f} %"
+              + (f", largest row violation {r['max_violation']:.2g}" if "max_violation" in r else "")
+              + (f", duration / IPOPT {r['duration_over_ipopt_median']:.4f}"
+                 if "duration_over_ipopt_median" in r else ""))
     k = res["kkt"]
     print(f"  KKT of the re-planner's NLP ({k['kkt_rows']} rows, {k['kkt_nonzeros']} nonzeros): factorization "
           f"MUMPS {k['mumps_factorization_ms']:.2f} ms, CasADi LDL {k['ldl_factorization_ms']:.2f} ms")
