@@ -69,6 +69,10 @@ class SolverOptions:
     check_factor : int
         The check grid has ``check_factor * (degree + 1)`` points per interval (>= 10x the
         collocation points).
+    start_processes : int or None
+        Processes the multi-start's first attempts are solved in side by side (forked, parent
+        included; :mod:`planner.parallel`); ``None`` (default): 2 where forking is safe and two
+        CPUs are free, else 1; 1: one after the other. The results do not depend on it.
     tolerances : Tolerances
         Acceptance thresholds of the verification.
     """
@@ -92,6 +96,7 @@ class SolverOptions:
     field_paths: int = 3
     ramp_rows_hz: float = 4000.0
     check_factor: int = 10
+    start_processes: int | None = None
     tolerances: Tolerances = Tolerances()
 
     def ipopt(self) -> dict:

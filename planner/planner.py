@@ -165,6 +165,35 @@ class Planner:
         return job.result(best, stats)
 
 
+@dataclasses.dataclass(frozen=True)
+class SolveCall:
+    """One IPOPT call of an attempt, prepared: the NLP, its solver and the call's arguments.
+
+    Attributes
+    ----------
+    nlp : NLP
+    solver : casadi.Function
+        The ``nlpsol`` of ``nlp`` for this call's options.
+    arguments : dict
+        ``x0``, the bounds and mesh fractions ``p``, and the multipliers of a warm restart.
+    margins : Margins
+        The margins of the call.
+    interval_scale : dict or None
+        Per-interval limit factors (the local back-off).
+    """
+
+    nlp: NLP
+    solver: object
+    arguments: dict
+    margins: object
+    interval_scale: dict | None = None
+
+    def attempt(self, job: "Job", sol: dict, stats: dict, dense: bool) -> Attempt:
+        """The :class:`Attempt` (solution and check) of this call's ``sol`` and ``stats``."""
+        return Attempt(job, self.nlp, sol, stats, self.margins, self.arguments["p"], dense=dense,
+                       interval_scale=self.interval_scale)
+
+
 class Job:
     """One problem being solved by a :class:`Planner`.
 
@@ -291,6 +320,37 @@ class Job:
         collocation's own, coarser: the multi-start and the race). ``interval_scale``: per-interval
         factors on limits (:attr:`~planner.limits.Boundary.interval_scale`; the local back-off).
         """
+        call = self.solve_call(method, T, amplitude=amplitude, warm=warm, alpha=alpha, margins=margins,
+                               previous=previous, motion=motion, interval_scale=interval_scale)
+        sol = call.solver(**call.arguments)
+        return call.attempt(self, sol, call.solver.stats(), dense)
+
+    def attempts(self, method: Collocation, starts: list, dense: bool = True) -> list:
+        """Independent first attempts on one mesh, solved side by side (:mod:`planner.parallel`).
+
+        Parameters
+        ----------
+        method : Collocation
+        starts : list of dict
+            Keyword arguments of :meth:`solve_call` (``T``, ``amplitude``, ``motion``) per attempt.
+        dense : bool
+            As in :meth:`attempt`.
+
+        Returns
+        -------
+        list of Attempt
+            In the order of ``starts``; the same attempts :meth:`attempt` gives one by one.
+        """
+        from .parallel import solve_all
+
+        calls = [self.solve_call(method, **kw) for kw in starts]
+        solved = solve_all([(c.solver, c.arguments) for c in calls], self.options.start_processes)
+        return [c.attempt(self, sol, stats, dense) for c, (sol, stats) in zip(calls, solved, strict=True)]
+
+    def solve_call(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
+                   alpha=None, margins=None, previous: PlanResult | None = None, motion=None,
+                   interval_scale: dict | None = None) -> "SolveCall":
+        """The IPOPT call of one attempt (its solver and arguments), not yet made: see :meth:`attempt`."""
         planner = self.planner
         nlp = planner.nlp(method, self.constraints)
         motion = self.first_motion() if motion is None else motion
@@ -315,9 +375,8 @@ class Job:
             opts = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes", "mu_init": 1e-5,
                                       "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
                                       "warm_start_slack_bound_push": 1e-9}}
-        solver = nlp.solver(opts)
-        sol = solver(x0=x0, **b, **duals)
-        return Attempt(self, nlp, sol, solver.stats(), margins, b["p"], dense=dense, interval_scale=interval_scale)
+        return SolveCall(nlp=nlp, solver=nlp.solver(opts), arguments={"x0": x0, **b, **duals}, margins=margins,
+                         interval_scale=interval_scale)
 
     def result(self, best: Attempt, stats: SolverStats) -> PlanResult:
         """The :class:`PlanResult` of the kept attempt."""
@@ -366,4 +425,4 @@ class Job:
                           solver=stats, provenance=self._provenance())
 
 
-__all__ = ["Job", "Planner"]
+__all__ = ["Job", "Planner", "SolveCall"]

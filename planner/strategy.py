@@ -74,8 +74,8 @@ def first_attempts(job, method: Collocation, starts: int, warm_start=None) -> li
         alpha = np.diff(warm_start.times_s) / warm_start.duration_s  # the previous plan's own mesh
         job.log.note("warm-started from a previous plan")
         return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha, dense=False)]
-    return [job.attempt(method, max(m.duration_s, 0.05), amplitude=a, motion=m, dense=False)
-            for m, a in job.guesses(starts)]
+    return job.attempts(method, [{"T": max(m.duration_s, 0.05), "amplitude": a, "motion": m}
+                                 for m, a in job.guesses(starts)], dense=False)
 
 
 def with_fallbacks(job, method: Collocation, attempts: list) -> list:

@@ -1,0 +1,106 @@
+"""Independent IPOPT calls side by side in forked processes (the multi-start's first attempts).
+
+The starts of the multi-start are independent solves of one NLP from different guesses. On a
+machine with more than one core they run in ``workers`` processes: the parent forks after the NLP
+and its solver are built (the children inherit them, nothing is pickled but the results), solves
+its own share, and collects the children's through pipes. The results are those of the same calls
+made one after the other (IPOPT is deterministic; tested). Where forking is not safe or not
+possible -- not Linux, fewer than two CPUs, a daemonic worker process (a multiprocessing pool's, a
+Dask worker's), more than one thread in the process -- or when a child fails, the calls run in the
+parent, one after the other.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+import threading
+
+import numpy as np
+
+
+def default_workers() -> int:
+    """Processes for independent calls here: 2 when forking is safe and two CPUs are free, else 1."""
+    if not sys.platform.startswith("linux") or multiprocessing.current_process().daemon:
+        return 1
+    if threading.active_count() > 1:
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    return 2 if cpus >= 2 else 1
+
+
+def _plain(sol: dict) -> dict:
+    """A solution's CasADi matrices as NumPy arrays (what a pipe can carry)."""
+    return {k: np.asarray(v, float) for k, v in sol.items()}
+
+
+def _child(calls: list, indices: list, conn) -> None:
+    """Solve ``calls[i]`` for ``i`` in ``indices``; send ``[(i, sol, stats), ...]``, or ``None`` on failure."""
+    try:
+        out = []
+        for i in indices:
+            solver, arguments = calls[i]
+            sol = solver(**arguments)
+            out.append((i, _plain(sol), dict(solver.stats())))
+        conn.send(out)
+    except Exception:   # the parent solves these calls itself
+        conn.send(None)
+    finally:
+        conn.close()
+
+
+def solve_all(calls: list, workers: int | None = None) -> list:
+    """Make the calls ``(solver, arguments)``, in parallel processes when that is possible.
+
+    Parameters
+    ----------
+    calls : list of (casadi.Function, dict)
+        ``nlpsol`` functions and the keyword arguments of one call each.
+    workers : int, optional
+        Processes, the parent included (default :func:`default_workers`); 1: one after the other.
+
+    Returns
+    -------
+    list of (dict, dict)
+        ``(solution, stats)`` per call, in order.
+    """
+    workers = default_workers() if workers is None else max(1, int(workers))
+    workers = min(workers, len(calls))
+    results: dict = {}
+    children = []
+    if workers > 1 and default_workers() > 1:
+        ctx = multiprocessing.get_context("fork")
+        for w in range(1, workers):
+            recv, send = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_child, args=(calls, list(range(w, len(calls), workers)), send), daemon=True)
+            try:
+                proc.start()
+            except (OSError, AssertionError):
+                recv.close()
+                break
+            send.close()
+            children.append((proc, recv))
+    mine = range(0, len(calls), len(children) + 1)
+    for i in mine:
+        solver, arguments = calls[i]
+        results[i] = (solver(**arguments), dict(solver.stats()))
+    for proc, recv in children:
+        try:
+            got = recv.recv()
+        except EOFError:
+            got = None
+        proc.join()
+        for i, sol, stats in got or []:
+            results[i] = (sol, stats)
+        recv.close()
+    for i, (solver, arguments) in enumerate(calls):   # a failed child: solved here
+        if i not in results:
+            results[i] = (solver(**arguments), dict(solver.stats()))
+    return [results[i] for i in range(len(calls))]
+
+
+__all__ = ["default_workers", "solve_all"]

@@ -1,0 +1,82 @@
+"""Independent solves in forked processes (:mod:`planner.parallel`): the same results as one by one."""
+
+import multiprocessing
+import os
+import sys
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from planner.collocation_defaults import BENCH_MESH
+from planner.options import SolverOptions
+from planner.parallel import default_workers, solve_all
+from planner.solve import solve
+
+linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forking is used on Linux only")
+
+
+def _rosenbrock_calls(starts):
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "f": (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2, "g": x[0] ** 2 + x[1] ** 2}
+    solver = ca.nlpsol("s", "ipopt", nlp, {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}})
+    return [(solver, {"x0": list(s), "lbg": 0.0, "ubg": 1.5}) for s in starts]
+
+
+def test_parallel_calls_give_the_serial_results():
+    calls = _rosenbrock_calls([(-1.2, 1.0), (0.5, -0.5), (1.1, 0.2), (-0.3, -0.9)])
+    serial = solve_all(calls, 1)
+    parallel = solve_all(calls, 2)
+    for (a, sa), (b, sb) in zip(serial, parallel, strict=True):
+        np.testing.assert_array_equal(np.asarray(a["x"], float), np.asarray(b["x"], float))
+        assert sa["iter_count"] == sb["iter_count"]
+        assert sa["success"] and sb["success"]
+    # the constrained optimum of Rosenbrock's function on the disc x^2 + y^2 <= 1.5
+    x = np.asarray(serial[0][0]["x"], float).ravel()
+    assert x[0] ** 2 + x[1] ** 2 == pytest.approx(1.5, abs=1e-6)   # active: (1, 1) is outside
+
+
+class _FailsInChild:
+    """A solver stand-in that raises in any process but the one that made it."""
+
+    def __init__(self):
+        self.pid = os.getpid()
+
+    def __call__(self, **kw):
+        if os.getpid() != self.pid:
+            raise RuntimeError("child failure")
+        return {"x": np.array([kw["value"]])}
+
+    def stats(self):
+        return {"success": True, "pid": os.getpid()}
+
+
+@linux_only
+def test_a_failing_child_is_solved_in_the_parent():
+    f = _FailsInChild()
+    out = solve_all([(f, {"value": float(i)}) for i in range(3)], 2)
+    assert [float(s["x"][0]) for s, _ in out] == [0.0, 1.0, 2.0]
+    assert all(st["pid"] == os.getpid() for _, st in out)
+
+
+def _report(q):
+    q.put(default_workers())
+
+
+@linux_only
+def test_no_forking_inside_a_daemonic_worker():
+    ctx = multiprocessing.get_context("fork")
+    q = ctx.Queue()
+    p = ctx.Process(target=_report, args=(q,), daemon=True)
+    p.start()
+    assert q.get(timeout=30) == 1
+    p.join()
+
+
+def test_the_multi_start_does_not_depend_on_the_processes(table3):
+    """Three starts on the bench mesh, side by side and one by one: the same plan to the last bit."""
+    out = [solve(table3, options=SolverOptions(start_processes=w), method=BENCH_MESH, starts=3, refine=False)
+           for w in (1, 2)]
+    assert out[0].duration_s == out[1].duration_s
+    assert out[0].verified and out[1].verified
+    np.testing.assert_array_equal(out[0].controls.values, out[1].controls.values)
