@@ -38,14 +38,19 @@ def _plain(sol: dict) -> dict:
     return {k: np.asarray(v, float) for k, v in sol.items()}
 
 
+def _call(solver, arguments: dict) -> tuple:
+    """One call: ``(solution, stats)``."""
+    sol = solver(**arguments)
+    return sol, dict(solver.stats())
+
+
 def _child(calls: list, indices: list, conn) -> None:
     """Solve ``calls[i]`` for ``i`` in ``indices``; send ``[(i, sol, stats), ...]``, or ``None`` on failure."""
     try:
         out = []
         for i in indices:
-            solver, arguments = calls[i]
-            sol = solver(**arguments)
-            out.append((i, _plain(sol), dict(solver.stats())))
+            sol, stats = _call(*calls[i])
+            out.append((i, _plain(sol), stats))
         conn.send(out)
     except Exception:   # the parent solves these calls itself
         conn.send(None)
@@ -86,8 +91,7 @@ def solve_all(calls: list, workers: int | None = None) -> list:
             children.append((proc, recv))
     mine = range(0, len(calls), len(children) + 1)
     for i in mine:
-        solver, arguments = calls[i]
-        results[i] = (solver(**arguments), dict(solver.stats()))
+        results[i] = _call(*calls[i])
     for proc, recv in children:
         try:
             got = recv.recv()
@@ -97,9 +101,9 @@ def solve_all(calls: list, workers: int | None = None) -> list:
         for i, sol, stats in got or []:
             results[i] = (sol, stats)
         recv.close()
-    for i, (solver, arguments) in enumerate(calls):   # a failed child: solved here
+    for i, call in enumerate(calls):   # a failed child: solved here
         if i not in results:
-            results[i] = (solver(**arguments), dict(solver.stats()))
+            results[i] = _call(*call)
     return [results[i] for i in range(len(calls))]
 
 

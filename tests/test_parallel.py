@@ -14,6 +14,7 @@ from planner.parallel import default_workers, solve_all
 from planner.solve import solve
 
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forking is used on Linux only")
+forking = pytest.mark.skipif(default_workers() < 2, reason="no forking here (one CPU, not Linux, or threads)")
 
 
 def _rosenbrock_calls(starts):
@@ -23,10 +24,13 @@ def _rosenbrock_calls(starts):
     return [(solver, {"x0": list(s), "lbg": 0.0, "ubg": 1.5}) for s in starts]
 
 
+@forking
 def test_parallel_calls_give_the_serial_results():
     calls = _rosenbrock_calls([(-1.2, 1.0), (0.5, -0.5), (1.1, 0.2), (-0.3, -0.9)])
     serial = solve_all(calls, 1)
     parallel = solve_all(calls, 2)
+    # calls 1 and 3 came back from the child (through the pipe, as NumPy arrays), 0 and 2 from here
+    assert [isinstance(sol["x"], np.ndarray) for sol, _ in parallel] == [False, True, False, True]
     for (a, sa), (b, sb) in zip(serial, parallel, strict=True):
         np.testing.assert_array_equal(np.asarray(a["x"], float), np.asarray(b["x"], float))
         assert sa["iter_count"] == sb["iter_count"]
@@ -37,13 +41,14 @@ def test_parallel_calls_give_the_serial_results():
 
 
 class _FailsInChild:
-    """A solver stand-in that raises in any process but the one that made it."""
+    """A solver stand-in that raises in any process but the one that made it (leaving a mark file)."""
 
-    def __init__(self):
-        self.pid = os.getpid()
+    def __init__(self, mark):
+        self.pid, self.mark = os.getpid(), mark
 
     def __call__(self, **kw):
         if os.getpid() != self.pid:
+            self.mark.write_text("called in a child")
             raise RuntimeError("child failure")
         return {"x": np.array([kw["value"]])}
 
@@ -51,10 +56,11 @@ class _FailsInChild:
         return {"success": True, "pid": os.getpid()}
 
 
-@linux_only
-def test_a_failing_child_is_solved_in_the_parent():
-    f = _FailsInChild()
+@forking
+def test_a_failing_child_is_solved_in_the_parent(tmp_path):
+    f = _FailsInChild(tmp_path / "mark")
     out = solve_all([(f, {"value": float(i)}) for i in range(3)], 2)
+    assert (tmp_path / "mark").exists()   # the child ran and failed
     assert [float(s["x"][0]) for s, _ in out] == [0.0, 1.0, 2.0]
     assert all(st["pid"] == os.getpid() for _, st in out)
 
@@ -73,6 +79,7 @@ def test_no_forking_inside_a_daemonic_worker():
     p.join()
 
 
+@forking
 def test_the_multi_start_does_not_depend_on_the_processes(table3):
     """Three starts on the bench mesh, side by side and one by one: the same plan to the last bit."""
     out = [solve(table3, options=SolverOptions(start_processes=w), method=BENCH_MESH, starts=3, refine=False)
