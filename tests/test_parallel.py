@@ -14,7 +14,16 @@ from planner.parallel import default_workers, solve_all
 from planner.solve import solve
 
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forking is used on Linux only")
-forking = pytest.mark.skipif(default_workers() < 2, reason="no forking here (one CPU, not Linux, or threads)")
+forking = pytest.mark.skipif(not sys.platform.startswith("linux") or len(os.sched_getaffinity(0)) < 2,
+                             reason="no forking here (one CPU or not Linux)")
+
+
+@pytest.fixture
+def one_thread(monkeypatch):
+    """Earlier tests of the session may leave idle threads (a Dask client's): fork all the same."""
+    import planner.parallel
+
+    monkeypatch.setattr(planner.parallel.threading, "active_count", lambda: 1)
 
 
 def _rosenbrock_calls(starts):
@@ -25,7 +34,7 @@ def _rosenbrock_calls(starts):
 
 
 @forking
-def test_parallel_calls_give_the_serial_results():
+def test_parallel_calls_give_the_serial_results(one_thread):
     calls = _rosenbrock_calls([(-1.2, 1.0), (0.5, -0.5), (1.1, 0.2), (-0.3, -0.9)])
     serial = solve_all(calls, 1)
     parallel = solve_all(calls, 2)
@@ -57,7 +66,7 @@ class _FailsInChild:
 
 
 @forking
-def test_a_failing_child_is_solved_in_the_parent(tmp_path):
+def test_a_failing_child_is_solved_in_the_parent(tmp_path, one_thread):
     f = _FailsInChild(tmp_path / "mark")
     out = solve_all([(f, {"value": float(i)}) for i in range(3)], 2)
     assert (tmp_path / "mark").exists()   # the child ran and failed
@@ -80,7 +89,7 @@ def test_no_forking_inside_a_daemonic_worker():
 
 
 @forking
-def test_the_multi_start_does_not_depend_on_the_processes(table3):
+def test_the_multi_start_does_not_depend_on_the_processes(table3, one_thread):
     """Three starts on the bench mesh, side by side and one by one: the same plan to the last bit."""
     out = [solve(table3, options=SolverOptions(start_processes=w), method=BENCH_MESH, starts=3, refine=False)
            for w in (1, 2)]
