@@ -16,7 +16,10 @@ class SolverOptions:
     max_iter : int
         IPOPT iteration limit per solve.
     tol : float
-        IPOPT convergence tolerance.
+        IPOPT's convergence tolerance (its scaled NLP error). 1e-6 (was 1e-8): on Table III's
+        default pipeline the duration moves by 9e-5 s (2e-5 of it), far inside the mesh's error
+        estimate (1.5e-3 s), for 8 fewer IPOPT iterations on each fine mesh (measured: README,
+        Speed).
     print_level : int
         IPOPT verbosity (0 silent).
     linear_solver : str
@@ -78,7 +81,7 @@ class SolverOptions:
     """
 
     max_iter: int = 1500
-    tol: float = 1e-8
+    tol: float = 1e-6
     print_level: int = 0
     linear_solver: str = "mumps"
     mumps_pivot_order: int = 0
