@@ -1,0 +1,138 @@
+"""The planner's field durations against an independent solver (measured, not asserted): prints its figures.
+
+For each field problem (the shipped ``problems/field_*.yaml`` and ``--random K`` seeded layouts
+that are not in the repository, over three robots), the default ``solve(problem)`` is compared
+with :mod:`planner.field_reference` (direct multiple shooting, RK4, limits at every RK4 step,
+polygons through separating lines), warm-started from the planner's plan (same way around) on
+``--meshes`` intervals per segment and extrapolated to the mesh limit, with the planner's own
+obstacle margin; and once cold from straight lines through the waypoints (another way around may
+come out). ``ratio`` is the planner's duration over the reference's limit: above 1 by what the
+planner's back-offs and its segment-limit share cost, or by a worse local optimum.
+
+Run: ``python benchmarks/field_reference.py [--random K] [--seed S] [--meshes 40 80] [--json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from planner import SolverOptions, load_problem
+from planner.errors import InfeasibleProblem, ProblemFileError
+from planner.field_reference import reference_extrapolated, reference_solve
+from planner.solve import solve
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOTS = ("ssl_4wheel", "ou_phase6", "uneven_3wheel")
+
+
+def random_layout(rng: np.random.Generator, index: int) -> dict:
+    """One field problem (a problem file's dict): a 6 m x 4 m keep-in rectangle, rest to rest from
+    the left to the right edge through one or two waypoints, 3-4 circles of radius 0.12-0.25 m near
+    the straight legs, and in one layout of two a triangle."""
+    robot = ROBOTS[index % len(ROBOTS)]
+    start = [-2.4, float(rng.uniform(-1.4, 1.4))]
+    goal = [2.4, float(rng.uniform(-1.4, 1.4))]
+    wps = [[float(x), float(rng.uniform(-1.3, 1.3))] for x in sorted(rng.uniform(-1.2, 1.2, int(rng.integers(1, 3))))]
+    pts = [start] + wps + [goal]
+    circles = []
+    for _ in range(int(rng.integers(3, 5))):
+        k = int(rng.integers(0, len(pts) - 1))
+        a, b = np.array(pts[k]), np.array(pts[k + 1])
+        d = b - a
+        normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+        c = a + rng.uniform(0.3, 0.7) * d + rng.uniform(-0.15, 0.15) * normal
+        circles.append({"circle": {"x": round(float(c[0]), 3), "y": round(float(c[1]), 3),
+                                   "radius": round(float(rng.uniform(0.12, 0.25)), 3)}})
+    obstacles = circles
+    if index % 2 == 1:
+        c = np.array([float(rng.uniform(-1.5, 1.5)), float(rng.uniform(-1.5, 1.5))])
+        tri = [[round(float(c[0] + 0.25 * np.cos(t)), 3), round(float(c[1] + 0.25 * np.sin(t)), 3)]
+               for t in rng.uniform(0, 2 * np.pi) + np.array([0.0, 2.1, 4.2])]
+        obstacles = obstacles + [{"polygon": tri}]
+    return {"name": f"random_field_{index:02d}", "robot": str(ROOT / "models" / f"{robot}.yaml"),
+            "start": {"x": start[0], "y": start[1], "phi": 0.0},
+            "goal": {"x": goal[0], "y": goal[1], "phi": round(float(rng.uniform(-1.5, 1.5)), 3)},
+            "waypoints": [{"x": round(w[0], 3), "y": round(w[1], 3)} for w in wps],
+            "obstacles": obstacles,
+            "keep_in": {"polygon": [[-3, -2], [3, -2], [3, 2], [-3, 2]]}}
+
+
+def problems(random: int, seed: int, folder: Path) -> list:
+    """The shipped field problems and ``random`` generated layouts (written to ``folder``, loaded)."""
+    out = [load_problem(p) for p in sorted((ROOT / "problems").glob("field_*.yaml"))]
+    rng = np.random.default_rng(seed)
+    for i in range(random):
+        path = folder / f"random_field_{i:02d}.yaml"
+        path.write_text(yaml.safe_dump(random_layout(rng, i), sort_keys=False))
+        out.append(load_problem(path))
+    return out
+
+
+def compare(problem, meshes, options: SolverOptions) -> dict:
+    """One problem: the planner's default solve and the references (warm, extrapolated; cold)."""
+    row = {"problem": problem.name, "robot": Path(problem.robot_path).stem}
+    t = time.perf_counter()
+    try:
+        plan = solve(problem, options)
+    except InfeasibleProblem as exc:
+        return {**row, "skipped": f"infeasible up front: {exc}"}
+    row.update(planner_s=plan.duration_s, verified=plan.verified, planner_wall_s=time.perf_counter() - t,
+               error_estimate_s=plan.solver.duration_error_estimate_s, clearance_m=plan.check.min_clearance_m)
+    refs, limit = reference_extrapolated(problem, plan, meshes=meshes, obstacle_margin_m=options.obstacle_margin_m)
+    row.update(reference_s={str(n): r.duration_s for n, r in zip(meshes, refs, strict=True)}, reference_limit_s=limit,
+               reference_wall_s=sum(r.solve_time_s for r in refs), ratio=plan.duration_s / limit)
+    cold = reference_solve(problem, None, intervals=meshes[0], obstacle_margin_m=options.obstacle_margin_m)
+    row.update(cold_reference_s=cold.duration_s, cold_over_warm=cold.duration_s / refs[0].duration_s)
+    return row
+
+
+def markdown(rows: list, meshes) -> str:
+    head = (f"| problem | robot | planner T [s] | verified | error est. [s] | reference {' / '.join(map(str, meshes))} "
+            "[s] | reference limit [s] | planner / limit | cold reference / warm |\n" + "|---" * 9 + "|")
+    lines = [head]
+    for r in rows:
+        if "skipped" in r:
+            lines.append(f"| {r['problem']} | {r['robot']} | {r['skipped']} | | | | | | |")
+            continue
+        refs = " / ".join(f"{v:.4f}" for v in r["reference_s"].values())
+        lines.append(f"| {r['problem']} | {r['robot']} | {r['planner_s']:.4f} | {'yes' if r['verified'] else 'no'} "
+                     f"| {r['error_estimate_s']:.4f} | {refs} | {r['reference_limit_s']:.4f} | {r['ratio']:.4f} "
+                     f"| {r['cold_over_warm']:.4f} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--random", type=int, default=6, help="generated layouts (default 6)")
+    ap.add_argument("--seed", type=int, default=0, help="their seed (default 0)")
+    ap.add_argument("--meshes", type=int, nargs="+", default=[40, 80], help="reference intervals per segment")
+    ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    a = ap.parse_args(argv)
+    options = SolverOptions()
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            probs = problems(a.random, a.seed, Path(tmp))
+        except ProblemFileError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        rows = [compare(p, tuple(a.meshes), options) for p in probs]
+    rep = {"machine": {"platform": platform.platform(), "python": platform.python_version()}, "meshes": a.meshes,
+           "rows": rows}
+    if a.json:
+        print(json.dumps(rep, default=float))
+    else:
+        print(markdown(rows, a.meshes))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
