@@ -124,7 +124,10 @@ def main(argv=None) -> int:
         except ProblemFileError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        rows = [compare(p, tuple(a.meshes), options) for p in probs]
+        rows = []
+        for p in probs:
+            rows.append(compare(p, tuple(a.meshes), options))
+            print(f"{p.name}: {rows[-1].get('ratio', rows[-1].get('skipped'))}", file=sys.stderr, flush=True)
     rep = {"machine": {"platform": platform.platform(), "python": platform.python_version()}, "meshes": a.meshes,
            "rows": rows}
     if a.json:

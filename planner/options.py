@@ -48,6 +48,11 @@ class SolverOptions:
         IPOPT's ``bound_push``/``bound_frac`` (and the slacks') for those solves: the earlier
         solution sits on its active limits and is pushed off them by this little only (IPOPT's
         1e-2 cost 53 instead of 34 iterations on Table III's 200-interval mesh).
+    restart_mu_init : float
+        IPOPT's initial barrier parameter when a solve restarts from the same NLP's primal-dual
+        point (a back-off with tightened limits, a re-plan with ``warm_start``); the bounds and
+        multipliers are pushed by 1e-9 only. 1e-6 (was 1e-5): 234 instead of 329 IPOPT iterations
+        over the 13-15 back-offs of 12 random bench problems, the same plans to 2e-5 s.
     race_factor : float
         Every distinct converged start is re-solved on a mesh this many times finer than the
         first before the best one is kept (:func:`planner.strategy.race`).
@@ -95,6 +100,7 @@ class SolverOptions:
     race_window: float = 0.02
     warm_mu_init: float = 1e-4
     warm_bound_push: float = 1e-6
+    restart_mu_init: float = 1e-6
     obstacle_margin_m: float = 0.003
     field_paths: int = 3
     ramp_rows_hz: float = 4000.0

@@ -22,6 +22,20 @@ def _field(base, robot_file, start, goal, layout):
                         goal=BoundaryState(pose=goal, velocity=REST), field_layout=layout)
 
 
+def _agrees_with_reference(p):
+    """The planner's default plan of ``p`` is verified and within 0.5 % of the reference's limit
+    (30 and 60 intervals per segment, the planner's obstacle margin), which clears the obstacles
+    by that margin and shortens as its mesh refines (the ramp parametrization converges from above)."""
+    plan = solve(p)
+    assert plan.verified
+    margin = SolverOptions().obstacle_margin_m
+    refs, limit = reference_extrapolated(p, plan, meshes=(30, 60), obstacle_margin_m=margin)
+    assert all(r.converged for r in refs)
+    assert refs[1].min_clearance_m >= margin - 1e-6
+    assert refs[1].duration_s < refs[0].duration_s
+    assert abs(plan.duration_s / limit - 1.0) < 5e-3
+
+
 def test_rk4_interval_matches_scipy_on_a_voltage_ramp(robot):
     """The reference's integration of one 40 ms interval under a ramp, against scipy's DOP853 on 25 us
     holds of the same ramp: within 1e-6 with 16 RK4 steps, and fourth order (8 -> 16 steps: > 8x)."""
@@ -47,14 +61,7 @@ def test_planner_agrees_with_the_reference_past_circles_through_a_waypoint(table
                                     CircleObstacle(center=(0.8, 0.1), radius_m=0.15)),
                          keep_in=KeepIn(vertices=((-2.0, -1.2), (2.0, -1.2), (2.0, 1.2), (-2.0, 1.2))))
     p = _field(table3, "ou_phase6.yaml", (-1.5, -0.3, 0.0), (1.5, -0.2, 0.5), layout)
-    plan = solve(p)
-    assert plan.verified
-    margin = SolverOptions().obstacle_margin_m
-    refs, limit = reference_extrapolated(p, plan, meshes=(30, 60), obstacle_margin_m=margin)
-    assert all(r.converged for r in refs)
-    assert refs[1].min_clearance_m >= margin - 1e-6
-    assert refs[1].duration_s < refs[0].duration_s            # the ramp parametrization converges from above
-    assert abs(plan.duration_s / limit - 1.0) < 5e-3
+    _agrees_with_reference(p)
 
 
 def test_planner_agrees_with_the_reference_past_a_polygon(table3):
@@ -64,13 +71,7 @@ def test_planner_agrees_with_the_reference_past_a_polygon(table3):
     box = KeepIn(vertices=((-2.0, -1.5), (2.0, -1.5), (2.0, 1.5), (-2.0, 1.5)))
     layout = FieldLayout(obstacles=(tri,), keep_in=box)
     p = _field(table3, "ssl_4wheel.yaml", (-1.5, 0.1, 0.0), (1.5, 0.0, 0.0), layout)
-    plan = solve(p)
-    assert plan.verified
-    margin = SolverOptions().obstacle_margin_m
-    refs, limit = reference_extrapolated(p, plan, meshes=(30, 60), obstacle_margin_m=margin)
-    assert all(r.converged for r in refs)
-    assert refs[1].min_clearance_m >= margin - 1e-6
-    assert abs(plan.duration_s / limit - 1.0) < 5e-3
+    _agrees_with_reference(p)
 
 
 def test_reference_from_straight_lines_is_a_feasible_motion(table3, robot):
