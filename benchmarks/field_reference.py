@@ -9,7 +9,8 @@ obstacle margin; and once cold from straight lines through the waypoints (anothe
 come out). ``ratio`` is the planner's duration over the reference's limit: above 1 by what the
 planner's back-offs and its segment-limit share cost, or by a worse local optimum.
 
-Run: ``python benchmarks/field_reference.py [--random K] [--seed S] [--meshes 40 80] [--json]``.
+Run: ``python benchmarks/field_reference.py [--random K] [--seed S] [--meshes 40 80] [--max-iter N]
+[--only NAME ...] [--json]``.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def problems(random: int, seed: int, folder: Path) -> list:
     return out
 
 
-def compare(problem, meshes, options: SolverOptions) -> dict:
+def compare(problem, meshes, options: SolverOptions, max_iter: int = 500) -> dict:
     """One problem: the planner's default solve and the references (warm, extrapolated; cold)."""
     row = {"problem": problem.name, "robot": Path(problem.robot_path).stem}
     t = time.perf_counter()
@@ -87,10 +88,12 @@ def compare(problem, meshes, options: SolverOptions) -> dict:
         return {**row, "skipped": f"infeasible up front: {exc}"}
     row.update(planner_s=plan.duration_s, verified=plan.verified, planner_wall_s=time.perf_counter() - t,
                error_estimate_s=plan.solver.duration_error_estimate_s, clearance_m=plan.check.min_clearance_m)
-    refs, limit = reference_extrapolated(problem, plan, meshes=meshes, obstacle_margin_m=options.obstacle_margin_m)
+    refs, limit = reference_extrapolated(problem, plan, meshes=meshes, obstacle_margin_m=options.obstacle_margin_m,
+                                         max_iter=max_iter)
     row.update(reference_s={str(n): r.duration_s for n, r in zip(meshes, refs, strict=True)}, reference_limit_s=limit,
                reference_wall_s=sum(r.solve_time_s for r in refs), ratio=plan.duration_s / limit)
-    cold = reference_solve(problem, None, intervals=meshes[0], obstacle_margin_m=options.obstacle_margin_m)
+    cold = reference_solve(problem, None, intervals=meshes[0], obstacle_margin_m=options.obstacle_margin_m,
+                           max_iter=max_iter)
     row.update(cold_reference_s=cold.duration_s, cold_over_warm=cold.duration_s / refs[0].duration_s)
     return row
 
@@ -115,6 +118,8 @@ def main(argv=None) -> int:
     ap.add_argument("--random", type=int, default=6, help="generated layouts (default 6)")
     ap.add_argument("--seed", type=int, default=0, help="their seed (default 0)")
     ap.add_argument("--meshes", type=int, nargs="+", default=[40, 80], help="reference intervals per segment")
+    ap.add_argument("--max-iter", type=int, default=500, help="IPOPT iterations per reference solve (default 500)")
+    ap.add_argument("--only", nargs="+", default=None, help="run only the problems of these names")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     a = ap.parse_args(argv)
     options = SolverOptions()
@@ -125,8 +130,8 @@ def main(argv=None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         rows = []
-        for p in probs:
-            rows.append(compare(p, tuple(a.meshes), options))
+        for p in (p for p in probs if a.only is None or p.name in a.only):
+            rows.append(compare(p, tuple(a.meshes), options, a.max_iter))
             print(f"{p.name}: {rows[-1].get('ratio', rows[-1].get('skipped'))}", file=sys.stderr, flush=True)
     rep = {"machine": {"platform": platform.platform(), "python": platform.python_version()}, "meshes": a.meshes,
            "rows": rows}

@@ -175,8 +175,8 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
     w_lim = robot.wheel_speed_limit_rad_s * (1.0 - m.wheel_speed)
     wps = list(lay.waypoints)
     s, gl = problem.start, problem.goal
-    pts = [tuple(s.pose)] + [(w.x_m, w.y_m, w.phi_rad if w.phi_rad is not None else s.pose[2]) for w in wps] \
-        + [tuple(gl.pose)]
+    pts = [tuple(s.pose)] + [(w.x_m, w.y_m, w.phi_rad if w.phi_rad is not None else s.pose[2]) for w in wps]
+    pts.append((gl.pose[0], gl.pose[1], pts[-1][2] if gl.phi_free else gl.pose[2]))
     dist = [math.hypot(b[0] - a[0], b[1] - a[1]) + 0.2 * abs(b[2] - a[2])
             for a, b in zip(pts[:-1], pts[1:], strict=True)]
     pace = 0.5 * robot.wheel_speed_limit_rad_s * robot.wheel_radius_m
@@ -204,9 +204,9 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
         if j < len(wps):
             _waypoint_rows(nb, wps[j], prev[0])
     x_prev, clear, T_total = prev[0], ctx["clear"], sum(Ts[1:], Ts[0])
-    x_goal = np.concatenate([gl.pose, to_body(gl.pose[HEADING], np.asarray(gl.velocity))])
-    idx = [i for i in range(6) if not (gl.phi_free and i == HEADING)]
-    nb.row(x_prev[idx] - x_goal[idx], 0.0, 0.0)
+    pose = [0, 1] if gl.phi_free else [0, 1, 2]     # a free heading: the world velocity, not the body's
+    nb.row(ca.vertcat(x_prev[pose] - np.asarray(gl.pose)[pose], _world_velocity(x_prev) - np.asarray(gl.velocity)[:2],
+                      x_prev[5] - gl.velocity[2]), 0.0, 0.0)
     nlp = {"x": ca.vertcat(*nb.w), "f": T_total, "g": ca.vertcat(*nb.g)}
     opts = {"expand": True, "print_time": False,
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": float(tol)}}
