@@ -168,12 +168,14 @@ class KeepInLimit(_StateRows):
 
 
 #: fraction of a segment's speed or turn-rate limit the optimizer plans to, so that the motion
-#: between its points (checked densely, 0.5 % accepted) keeps the limit
-SEGMENT_LIMIT_SHARE = 0.975
+#: between its points (checked densely, 0.5 % accepted) keeps the limit; where it does not, the
+#: local back-off tightens the intervals that cross it. 0.995 (was 0.975, which cost field_lane
+#: 1.4 %: 5.8350 -> 5.7550 s, both verified; 1.0035 of the independent reference's limit, was 1.0175)
+SEGMENT_LIMIT_SHARE = 0.995
 
 
 class SpeedLimit(_StateRows):
-    """``|v|^2 / (0.975 v_max)^2 <= 1`` on one segment (the body speed equals the world speed).
+    """``|v|^2 / (0.995 v_max)^2 <= 1`` on one segment (the body speed equals the world speed).
 
     Parameters
     ----------
@@ -197,7 +199,7 @@ class SpeedLimit(_StateRows):
 
 
 class TurnRateLimit(Constraint):
-    """``|omega| <= 0.975 omega_max`` on one segment: bounds on the turn rate at its points.
+    """``|omega| <= 0.995 omega_max`` on one segment: bounds on the turn rate at its points.
 
     Parameters
     ----------
