@@ -16,8 +16,11 @@ of the same continuous problem, written apart from :mod:`planner.transcription`,
   every vertex on the other), a formulation the planner does not use; the keep-in polygon as
   half-planes shrunk by ``R``; the legacy ``field`` rectangle as bounds on the centre;
 * the problem's margins (voltage, friction, wheel speed) and its segment limits at their full
-  value, no obstacle margin and no back-off: the reference's optimum is a touch shorter than a
-  verified plan of the planner, never longer on the same way around.
+  value, no back-off, and an obstacle margin only when asked for (``obstacle_margin_m``, to compare
+  with the planner's like for like). Measured against the planner on twelve fields, the limit came
+  out within -0.3 % and +0.5 % of the planner's verified durations on ten (README, "Checked
+  against an independent solver"); on a robot whose fastest mode is shorter than the RK4 step
+  spacing times a few, the limits bulge between the RK4 points and the reference is not converged.
 
 IPOPT solves it from a guess: a :class:`~planner.result.PlanResult` (the planner's plan: a local
 comparison, same way around) or, without one, straight lines through the waypoints.
@@ -182,15 +185,7 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
     pace = 0.5 * robot.wheel_speed_limit_rad_s * robot.wheel_radius_m
     guesses = _guess(problem, plan, pts, [max(d / pace, 0.2) for d in dist], intervals, robot)
     nb = _Builder()
-    keep = None
-    if lay.keep_in is not None:
-        v = np.asarray(lay.keep_in.vertices, float)
-        d1, d2 = v[1] - v[0], v[2] - v[1]
-        if d1[0] * d2[1] - d1[1] * d2[0] < 0:   # clockwise: reverse to counter-clockwise
-            v = v[::-1]
-        e = np.roll(v, -1, axis=0) - v
-        n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
-        keep = (ca.DM(n), np.einsum("ij,ij->i", n, v) - R)
+    keep = None if lay.keep_in is None else _half_planes(lay.keep_in.vertices, R)
     box_lo, box_hi = np.full(6, -np.inf), np.full(6, np.inf)
     if problem.field is not None:
         (box_lo[0], box_hi[0]), (box_lo[1], box_hi[1]) = problem.field
@@ -203,7 +198,7 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
         Ts.append(T)
         if j < len(wps):
             _waypoint_rows(nb, wps[j], prev[0])
-    x_prev, clear, T_total = prev[0], ctx["clear"], sum(Ts[1:], Ts[0])
+    x_prev, T_total = prev[0], sum(Ts[1:], Ts[0])
     pose = [0, 1] if gl.phi_free else [0, 1, 2]     # a free heading: the world velocity, not the body's
     nb.row(ca.vertcat(x_prev[pose] - np.asarray(gl.pose)[pose], _world_velocity(x_prev) - np.asarray(gl.velocity)[:2],
                       x_prev[5] - gl.velocity[2]), 0.0, 0.0)
@@ -213,18 +208,33 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
     solver = ca.nlpsol("field_reference", "ipopt", nlp, opts)
     sol = solver(x0=np.concatenate(nb.w0), lbx=np.concatenate(nb.lbw), ubx=np.concatenate(nb.ubw),
                  lbg=np.concatenate(nb.lbg), ubg=np.concatenate(nb.ubg))
-    st = solver.stats()
-    ok = bool(st.get("success"))
-    seg_T = tuple(np.asarray(ca.Function("T", [nlp["x"]], [ca.vertcat(*Ts)])(sol["x"]), float).ravel())
-    t, X, E = _nodes(nlp["x"], sol["x"], ctx["nodes"], robot.voltage_max_V)
+    return _plan(nlp["x"], sol["x"], solver.stats(), Ts, ctx, robot.voltage_max_V, t0)
+
+
+def _half_planes(vertices, R: float):
+    """``(n (m, 2) as DM, b - R (m,))`` of a convex polygon: the footprint's centre keeps ``n p <= b - R``."""
+    v = np.asarray(vertices, float)
+    d1, d2 = v[1] - v[0], v[2] - v[1]
+    if d1[0] * d2[1] - d1[1] * d2[0] < 0:   # clockwise: reverse to counter-clockwise
+        v = v[::-1]
+    e = np.roll(v, -1, axis=0) - v
+    n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
+    return ca.DM(n), np.einsum("ij,ij->i", n, v) - R
+
+
+def _plan(w, w_opt, stats: dict, Ts: list, ctx: dict, e_max: float, t0: float) -> ReferencePlan:
+    """The :class:`ReferencePlan` of the solution ``w_opt`` of the variables ``w``."""
+    ok = bool(stats.get("success"))
+    seg_T = tuple(np.asarray(ca.Function("T", [w], [ca.vertcat(*Ts)])(w_opt), float).ravel())
+    t, X, E = _nodes(w, w_opt, ctx["nodes"], e_max)
     min_clear = math.inf
-    if clear:
-        cfun = ca.Function("clearance", [nlp["x"]], [ca.vertcat(*clear)])
-        min_clear = float(np.min(np.asarray(cfun(sol["x"]))))
+    if ctx["clear"]:
+        min_clear = float(np.min(np.asarray(ca.Function("clearance", [w], [ca.vertcat(*ctx["clear"])])(w_opt))))
     return ReferencePlan(duration_s=float(sum(seg_T)) if ok else math.nan, segment_durations_s=seg_T,
-                         converged=ok, status=str(st.get("return_status")), iterations=int(st.get("iter_count", 0)),
-                         solve_time_s=time.perf_counter() - t0, min_clearance_m=min_clear,
-                         intervals=intervals * len(guesses), t_s=t, states=X, voltages_V=E)
+                         converged=ok, status=str(stats.get("return_status")),
+                         iterations=int(stats.get("iter_count", 0)), solve_time_s=time.perf_counter() - t0,
+                         min_clearance_m=min_clear, intervals=ctx["intervals"] * len(ctx["nodes"]),
+                         t_s=t, states=X, voltages_V=E)
 
 
 def _nodes(w, w_opt, nodes, e_max):

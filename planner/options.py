@@ -18,8 +18,8 @@ class SolverOptions:
     tol : float
         IPOPT's convergence tolerance (its scaled NLP error). 1e-6 (was 1e-8): on Table III's
         default pipeline the duration moves by 9e-5 s (2e-5 of it), far inside the mesh's error
-        estimate (1.5e-3 s), for 8 fewer IPOPT iterations on each fine mesh (measured: README,
-        Speed).
+        estimate (1.5e-3 s), for 4 and 8 fewer IPOPT iterations on its two fine meshes (measured:
+        README, Speed).
     print_level : int
         IPOPT verbosity (0 silent).
     linear_solver : str
@@ -67,7 +67,7 @@ class SolverOptions:
         that the path between points (checked densely, -1 mm accepted) stays clear.
     field_paths : int
         On a field with obstacles, the most distinct ways around that the multi-start tries
-        (each its own first guess; :func:`planner.field_geometry.candidate_paths`).
+        (each its own first guess; :func:`planner.field_visibility.candidate_paths`).
     ramp_rows_hz : float
         With ramped voltages, the check grid (and ``trajectory.csv``, whose rows hold their
         voltages) has at least this many points per second [Hz]. Held at 1 kHz, a ramp that rides

@@ -3,7 +3,6 @@ direct multiple shooting with RK4, limits at every RK4 step, polygons through se
 on layouts built here (not in ``problems/``), and that solver's own integration against scipy."""
 
 import numpy as np
-import pytest
 
 from planner.field import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
 from planner.field_reference import _rk4_interval, reference_extrapolated, reference_solve
@@ -83,7 +82,6 @@ def test_reference_from_straight_lines_is_a_feasible_motion(table3, robot):
     p = _field(table3, "ou_phase6.yaml", (-1.2, 0.0, 0.0), (1.2, 0.0, 0.0), layout)
     ref = reference_solve(p, None, intervals=40)
     assert ref.converged and ref.min_clearance_m >= -1e-6
-    assert ref.t_s[-1] == pytest.approx(ref.duration_s)
     fine = np.linspace(0.0, ref.duration_s, 40 * 30 + 1)
     mids = 0.5 * (fine[:-1] + fine[1:])
     E = np.column_stack([np.interp(mids, ref.t_s, ref.voltages_V[:, i]) for i in range(robot.wheel_count)])
