@@ -33,7 +33,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .baselines import Samples
-from .field_geometry import Polyline
+from .field_visibility import Polyline
 
 __all__ = ["MIN_PHASE_S", "PathMotion", "SpeedProfile"]
 
@@ -201,7 +201,7 @@ class PathMotion:
         Parameters
         ----------
         polyline : Polyline
-            From :func:`planner.field_geometry.candidate_paths`.
+            From :func:`planner.field_visibility.candidate_paths`.
         v_start, v_goal : array_like, shape (2,)
             World velocities at the start and the goal [m/s]; their norms are the end speeds.
         phi_start, phi_goal : float or None

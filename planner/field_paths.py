@@ -8,8 +8,8 @@ import dataclasses
 import numpy as np
 
 from .baselines import Limits, Samples
-from .field_geometry import candidate_paths
 from .field_guess import PathMotion
+from .field_visibility import candidate_paths
 
 __all__ = ["path_motions"]
 
@@ -20,7 +20,7 @@ GUESS_FRACTION = 0.6
 def path_motions(problem, max_paths: int = 3) -> list:
     """Guess motions of ``problem``, shortest way first.
 
-    The ways are the visibility-graph paths of :func:`~planner.field_geometry.candidate_paths`
+    The ways are the visibility-graph paths of :func:`~planner.field_visibility.candidate_paths`
     through the start, the waypoints and the goal; each is timed at ``GUESS_FRACTION`` of the
     Velocity and No-Slip Cones' ``D'`` (the cubic baseline's own limits).
 

@@ -9,14 +9,13 @@ import shapely
 from planner.errors import InfeasibleProblem
 from planner.field import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
 from planner.field_geometry import (
-    Polyline,
-    candidate_paths,
     check_field,
     clearance_m,
     keep_in_clearance_m,
     obstacle_clearance_m,
 )
 from planner.field_guess import PathMotion, SpeedProfile
+from planner.field_visibility import Polyline, candidate_paths
 
 R = 0.25
 SQUARE = PolygonObstacle(vertices=((1.0, -0.5), (2.0, -0.5), (2.0, 0.5), (1.0, 0.5)))
