@@ -33,6 +33,11 @@ class SolverOptions:
         Expand the NLP to CasADi SX before solving: building takes ~1 s longer (100 intervals)
         but each IPOPT iteration evaluates ~2x faster; worth it when one mesh is re-solved many
         times (re-planning with new boundary conditions), not for a single solve.
+    assembled_derivatives : bool
+        Without ``expand``: hand IPOPT the NLP's Jacobian and Lagrangian Hessian assembled from
+        one interval's derivatives (:mod:`planner.derivatives`; equal to CasADi's own to rounding)
+        instead of CasADi's directional derivatives through the mapped graph: 4-5x cheaper to
+        evaluate, built in 0.04-0.14 s per mesh (measured: README, Speed).
     check_integrator : str
         Integrator of the verification: ``"cvodes"`` (CasADi's CVODES, default; agrees with scipy
         to ~1e-7 on Table III) or ``"scipy"`` (``solve_ivp`` DOP853, about 1.3x slower on the
@@ -92,6 +97,7 @@ class SolverOptions:
     mumps_pivot_order: int = 0
     mumps_scaling: bool = False
     expand: bool = False
+    assembled_derivatives: bool = True
     check_integrator: str = "cvodes"
     mesh_tolerance: float = 0.002
     max_intervals: int = 320

@@ -376,7 +376,8 @@ class Job:
                                       "warm_start_slack_bound_push")}
             opts = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes",
                                       "mu_init": self.options.restart_mu_init, **push}}
-        return SolveCall(nlp=nlp, solver=nlp.solver(opts), arguments={"x0": x0, **b, **duals}, margins=margins,
+        solver = nlp.solver(opts, self.options.assembled_derivatives)
+        return SolveCall(nlp=nlp, solver=solver, arguments={"x0": x0, **b, **duals}, margins=margins,
                          interval_scale=interval_scale)
 
     def result(self, best: Attempt, stats: SolverStats) -> PlanResult:

@@ -84,7 +84,7 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Func
     if variant == "ipopt":
         return nlp.solver(ipopt_options(options, warm=True, expand=True))
     if variant == "ipopt-mx":
-        return nlp.solver(ipopt_options(options, warm=True, expand=False))
+        return nlp.solver(ipopt_options(options, warm=True, expand=False), assembled=False)
     if variant in ("sqp-qrqp", "sqp-osqp"):
         return _sqp(nlp, options, variant.split("-")[1], 20)
     if variant == "rti-qrqp":

@@ -24,6 +24,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from .derivatives import MappedCall, assembled_derivatives
+
 #: Transcription schemes: Radau and Legendre collocation of any degree, and (as an extra)
 #: separated Hermite-Simpson (degree 1: the midpoint state is the one collocation variable).
 SCHEMES = ("radau", "legendre", "hermite_simpson")
@@ -227,13 +229,16 @@ class NLP:
         for c in everywhere:
             outs.append(ca.vertcat(*[c.expression(model, p, u) for p in self._points(c, gpts)]))
         args = [Xk, Xc, Uk, h, Xn]
-        F = ca.Function("interval", args, outs).map(N)
+        F0 = ca.Function("interval", args, outs)
+        F = F0.map(N)
 
         V = ca.MX.sym("V", self.layout.size)
         alpha = ca.MX.sym("alpha", 1, N)      # mesh: interval k has length T * alpha_k
         p = self.layout.split(V)
         H = p["H"]
-        res = F(p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
+        ins = (p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
+        res = F(*ins)
+        calls = [MappedCall(base=F0, inputs=ins, outputs=tuple(res))]
         starts = method.phase_starts
         boundaries = set(starts.tolist())
         links = [k for k in range(N - 1) if k + 1 not in boundaries]   # within a phase only
@@ -254,8 +259,10 @@ class NLP:
                 raise ValueError(f"{c!r}: phase {c.phase} does not exist (the mesh has {len(starts) - 1})")
             a, b = int(starts[c.phase]), int(starts[c.phase + 1])
             Fc = ca.Function("phase_rows", args, [ca.vertcat(*[c.expression(model, q, u)
-                                                              for q in self._points(c, gpts)])]).map(b - a)
-            r = Fc(p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], H[:, a:b], p["X"][:, a + 1:b + 1])
+                                                              for q in self._points(c, gpts)])])
+            ins = (p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], H[:, a:b], p["X"][:, a + 1:b + 1])
+            r = Fc.map(b - a)(*ins)
+            calls.append(MappedCall(base=Fc, inputs=ins, outputs=(r,)))
             evaluated.append((c, r, len(self._points(c, gpts)), (a, b)))
             if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
                 evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1, None))
@@ -275,6 +282,7 @@ class NLP:
                 off += int(e.shape[0])
         self.ng = off
         self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g)}
+        self.calls = tuple(calls)
         self._solvers = {}
 
     @staticmethod
@@ -328,12 +336,25 @@ class NLP:
         x_end = sum(D[r] * pts[r] for r in range(d + 1))
         return defects, x_end, pts + ([x_end] if method.checks_end_separately else [])
 
-    def solver(self, options: dict) -> ca.Function:
-        """The (cached) IPOPT solver for these options."""
-        key = repr(sorted(options.items()))
+    def solver(self, options: dict, assembled: bool = True) -> ca.Function:
+        """The (cached) IPOPT solver for these ``nlpsol`` options.
+
+        ``assembled``: hand IPOPT the derivatives of :attr:`derivatives` (built once per NLP and
+        shared by all its solvers) instead of CasADi's own; not with ``expand``, whose SX
+        derivatives are as fast.
+        """
+        extra = self.derivatives if assembled and not options.get("expand") else {}
+        key = (repr(sorted(options.items())), bool(extra))
         if key not in self._solvers:
-            self._solvers[key] = ca.nlpsol("omniplan", "ipopt", self._nlp, options)
+            self._solvers[key] = ca.nlpsol("omniplan", "ipopt", self._nlp, {**options, **extra})
         return self._solvers[key]
+
+    @cached_property
+    def derivatives(self) -> dict:
+        """The NLP's Jacobian and Lagrangian Hessian assembled from the per-interval functions'
+        (:func:`planner.derivatives.assembled_derivatives`): ``nlpsol`` options, ``{}`` when the
+        NLP is not of that form."""
+        return assembled_derivatives(self._nlp, self.calls)
 
     # ------------------------------------------------------------------- bounds
     def bounds(self, boundary, T_bounds=(1e-3, 1e3), alpha=None) -> dict:
