@@ -350,6 +350,16 @@ class Robot(PaperCoefficients):
         E = ca.SX.sym("E", self.wheel_count)
         return ca.Function("traction", [x, E], [self._eom(x, E)[1]], ["state", "E"], ["traction_N"])
 
+    def f_and_traction(self, state, E) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`f` and :meth:`traction_from_controls` of the same states in one evaluation.
+
+        Returns
+        -------
+        state_dot : ndarray, shape (6,) or (n, 6)
+        traction_N : ndarray, shape (N,) or (n, N)
+        """
+        return self._evaluate(state, E)
+
     def _evaluate(self, state, E):
         state = np.asarray(state, float)
         E = np.asarray(E, float)

@@ -105,7 +105,7 @@ def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interv
 def _through_eom(robot: Robot, t_s, X, E, controls) -> Resimulation:
     """The record of re-simulated states ``X`` (n, 6) under voltages ``E`` (n, N): accelerations,
     wheel speeds and traction from the one EOM."""
-    xdot, T = robot.f(X, E), robot.traction_from_controls(X, E)
+    xdot, T = robot.f_and_traction(X, E)
     a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
     return Resimulation(t_s=t_s, states=X, controls=controls, accelerations=to_world(X[:, HEADING], a_body),
                         wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=E)
