@@ -6,8 +6,13 @@ Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0``
 ``ipopt``
     IPOPT, NLP expanded to SX, restarted from the previous primal-dual point (the default: fastest
     measured, see ``benchmarks/replan.py``).
+``ipopt-assembled``
+    The same, not expanded: the derivatives assembled from one interval's
+    (:mod:`planner.derivatives`), its cold solver too. Built 3.7x faster (0.56 s against 2.05 s
+    for 100 Hermite-Simpson intervals of Table III, the first solve included), each update about
+    15 % slower (40 moved goals: p50 128 against 112 ms; measured 2026-12-16, README).
 ``ipopt-mx``
-    The same, not expanded (MX function evaluations).
+    The same, not expanded, CasADi's own derivatives (directional derivatives through the map).
 ``sqp-qrqp`` / ``sqp-osqp``
     CasADi's ``sqpmethod`` (exact Hessian, regularised) with the sparse active-set QP ``qrqp`` or
     the ADMM QP ``osqp``, up to 20 SQP iterations.
@@ -30,7 +35,7 @@ import casadi as ca
 from .options import SolverOptions
 
 #: The variants :func:`build_solver` knows.
-VARIANTS = ("ipopt", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti-qrqp", "fatrop")
+VARIANTS = ("ipopt", "ipopt-assembled", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti-qrqp", "fatrop")
 
 #: IPOPT options of a warm restart: a moderate barrier and bound pushes (measured best of
 #: ``mu_init`` 1e-5/1e-4/1e-3 with pushes 1e-9/1e-5/1e-3 on Table III, 100 intervals).
@@ -46,6 +51,14 @@ def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None
     base = options.ipopt()
     ip = {**base["ipopt"], **(WARM_IPOPT if warm else {})}
     return {**base, "expand": options.expand if expand is None else expand, "ipopt": ip}
+
+
+def build_cold_solver(nlp, options: SolverOptions, variant: str) -> ca.Function:
+    """The cold IPOPT solver (first solve, fallbacks) that goes with ``variant``: not expanded for
+    ``ipopt-assembled``, else as ``options`` say."""
+    if variant == "ipopt-assembled":
+        return nlp.solver(ipopt_options(options, warm=False, expand=False), assembled=True)
+    return nlp.solver(ipopt_options(options, warm=False))
 
 
 def _problem(nlp, options: SolverOptions) -> dict:
@@ -83,6 +96,8 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Func
     """
     if variant == "ipopt":
         return nlp.solver(ipopt_options(options, warm=True, expand=True))
+    if variant == "ipopt-assembled":
+        return nlp.solver(ipopt_options(options, warm=True, expand=False), assembled=True)
     if variant == "ipopt-mx":
         return nlp.solver(ipopt_options(options, warm=True, expand=False), assembled=False)
     if variant in ("sqp-qrqp", "sqp-osqp"):

@@ -35,7 +35,7 @@ from .options import SolverOptions
 from .planner import Job, Planner
 from .problem import BoundaryState, Problem
 from .replan_check import MeshCheck
-from .replan_solvers import build_solver, converged, ipopt_options
+from .replan_solvers import build_cold_solver, build_solver, converged
 from .transcription import Collocation
 from .verify import verify
 
@@ -223,7 +223,7 @@ class Replanner:
         self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
         self._warm = build_solver(self.nlp, self.options, solver)
-        self._cold = self.nlp.solver(ipopt_options(self.options, warm=False))
+        self._cold = build_cold_solver(self.nlp, self.options, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1

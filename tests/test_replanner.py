@@ -154,3 +154,17 @@ def test_replan_bench_cli_scheme(capsys):
                  "--reference-every", "0", "--scheme", "hermite_simpson", "--json"])
     rep = json.loads(capsys.readouterr().out)
     assert code == 0 and (rep["scheme"], rep["degree"], rep["intervals"]) == ("hermite_simpson", 1, 20)
+
+
+def test_assembled_derivatives_variant_gives_the_default_plans(table3):
+    """The ``ipopt-assembled`` variant (derivatives assembled from one interval's, nothing expanded)
+    against the default (the NLP expanded to SX): the same first duration and, over three moved
+    goals, the same verified plans to 1e-6 s."""
+    default = Replanner(table3, intervals=40)
+    assembled = Replanner(table3, intervals=40, solver="ipopt-assembled")
+    assert abs(default.first_duration_s - assembled.first_duration_s) < 1e-6
+    for dx, dphi in ((0.1, 0.05), (-0.15, 0.1), (0.05, -0.2)):
+        goal = {**GOAL, "x": GOAL["x"] + dx, "phi": GOAL["phi"] + dphi}
+        a, b = default.update(start=START, goal=goal), assembled.update(start=START, goal=goal)
+        assert a.verified and b.verified
+        assert abs(a.duration_s - b.duration_s) < 1e-6
