@@ -58,12 +58,6 @@ def _constant(expr: ca.MX, symbols: ca.MX) -> ca.DM | None:
     return ca.DM(ca.evalf(expr))
 
 
-def _blockdiag(sp: ca.Sparsity, count: int) -> ca.Sparsity:
-    """The block-diagonal sparsity of ``count`` copies of ``sp``; its nonzeros are ordered as those
-    of their horizontal concatenation (the map's output)."""
-    return ca.diagcat(*[ca.DM(sp, 1.0)] * count).sparsity()
-
-
 def _selections(call: MappedCall, V: ca.MX, free: ca.MX) -> list | None:
     """``S_j = d vec(input_j) / dV`` of each input, constant (DM), or None."""
     out = []
@@ -113,10 +107,10 @@ def assembled_derivatives(nlp: dict, calls: tuple) -> dict:
     hess_rest = ca.Function("nlp_rest_hess", [V, P, lam_f, lam_g],
                             [ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, rest), V)[0])]).expand()(V, P, lam_f, lam_g)
 
-    # column offsets of each output in Yall, and the multipliers of the mapped outputs
-    offsets, o = [], 0
+    # each mapped output's columns in Yall, and its multipliers
+    spans, o = [], 0
     for y in Ys:
-        offsets.append(o)
+        spans.append(slice(o, o + y.numel()))
         o += y.numel()
     mu_all = ca.mtimes(A.T, lam_g)
 
@@ -125,37 +119,48 @@ def assembled_derivatives(nlp: dict, calls: tuple) -> dict:
     hess.add_rest(hess_rest)
     k = 0
     for call, S in zip(calls, selections, strict=True):
-        base, n = call.base, call.count
-        xin = base.sx_in()
-        yout = base.call(xin)
-        blocks, exprs = [], []
-        for q, y in enumerate(yout):
-            Aq = A[:, offsets[k + q]:offsets[k + q] + Ys[k + q].numel()]
-            for j, x in enumerate(xin):
-                Jqj = ca.jacobian(y, x)
-                if Jqj.nnz() and Aq.nnz() and S[j].nnz():
-                    blocks.append((Aq, S[j]))
-                    exprs.append(Jqj)
-        for (Aq, Sj), r in zip(blocks, _mapped(xin, exprs, n, call.inputs), strict=True):
-            jac.add_block(r, n, Aq, Sj)
-        mus = [ca.SX.sym(f"mu{q}", y.shape[0]) for q, y in enumerate(yout)]
-        lag = sum(ca.dot(m, y) for m, y in zip(mus, yout, strict=True))
-        grads = [ca.gradient(lag, x) for x in xin]
-        blocks, exprs = [], []
-        for j in range(len(xin)):
-            for m in range(j, len(xin)):
-                Hjm = ca.jacobian(grads[j], xin[m])
-                if Hjm.nnz() and S[j].nnz() and S[m].nnz():
-                    blocks.append((S[j], S[m], j != m))
-                    exprs.append(Hjm)
-        mu_in = [ca.reshape(mu_all[offsets[k + q]:offsets[k + q] + Ys[k + q].numel()], Ys[k + q].shape)
-                 for q in range(len(yout))]
-        for (Sj, Sm, off), r in zip(blocks, _mapped(xin + mus, exprs, n, list(call.inputs) + mu_in), strict=True):
-            hess.add_block(r, n, Sj.T, Sm, off)
-        k += len(yout)
+        mine = range(k, k + len(call.outputs))
+        _add_jacobian(jac, call, S, [A[:, spans[q]] for q in mine])
+        _add_hessian(hess, call, S, [ca.reshape(mu_all[spans[q]], Ys[q].shape) for q in mine])
+        k += len(call.outputs)
     return {"jac_g": ca.Function("nlp_jac_g", [V, P], [g, jac.assembled()], ["x", "p"], ["g", "jac_g_x"]),
             "hess_lag": ca.Function("nlp_hess_l", [V, P, lam_f, lam_g], [hess.assembled()],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
+
+
+def _add_jacobian(jac: "_Scatter", call: MappedCall, S: list, A: list) -> None:
+    """``call``'s share of the Jacobian: ``A_q diag(d y_q / d x_j) S_j`` for each output ``q``
+    (its rows ``A_q`` in ``g``) and input ``j`` (its selection ``S_j``)."""
+    xin = call.base.sx_in()
+    yout = call.base.call(xin)
+    blocks, exprs = [], []
+    for q, y in enumerate(yout):
+        for j, x in enumerate(xin):
+            Jqj = ca.jacobian(y, x)
+            if Jqj.nnz() and A[q].nnz() and S[j].nnz():
+                blocks.append((A[q], S[j]))
+                exprs.append(Jqj)
+    for (Aq, Sj), r in zip(blocks, _mapped(xin, exprs, call.count, call.inputs), strict=True):
+        jac.add_block(r, call.count, Aq, Sj)
+
+
+def _add_hessian(hess: "_Scatter", call: MappedCall, S: list, mu: list) -> None:
+    """``call``'s share of the Lagrangian Hessian: ``S_j^T diag(d2 (mu . y) / d x_j d x_m) S_m``
+    for each pair of inputs ``j <= m`` (``mu``: the multipliers of its outputs, shaped like them)."""
+    xin = call.base.sx_in()
+    yout = call.base.call(xin)
+    mus = [ca.SX.sym(f"mu{q}", y.shape[0]) for q, y in enumerate(yout)]
+    lag = sum(ca.dot(m, y) for m, y in zip(mus, yout, strict=True))
+    grads = [ca.gradient(lag, x) for x in xin]
+    blocks, exprs = [], []
+    for j in range(len(xin)):
+        for m in range(j, len(xin)):
+            Hjm = ca.jacobian(grads[j], xin[m])
+            if Hjm.nnz() and S[j].nnz() and S[m].nnz():
+                blocks.append((S[j], S[m], j != m))
+                exprs.append(Hjm)
+    for (Sj, Sm, off), r in zip(blocks, _mapped(xin + mus, exprs, call.count, list(call.inputs) + mu), strict=True):
+        hess.add_block(r, call.count, Sj.T, Sm, off)
 
 
 def _mapped(xin: list, exprs: list, n: int, inputs: list) -> list:
