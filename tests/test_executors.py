@@ -242,3 +242,24 @@ def test_robustness_script_streams_and_rejects_a_bad_scheduler(tmp_path):
     rep = json.loads(ok.stdout)
     assert json.loads((out / "summary.json").read_text()) == rep
     assert set(read_rows(out / ROWS_FILE)) == {"robust_0_000", "robust_0_001"} == {r["problem"] for r in rep["rows"]}
+
+
+def test_bench_rows_from_shared_planners_equal_fresh_solves():
+    """The benchmark's problems of one robot share one planner per constraint set in a process
+    (``planner.bench._planner``): each row's durations, statuses and iterations equal those of a
+    fresh ``solve()`` of the same problem, whatever was solved before on that planner."""
+    import dataclasses
+
+    from planner.bench import BENCH_MESH, _planner, bench_one
+    from planner.bench import random_problems as bench_problems
+    from planner.solve import solve
+
+    problems = [p.replace(robot=dataclasses.replace(p.robot)) for p in bench_problems(3, 5, MODEL)]
+    rows = [bench_one(p) for p in problems]
+    assert _planner.cache_info().currsize >= 2          # one for cones, one for full: reused
+    for p, row in zip(problems, rows, strict=True):
+        for cs in ("cones", "full"):
+            fresh = solve(p.with_planner(constraints=cs), method=BENCH_MESH, starts=1, refine=False)
+            assert row[f"{cs}_duration_s"] == fresh.duration_s
+            assert row[f"{cs}_status"] == fresh.status.value
+            assert row[f"{cs}_iterations"] == fresh.iterations
