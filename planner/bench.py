@@ -7,7 +7,6 @@ Every problem is solved on one fixed, documented mesh so runs are comparable:
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import statistics
 import time
@@ -50,18 +49,11 @@ def random_problems(count: int, seed: int, robot_path) -> list[Problem]:
     return out
 
 
-@functools.lru_cache(maxsize=16)
-def _planner(robot, constraints: str, facets: int, control: str, smooth_V_s):
-    """This process's planner of one robot, constraint set, facets and voltage control: the
-    benchmark's problems of one robot (its 50 random ones) share their compiled NLPs and
-    derivatives instead of building them per problem (the same plans to the last bit: tested)."""
-    from .planner import Planner
-
-    return Planner(robot, constraints, facets=facets, control=control, slew_V_s=smooth_V_s)
-
-
 def bench_one(problem: Problem) -> dict:
-    """Durations and checks of one problem on :data:`BENCH_MESH` (``cones`` and ``full``)."""
+    """Durations and checks of one problem on :data:`BENCH_MESH` (``cones`` and ``full``), each
+    solved by this process's planner of its robot and set (:func:`planner.solve.shared_planner`)."""
+    from .solve import shared_planner
+
     row = {"problem": problem.name}
     if problem.expect == "infeasible":
         row.update(skipped=True, reason="expected infeasible")
@@ -75,10 +67,8 @@ def bench_one(problem: Problem) -> dict:
         return row
     for cs in ("cones", "full"):
         p = problem.with_planner(constraints=cs)
-        ps = p.planner
-        planner = _planner(p.robot, cs, ps.facets, ps.control, ps.smooth_V_s)
         try:
-            r = planner.solve(p, method=BENCH_MESH, starts=1, refine=False)
+            r = shared_planner(p).solve(p, method=BENCH_MESH, starts=1, refine=False)
         except InfeasibleProblem as exc:
             row[f"{cs}_status"] = "infeasible"
             row[f"{cs}_reason"] = str(exc)

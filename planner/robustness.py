@@ -84,12 +84,12 @@ def classify(problem: Problem) -> dict:
         ``problem``, ``outcome``, ``reason``, ``duration_s`` [s] (``None`` without a plan),
         ``solve_time_s`` [s] (wall time of this call) and, for a crash, ``traceback``.
     """
-    from .solve import solve
+    from .solve import shared_planner
 
     t0 = time.perf_counter()
     row = {"problem": problem.name, "duration_s": None}
     try:
-        r = solve(problem, method=MESH, starts=1, refine=False)
+        r = shared_planner(problem).solve(problem, method=MESH, starts=1, refine=False)
     except InfeasibleProblem as exc:
         ok = bool(str(exc).strip())
         row.update(outcome="infeasible" if ok else "crashed", reason=str(exc) or "InfeasibleProblem without a message")

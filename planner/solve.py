@@ -9,6 +9,8 @@ of ``result`` when it accepts the problem.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .boundary_check import check_boundaries
@@ -21,7 +23,7 @@ from .strategy import orientation_offsets, refine_mesh
 from .transcription import Collocation
 
 __all__ = ["SolverOptions", "check_boundaries", "orientation_offsets", "refine_mesh", "relaxation_lower_bound",
-           "solve"]
+           "shared_planner", "solve"]
 
 
 def solve(problem: Problem, options: SolverOptions | None = None, method: Collocation | None = None,
@@ -38,6 +40,24 @@ def solve(problem: Problem, options: SolverOptions | None = None, method: Colloc
     if planner is None or not planner.accepts(problem) or planner.options != options:
         planner = Planner.for_problem(problem, options)
     return planner.solve(problem, method=method, starts=starts, refine=refine, warm_start=warm_start)
+
+
+@functools.lru_cache(maxsize=16)
+def _planner(robot, constraints: str, facets: int, control: str, smooth_V_s) -> Planner:
+    return Planner(robot, constraints, facets=facets, control=control, slew_V_s=smooth_V_s)
+
+
+def shared_planner(problem: Problem) -> Planner:
+    """This process's planner (default options) of ``problem``'s robot, constraint set, facets and
+    voltage control, built once per process and kept (at most 16: least recently used first out).
+
+    For the batch tasks (the benchmark, the robustness report, sweeps): problems of one robot share
+    its compiled NLPs, their derivatives and IPOPT's solvers instead of building them per problem.
+    A planner's plan of a problem does not depend on what it solved before (tested: bit-identical
+    rows).
+    """
+    ps = problem.planner
+    return _planner(problem.robot, ps.constraints, ps.facets, ps.control, ps.smooth_V_s)
 
 
 def relaxation_lower_bound(problem: Problem) -> float:

@@ -343,7 +343,7 @@ def solve_row(problem: Problem, constraints: str = "full", intervals: int = 30, 
         ``solve_time_s`` and ``reason`` (why there is no duration, else ``""``).
     """
     from .errors import PlannerError
-    from .solve import solve
+    from .solve import shared_planner
     from .transcription import Collocation
 
     robot = problem.robot
@@ -354,8 +354,8 @@ def solve_row(problem: Problem, constraints: str = "full", intervals: int = 30, 
            "solve_time_s": math.nan, "reason": ""}
     t0 = time.perf_counter()
     try:
-        res = solve(problem.with_planner(constraints=constraints), method=Collocation(intervals, degree, scheme),
-                    starts=starts, refine=False)
+        p = problem.with_planner(constraints=constraints)
+        res = shared_planner(p).solve(p, method=Collocation(intervals, degree, scheme), starts=starts, refine=False)
     except PlannerError as exc:
         row.update(status="infeasible", reason=str(exc), solve_time_s=time.perf_counter() - t0)
         return row

@@ -246,13 +246,13 @@ def test_robustness_script_streams_and_rejects_a_bad_scheduler(tmp_path):
 
 def test_bench_rows_from_shared_planners_equal_fresh_solves():
     """The benchmark's problems of one robot share one planner per constraint set in a process
-    (``planner.bench._planner``): each row's durations, statuses and iterations equal those of a
+    (``planner.solve.shared_planner``): each row's durations, statuses and iterations equal those of a
     fresh ``solve()`` of the same problem, whatever was solved before on that planner."""
     import dataclasses
 
-    from planner.bench import BENCH_MESH, _planner, bench_one
+    from planner.bench import BENCH_MESH, bench_one
     from planner.bench import random_problems as bench_problems
-    from planner.solve import solve
+    from planner.solve import _planner, solve
 
     problems = [p.replace(robot=dataclasses.replace(p.robot)) for p in bench_problems(3, 5, MODEL)]
     rows = [bench_one(p) for p in problems]
