@@ -8,10 +8,11 @@ derivatives through the whole map (19-30 directions on these meshes); expanding 
 instead makes the derivatives about 8x cheaper to evaluate but costs about 5 ms per interval to
 build (1 s on 198 intervals), more than a solve of 30 iterations saves. Here the derivatives are
 built the way the NLP is: each mapped function's Jacobian and Lagrangian Hessian blocks are SX
-functions of *one* interval, mapped, and a constant sparse linear map (built once, in SX, from the
-constant row and input selections) places their nonzeros into the NLP's Jacobian and the upper
-triangle of its Hessian. The result equals CasADi's own derivatives to rounding (tested); it is
-handed to IPOPT through ``nlpsol``'s ``jac_g`` and ``hess_lag`` options.
+functions of *one* interval, mapped, and a constant sparse matrix (built once with NumPy from the
+constant row and input selections) sums their nonzeros into the NLP's Jacobian and the upper
+triangle of its Hessian: 4-5x cheaper to evaluate than CasADi's own on 198 intervals, built in
+0.04-0.14 s. The result equals CasADi's own derivatives to rounding (tested); it is handed to
+IPOPT through ``nlpsol``'s ``jac_g`` and ``hess_lag`` options.
 
 :func:`assembled_derivatives` returns ``{}`` (CasADi's own derivatives are used) when the NLP
 is not of that form: a row nonlinear in a mapped output, or a mapped input that is not a
