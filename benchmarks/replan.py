@@ -7,7 +7,7 @@ the duration against cold multi-start solves and the median time split. A plain 
 (one start, no refinement, the default options) of the problem on the same mesh is timed in the
 same run as the reference, and each median is also given as a fraction of it.
 
-Run: ``python benchmarks/replan.py [--count 200] [--intervals 100] [--variants ipopt,ipopt-mx]``.
+Run: ``python benchmarks/replan.py [--count 200] [--intervals 100] [--variants ipopt,ipopt-assembled,ipopt-mx]``.
 (``sqp-qrqp`` and ``rti-qrqp`` did not finish one update within 150 s at 40 intervals here.)
 """
 
@@ -63,7 +63,7 @@ def main(argv=None) -> int:
     ap.add_argument("--problem", default=str(ROOT / "problems" / "table3.yaml"))
     ap.add_argument("--count", type=int, default=200)
     ap.add_argument("--intervals", type=int, default=100)
-    ap.add_argument("--variants", default="ipopt,ipopt-mx")
+    ap.add_argument("--variants", default="ipopt,ipopt-assembled,ipopt-mx")
     ap.add_argument("--scenarios", default="goal_moves,mpc")
     ap.add_argument("--reference-every", type=int, default=50)
     ap.add_argument("--json", action="store_true", help="also print the rows as JSON")
