@@ -8,9 +8,9 @@ Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0``
     measured, see ``benchmarks/replan.py``).
 ``ipopt-assembled``
     The same, not expanded: the derivatives assembled from one interval's
-    (:mod:`planner.derivatives`), its cold solver too. Built 3.7x faster (0.56 s against 2.05 s
-    for 100 Hermite-Simpson intervals of Table III, the first solve included), each update about
-    15 % slower (40 moved goals: p50 128 against 112 ms; measured 2026-12-16, README).
+    (:mod:`planner.derivatives`), its cold solver too. Built and first-solved in 0.50 s against
+    1.55 s (100 Hermite-Simpson intervals of Table III), each update a little slower (200 moved
+    goals: p50 94 against 89 ms, p99 292 against 261 ms; measured 2026-12-16, README).
 ``ipopt-mx``
     The same, not expanded, CasADi's own derivatives (directional derivatives through the map).
 ``sqp-qrqp`` / ``sqp-osqp``

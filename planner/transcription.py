@@ -253,19 +253,8 @@ class NLP:
             evaluated += [(c, c.expression(model, p["X"][:, 0] * xs, p["U"][:, 0] * us), 1, None)
                           for c in everywhere if not c.uses_control and c.where is Where.POINTS]
         for c in rows:
-            if c.phase is None:
-                continue
-            if not 0 <= c.phase < len(starts) - 1:
-                raise ValueError(f"{c!r}: phase {c.phase} does not exist (the mesh has {len(starts) - 1})")
-            a, b = int(starts[c.phase]), int(starts[c.phase + 1])
-            Fc = ca.Function("phase_rows", args, [ca.vertcat(*[c.expression(model, q, u)
-                                                              for q in self._points(c, gpts)])])
-            ins = (p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], H[:, a:b], p["X"][:, a + 1:b + 1])
-            r = Fc.map(b - a)(*ins)
-            calls.append(MappedCall(base=Fc, inputs=ins, outputs=(r,)))
-            evaluated.append((c, r, len(self._points(c, gpts)), (a, b)))
-            if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
-                evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1, None))
+            if c.phase is not None:
+                self._phase_rows(c, args, gpts, u, p, calls, evaluated)
         for c, r, points, span in evaluated:
             per = int(r.shape[0]) // points
             g.append(ca.vec(r))
@@ -284,6 +273,24 @@ class NLP:
         self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g)}
         self.calls = tuple(calls)
         self._solvers = {}
+
+    def _phase_rows(self, c, args, gpts, u, p, calls: list, evaluated: list) -> None:
+        """The rows of constraint ``c`` that holds on one phase only: its per-interval function
+        mapped over the phase's intervals (appended to ``calls``), and its row blocks (appended to
+        ``evaluated`` as ``(constraint, rows, points per interval, (first, stop) or None)``)."""
+        starts, d = self.method.phase_starts, self.method.degree
+        model, xs, us = self.model, ca.DM(self.model.x_scale), ca.DM(self.model.u_scale)
+        if not 0 <= c.phase < len(starts) - 1:
+            raise ValueError(f"{c!r}: phase {c.phase} does not exist (the mesh has {len(starts) - 1})")
+        a, b = int(starts[c.phase]), int(starts[c.phase + 1])
+        points = self._points(c, gpts)
+        Fc = ca.Function("phase_rows", args, [ca.vertcat(*[c.expression(model, q, u) for q in points])])
+        ins = (p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], p["H"][:, a:b], p["X"][:, a + 1:b + 1])
+        r = Fc.map(b - a)(*ins)
+        calls.append(MappedCall(base=Fc, inputs=ins, outputs=(r,)))
+        evaluated.append((c, r, len(points), (a, b)))
+        if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
+            evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1, None))
 
     @staticmethod
     def _node(constraint, starts) -> int | None:
