@@ -50,7 +50,7 @@ class SolverOptions:
         IPOPT's initial barrier parameter when a solve starts from an earlier solution (a finer mesh,
         tighter margins): small, so that IPOPT stays in that solution's basin.
     warm_bound_push : float
-        IPOPT's ``bound_push``/``bound_frac`` (and the slacks') for those solves: the earlier
+        IPOPT's ``bound_push``/``bound_frac`` (the variables') for those solves: the earlier
         solution sits on its active limits and is pushed off them by this little only (IPOPT's
         1e-2 cost 53 instead of 34 iterations on Table III's 200-interval mesh).
     restart_mu_init : float
@@ -58,6 +58,19 @@ class SolverOptions:
         point (a back-off with tightened limits, a re-plan with ``warm_start``); the bounds and
         multipliers are pushed by 1e-9 only. 1e-6 (was 1e-5): 234 instead of 329 IPOPT iterations
         over the 13-15 back-offs of 12 random bench problems, the same plans to 2e-5 s.
+    warm_slack_push : float
+        IPOPT's ``slack_bound_push``/``slack_bound_frac`` for the solves from an earlier solution:
+        how far the slacks of the inequality rows (traction, wheel speed, clearance) start inside
+        their bounds. 1e-2 (was ``warm_bound_push``, 1e-6): a slack pushed by 1e-6 makes its barrier
+        term stiff and IPOPT's first steps tiny; on the field benchmark 38 -> 30 iterations on 99
+        intervals and 46 -> 34 on 198, and over the default bench's ``full`` solves 1377 -> 910
+        iterations, the same durations to 2e-7 relative but one (+0.13 %, another local optimum,
+        verified) (README, Speed).
+    restart_slack_push : float
+        IPOPT's ``warm_start_slack_bound_push``/``..._frac`` for the restarts of
+        ``restart_mu_init``: a back-off tightens rows that the previous point crosses, and slacks
+        put 1e-9 inside their new bounds cut the first 16 steps to 1e-8-0.1 of Newton's. 1e-3: the
+        field benchmark's back-off on 198 intervals 29 -> 16 iterations, the same plan to 1e-9 s.
     race_factor : float
         Every distinct converged start is re-solved on a mesh this many times finer than the
         first before the best one is kept (:func:`planner.strategy.race`).
@@ -107,6 +120,8 @@ class SolverOptions:
     warm_mu_init: float = 1e-4
     warm_bound_push: float = 1e-6
     restart_mu_init: float = 1e-6
+    warm_slack_push: float = 1e-2
+    restart_slack_push: float = 1e-3
     obstacle_margin_m: float = 0.003
     field_paths: int = 3
     ramp_rows_hz: float = 4000.0
@@ -126,6 +141,13 @@ class SolverOptions:
     def warm_ipopt(self) -> dict:
         """:meth:`ipopt` for a solve from an earlier solution (small barrier, small bound push)."""
         base = self.ipopt()
-        push = self.warm_bound_push
+        push, slack = self.warm_bound_push, self.warm_slack_push
         return {**base, "ipopt": {**base["ipopt"], "mu_init": self.warm_mu_init, "bound_push": push,
-                                  "bound_frac": push, "slack_bound_push": push, "slack_bound_frac": push}}
+                                  "bound_frac": push, "slack_bound_push": slack, "slack_bound_frac": slack}}
+
+    def restart_ipopt(self, base: dict) -> dict:
+        """``base`` (an :meth:`ipopt` dict) for a restart from the same NLP's primal-dual point."""
+        push = {k: 1e-9 for k in ("warm_start_bound_push", "warm_start_mult_bound_push")}
+        return {**base, "ipopt": {**base["ipopt"], "warm_start_init_point": "yes", "mu_init": self.restart_mu_init,
+                                  "warm_start_slack_bound_push": self.restart_slack_push,
+                                  "warm_start_slack_bound_frac": self.restart_slack_push, **push}}

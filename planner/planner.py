@@ -372,10 +372,7 @@ class Job:
         if state is not None and state.nlp is nlp and np.allclose(state.alpha, b["p"]):
             x0 = state.x   # the same NLP: start from the previous primal-dual point with a small barrier
             duals = {"lam_x0": state.lam_x, "lam_g0": state.lam_g}
-            push = {k: 1e-9 for k in ("warm_start_bound_push", "warm_start_mult_bound_push",
-                                      "warm_start_slack_bound_push")}
-            opts = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes",
-                                      "mu_init": self.options.restart_mu_init, **push}}
+            opts = self.options.restart_ipopt(opts)
         solver = nlp.solver(opts, self.options.assembled_derivatives)
         return SolveCall(nlp=nlp, solver=solver, arguments={"x0": x0, **b, **duals}, margins=margins,
                          interval_scale=interval_scale)
