@@ -2,8 +2,11 @@
 
 The starts of the multi-start are independent solves of one NLP from different guesses. On a
 machine with more than one core they run in ``workers`` processes: the parent forks after the NLP
-and its solver are built (the children inherit them, nothing is pickled but the results), solves
-its own share, and collects the children's through pipes. The results are those of the same calls
+and its solver are built (the children inherit them, nothing is pickled but the results), and
+each process takes the next call not yet taken (a shared counter) until none is left, so that a
+long solve does not hold back calls queued behind it in the same process (on the field
+benchmark the third of three starts takes 113 IPOPT iterations, the other two 47 and 60). The
+parent collects the children's results through pipes. The results are those of the same calls
 made one after the other (IPOPT is deterministic; tested). Where forking is not safe or not
 possible -- not Linux, fewer than two CPUs, a daemonic worker process (a multiprocessing pool's, a
 Dask worker's), more than one thread in the process -- or when a child fails, the calls run in the
@@ -44,15 +47,26 @@ def _call(solver, arguments: dict) -> tuple:
     return sol, dict(solver.stats())
 
 
-def _child(calls: list, indices: list, conn) -> None:
-    """Solve ``calls[i]`` for ``i`` in ``indices``; send ``[(i, sol, stats), ...]``, or ``None`` on failure."""
+def _claims(counter, n: int):
+    """The indices this process takes from the shared ``counter``, one at a time, while below ``n``."""
+    while True:
+        with counter.get_lock():
+            i = counter.value
+            counter.value += 1
+        if i >= n:
+            return
+        yield i
+
+
+def _child(calls: list, counter, conn) -> None:
+    """Solve the calls this child claims; send ``[(i, sol, stats), ...]``, or ``None`` on failure."""
     try:
         out = []
-        for i in indices:
+        for i in _claims(counter, len(calls)):
             sol, stats = _call(*calls[i])
             out.append((i, _plain(sol), stats))
         conn.send(out)
-    except Exception:   # the parent solves these calls itself
+    except Exception:   # the parent solves the calls this child claimed itself
         conn.send(None)
     finally:
         conn.close()
@@ -79,9 +93,10 @@ def solve_all(calls: list, workers: int | None = None) -> list:
     children = []
     if workers > 1 and default_workers() > 1:
         ctx = multiprocessing.get_context("fork")
-        for w in range(1, workers):
+        counter = ctx.Value("l", 0)
+        for _ in range(1, workers):
             recv, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(calls, list(range(w, len(calls), workers)), send), daemon=True)
+            proc = ctx.Process(target=_child, args=(calls, counter, send), daemon=True)
             try:
                 proc.start()
             except (OSError, AssertionError):
@@ -89,9 +104,8 @@ def solve_all(calls: list, workers: int | None = None) -> list:
                 break
             send.close()
             children.append((proc, recv))
-    mine = range(0, len(calls), len(children) + 1)
-    for i in mine:
-        results[i] = _call(*calls[i])
+        for i in _claims(counter, len(calls)):
+            results[i] = _call(*calls[i])
     for proc, recv in children:
         try:
             got = recv.recv()

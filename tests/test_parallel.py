@@ -38,8 +38,8 @@ def test_parallel_calls_give_the_serial_results(one_thread):
     calls = _rosenbrock_calls([(-1.2, 1.0), (0.5, -0.5), (1.1, 0.2), (-0.3, -0.9)])
     serial = solve_all(calls, 1)
     parallel = solve_all(calls, 2)
-    # calls 1 and 3 came back from the child (through the pipe, as NumPy arrays), 0 and 2 from here
-    assert [isinstance(sol["x"], np.ndarray) for sol, _ in parallel] == [False, True, False, True]
+    # the child's calls came back through the pipe, as NumPy arrays; the parent's as CasADi's DM
+    assert all(isinstance(sol["x"], (np.ndarray, ca.DM)) for sol, _ in parallel)
     for (a, sa), (b, sb) in zip(serial, parallel, strict=True):
         np.testing.assert_array_equal(np.asarray(a["x"], float), np.asarray(b["x"], float))
         assert sa["iter_count"] == sb["iter_count"]
@@ -50,7 +50,8 @@ def test_parallel_calls_give_the_serial_results(one_thread):
 
 
 class _FailsInChild:
-    """A solver stand-in that raises in any process but the one that made it (leaving a mark file)."""
+    """A solver stand-in that raises in any process but the one that made it (leaving a mark file),
+    and takes 0.3 s in that one."""
 
     def __init__(self, mark):
         self.pid, self.mark = os.getpid(), mark
@@ -59,6 +60,9 @@ class _FailsInChild:
         if os.getpid() != self.pid:
             self.mark.write_text("called in a child")
             raise RuntimeError("child failure")
+        import time
+
+        time.sleep(0.3)   # long enough for the child to start and claim a call
         return {"x": np.array([kw["value"]])}
 
     def stats(self):
@@ -72,6 +76,31 @@ def test_a_failing_child_is_solved_in_the_parent(tmp_path, one_thread):
     assert (tmp_path / "mark").exists()   # the child ran and failed
     assert [float(s["x"][0]) for s, _ in out] == [0.0, 1.0, 2.0]
     assert all(st["pid"] == os.getpid() for _, st in out)
+
+
+class _Sleeps:
+    """A solver stand-in that sleeps ``kw["seconds"]`` and reports the process it ran in."""
+
+    def __call__(self, **kw):
+        import time
+
+        time.sleep(kw["seconds"])
+        self.pid = os.getpid()
+        return {"x": np.array([kw["seconds"]])}
+
+    def stats(self):
+        return {"success": True, "pid": self.pid}
+
+
+@forking
+def test_a_long_call_does_not_hold_back_the_others(one_thread):
+    """Each process takes the next call left: the two short ones go to the process that did not take
+    the long one (a fixed split, calls 0 and 2 here and 1 there, would queue call 2 behind call 0)."""
+    f = _Sleeps()
+    out = solve_all([(f, {"seconds": s}) for s in (1.0, 0.05, 0.05)], 2)
+    pids = [st["pid"] for _, st in out]
+    assert pids[1] == pids[2] != pids[0]
+    assert [float(s["x"][0]) for s, _ in out] == [1.0, 0.05, 0.05]
 
 
 def _report(q):
