@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .baselines import CubicTrajectory, Limits, TrapezoidTrajectory, minimum_time_cubic
@@ -28,15 +30,26 @@ def cubic_at_limits(problem: Problem, v_max_m_s=None, a_max_m_s2=None) -> CubicT
         When no cubic satisfies the limits (a boundary velocity outside them).
     """
     p0, v0, p1, v1 = _ends(problem)
-    limits = Limits.for_robot(problem.robot, v_max_m_s, a_max_m_s2)
     try:
         if problem.field_layout.waypoints:   # one cubic per segment, at rest at every waypoint
             from .field_baseline import field_poses, waypoint_cubics
 
+            limits = Limits.for_robot(problem.robot, v_max_m_s, a_max_m_s2)
             return waypoint_cubics(field_poses(problem), v0, v1, limits)
-        return minimum_time_cubic(p0, v0, p1, v1, limits)
+        return _cubic(problem.robot, v_max_m_s, a_max_m_s2, *(tuple(map(float, a)) for a in (p0, v0, p1, v1)))
     except ValueError as exc:
         raise InfeasibleProblem(f"{problem.name}: {exc}") from None
+
+
+@functools.lru_cache(maxsize=64)
+def _cubic(robot, v_max_m_s, a_max_m_s2, p0: tuple, v0: tuple, p1: tuple, v1: tuple) -> CubicTrajectory:
+    """:func:`minimum_time_cubic` at ``robot``'s limits, kept per value: a benchmark row needs the
+    same cubic four times (its baseline, its speedup's reference and each set's first guess);
+    0.017 s each on the paper's robot. The cubic's arrays are read-only."""
+    limits = Limits.for_robot(robot, v_max_m_s, a_max_m_s2)
+    cubic = minimum_time_cubic(np.array(p0), np.array(v0), np.array(p1), np.array(v1), limits)
+    cubic.coefficients.setflags(write=False)   # shared by every caller
+    return cubic
 
 
 def baseline_motion(problem: Problem):

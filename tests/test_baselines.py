@@ -1,5 +1,7 @@
 """The cubic of Section 6.1 and the trapezoid of Section 6.2."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -129,3 +131,19 @@ def test_cubic_lower_bound_holds_and_skipping_below_it_changes_nothing(robot):
         assert c.duration_s == _scan_from_start(p0, v0, p1, v1, lim)
     # with a speed limit below the cone's: |d| / v_max
     assert Limits.for_robot(robot, 0.5).shortest_duration_s([3.0, 4.0, 0.0]) == pytest.approx(10.0)
+
+
+def test_the_kept_cubic_is_the_one_computed_afresh(table3):
+    """``cubic_at_limits`` keeps its cubic per value: the same record for equal problems, read-only,
+    and equal to ``minimum_time_cubic`` called directly; another goal gets its own."""
+    a, b = cubic_at_limits(table3), cubic_at_limits(table3.replace())
+    assert a is b
+    with pytest.raises(ValueError):
+        a.coefficients[0, 0] = 1.0
+    s, g = table3.start, table3.goal
+    fresh = minimum_time_cubic(np.array(s.pose), np.array(s.velocity), np.array(g.pose), np.array(g.velocity),
+                               Limits.for_robot(table3.robot))
+    assert a.duration_s == fresh.duration_s
+    np.testing.assert_array_equal(a.coefficients, fresh.coefficients)
+    other = cubic_at_limits(table3.replace(goal=dataclasses.replace(g, pose=(g.pose[0] + 0.5, *g.pose[1:]))))
+    assert other is not a and other.duration_s != a.duration_s
