@@ -58,12 +58,6 @@ class SolverOptions:
         point (a back-off with tightened limits, a re-plan with ``warm_start``); the bounds and
         multipliers are pushed by 1e-9 only. 1e-6 (was 1e-5): 234 instead of 329 IPOPT iterations
         over the 13-15 back-offs of 12 random bench problems, the same plans to 2e-5 s.
-    refine_mu_init : float
-        The same for a refinement mesh, from the solution on the mesh half as fine
-        (:func:`planner.strategy.refine`): closer to it than the race's start is to its own, so a
-        smaller barrier. 1e-5: 34 -> 27 IPOPT iterations on the field benchmark's 198 intervals,
-        24 -> 23 on Table III's 200, and fewer on 19 of the other 21 shipped problems' finest mesh
-        (none more), the durations within 1e-6 relative (README, Speed).
     warm_slack_push : float
         IPOPT's ``slack_bound_push``/``slack_bound_frac`` for the solves from an earlier solution:
         how far the slacks of the inequality rows (traction, wheel speed, clearance) start inside
@@ -126,7 +120,6 @@ class SolverOptions:
     warm_mu_init: float = 1e-4
     warm_bound_push: float = 1e-6
     restart_mu_init: float = 1e-6
-    refine_mu_init: float = 1e-5
     warm_slack_push: float = 1e-2
     restart_slack_push: float = 1e-3
     obstacle_margin_m: float = 0.003
@@ -145,13 +138,11 @@ class SolverOptions:
                           **({} if self.mumps_scaling else {"mumps_scaling": 0, "mumps_permuting_scaling": 0}),
                           "acceptable_tol": 1e-6, "acceptable_iter": 10}}
 
-    def warm_ipopt(self, mu_init: float | None = None) -> dict:
-        """:meth:`ipopt` for a solve from an earlier solution (small barrier, small bound push);
-        ``mu_init``: its barrier (default :attr:`warm_mu_init`)."""
+    def warm_ipopt(self) -> dict:
+        """:meth:`ipopt` for a solve from an earlier solution (small barrier, small bound push)."""
         base = self.ipopt()
         push, slack = self.warm_bound_push, self.warm_slack_push
-        mu = self.warm_mu_init if mu_init is None else float(mu_init)
-        return {**base, "ipopt": {**base["ipopt"], "mu_init": mu, "bound_push": push,
+        return {**base, "ipopt": {**base["ipopt"], "mu_init": self.warm_mu_init, "bound_push": push,
                                   "bound_frac": push, "slack_bound_push": slack, "slack_bound_frac": slack}}
 
     def restart_ipopt(self, base: dict) -> dict:

@@ -309,7 +309,7 @@ class Job:
 
     def attempt(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
                 alpha=None, margins=None, previous: PlanResult | None = None, motion=None,
-                dense: bool = True, interval_scale: dict | None = None, warm_mu: float | None = None) -> Attempt:
+                dense: bool = True, interval_scale: dict | None = None) -> Attempt:
         """One IPOPT solve on ``method``'s mesh from a guess, and its check.
 
         The guess is ``warm`` (an earlier attempt), else ``previous`` (an earlier plan), else
@@ -319,11 +319,9 @@ class Job:
         from its primal-dual point. ``dense``: check on the returned plan's grid (else on the
         collocation's own, coarser: the multi-start and the race). ``interval_scale``: per-interval
         factors on limits (:attr:`~planner.limits.Boundary.interval_scale`; the local back-off).
-        ``warm_mu``: IPOPT's initial barrier from ``warm`` on another mesh (default
-        :attr:`SolverOptions.warm_mu_init <planner.options.SolverOptions.warm_mu_init>`).
         """
         call = self.solve_call(method, T, amplitude=amplitude, warm=warm, alpha=alpha, margins=margins,
-                               previous=previous, motion=motion, interval_scale=interval_scale, warm_mu=warm_mu)
+                               previous=previous, motion=motion, interval_scale=interval_scale)
         sol = call.solver(**call.arguments)
         return call.attempt(self, sol, call.solver.stats(), dense)
 
@@ -351,7 +349,7 @@ class Job:
 
     def solve_call(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
                    alpha=None, margins=None, previous: PlanResult | None = None, motion=None,
-                   interval_scale: dict | None = None, warm_mu: float | None = None) -> "SolveCall":
+                   interval_scale: dict | None = None) -> "SolveCall":
         """The IPOPT call of one attempt (its solver and arguments), not yet made: see :meth:`attempt`."""
         planner = self.planner
         nlp = planner.nlp(method, self.constraints)
@@ -365,7 +363,7 @@ class Job:
         state = warm.solver_state if warm is not None else getattr(previous, "solver_state", None)
         if warm is not None:   # a finer mesh or tighter margins: near the solution already, keep its basin
             x0 = guess_from_attempt(nlp, warm, b["p"])
-            opts = self.options.warm_ipopt(warm_mu)
+            opts = self.options.warm_ipopt()
         elif previous is not None:
             x0 = guess_from_result(nlp, previous, b["p"])
             opts = {**opts, "ipopt": {**opts["ipopt"], "mu_init": 1e-3}}  # near the solution already

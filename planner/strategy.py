@@ -323,7 +323,7 @@ def refine(job, best, method: Collocation, history: list):
         if meth.intervals > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")
             break
-        nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha, warm_mu=opts.refine_mu_init), method)
+        nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha), method)
         if not nxt.success:
             job.log.note(f"refinement to {meth.intervals} intervals did not converge ({nxt.status}); "
                          f"kept {best.intervals}")
