@@ -215,6 +215,49 @@ def tightened_scales(job, att, exceeded: dict | None = None):
     return new if changed else None
 
 
+#: The obstacle rows a local back-off can push out, and the obstacles they keep out.
+_CLEARANCE_ROWS = (("obstacle_circle", "CircleObstacle"), ("obstacle_polygon", "PolygonObstacle"))
+
+
+def tightened_clearance(job, att) -> dict:
+    """Per-interval factors (>= 1) on the lower bounds of the obstacle rows where the footprint
+    clips an obstacle between the collocation points; ``{}`` when it nowhere does.
+
+    The rows keep the footprint ``obstacle_margin_m`` (``m``) off each obstacle at the collocation
+    points; where the check finds the clearance ``c_k < 0`` inside interval ``k``, the plan dips by
+    ``m - c_k`` between them. That interval's and its neighbours' rows are pushed out by the dip:
+    a row ``d^2 / rho^2 >= 1`` (``rho``: the nearest obstacle's radius plus the footprint and
+    ``m``; a polygon's edge rows ``rho = R + m``) gets the lower bound ``(1 + (m - c_k) / rho)^2``,
+    so that the margin holds between the points too. All obstacles of a kind share one factor per
+    interval (the others are far away where one is clipped). Multiplies the attempt's own factors.
+    """
+    from .field_geometry import obstacle_clearance_m  # field problems only
+
+    obstacles = job.layout.obstacles
+    if not obstacles:
+        return {}
+    N, R, m = att.intervals, job.robot.footprint_radius_m, job.options.obstacle_margin_m
+    xy = att.sim.states[:, :2]
+    old = att.interval_scale or {}
+    out = {}
+    for name, kind in _CLEARANCE_ROWS:
+        obs = [o for o in obstacles if type(o).__name__ == kind]
+        if not obs:
+            continue
+        per = np.column_stack([obstacle_clearance_m(xy, [o], R) for o in obs])      # (n, n_obs)
+        c = per.reshape(N, -1, len(obs)).min(axis=1)                                # (N, n_obs)
+        nearest = c.argmin(axis=1)
+        ck = c[np.arange(N), nearest]
+        if not (ck < 0).any():
+            continue
+        rho = np.array([(o.radius_m if kind == "CircleObstacle" else 0.0) + R + m for o in obs])[nearest]
+        f = np.where(ck < 0, (1.0 + (m - ck) / rho) ** 2, 1.0)
+        f[:-1] = np.maximum(f[:-1], f[1:])   # the interval before: its end is this one's start
+        f[1:] = np.maximum(f[1:], f[:-1].copy())
+        out[name] = np.array(old.get(name, np.ones(N)), float) * f
+    return out
+
+
 def back_off(job, att, method: Collocation):
     """Re-solve with the limits the check found exceeded between grid points tightened (<= 3 rounds).
 
@@ -228,12 +271,16 @@ def back_off(job, att, method: Collocation):
             return att
         exceeded = _exceeded(job, att)
         scale = tightened_scales(job, att, exceeded)
+        clear = tightened_clearance(job, att)
+        if clear:
+            scale = {**(scale if scale is not None else (att.interval_scale or {})), **clear}
         new = tightened_margins(job, att, limits=set(exceeded) - _rows_per_interval(att.nlp))
         if scale is None and new is None:  # nothing crossed between points, or the mesh is too coarse
             return att if att.check.verified else _finer_for_goal(job, att, method)
         c = att.check
-        tight = ", ".join(f"{k} in {int((v < 1).sum())} intervals (down to {v.min():.4f})"
-                          for k, v in (scale or {}).items())
+        tight = ", ".join(f"{k} in {int((v != 1).sum())} intervals ({'up' if k in clear else 'down'} to "
+                          f"{(v.max() if k in clear else v.min()):.4f})" for k, v in (scale or {}).items()
+                          if k in clear or k in exceeded)
         job.log.note(f"back-off: re-solved {att.intervals} intervals with " + (tight or f"margins {new}")
                      + f" (check found traction {c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
         nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new or att.margins,

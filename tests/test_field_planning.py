@@ -159,3 +159,50 @@ def test_field_problem_files_solve_and_report(tmp_path):
     s = r.summary()
     assert len(s["waypoint_times_s"]) == len(p.field_layout.waypoints) and s["segments"][0]["start_s"] == 0.0
     assert np.all(np.diff(s["waypoint_times_s"]) > 0)
+
+
+def test_tightened_clearance_pushes_out_the_clipped_interval_and_its_neighbours():
+    """Four intervals of three check points; in interval 2 the footprint clips the disc by 1 mm: that
+    interval and its neighbours get the factor ``(1 + (m - c) / rho)^2`` on the rows' lower bound,
+    interval 0 none; a polygon-free layout has no polygon factors; no clip, no factors."""
+    from types import SimpleNamespace
+
+    from planner.strategy import tightened_clearance
+
+    R, m, r = 0.09, 0.003, 0.2
+    disc = CircleObstacle(center=(0.0, 0.0), radius_m=r)
+    far = [(-3.0, 1.0), (-2.5, 1.0), (-2.0, 1.0)]
+    xy = np.array(far * 2 + [(-1.0, 1.0), (0.0, r + R - 1e-3), (1.0, 1.0)] + far, float)
+    job = SimpleNamespace(layout=FieldLayout(obstacles=(disc,)), robot=SimpleNamespace(footprint_radius_m=R),
+                          options=SimpleNamespace(obstacle_margin_m=m))
+    att = SimpleNamespace(intervals=4, interval_scale={"obstacle_circle": np.array([1.0, 1.0, 1.0, 2.0])},
+                          sim=SimpleNamespace(states=np.column_stack([xy, np.zeros((12, 4))])))
+    out = tightened_clearance(job, att)
+    f = (1.0 + (m + 1e-3) / (r + R + m)) ** 2
+    assert set(out) == {"obstacle_circle"}
+    np.testing.assert_allclose(out["obstacle_circle"], [1.0, f, f, 2.0 * f], rtol=1e-12)
+    clear = att.sim.states.copy()
+    clear[7, 1] += 2e-3
+    assert tightened_clearance(job, SimpleNamespace(intervals=4, interval_scale=None,
+                                                    sim=SimpleNamespace(states=clear))) == {}
+
+
+def test_a_plan_that_clipped_a_circle_between_points_is_backed_off_to_clearance(ssl4):
+    """The field benchmark's circles moved (a layout not in ``problems/``): the footprint clipped a
+    circle by 1.26 mm between the collocation points and the plan was returned unverified; the
+    obstacle rows pushed out where it clipped give a verified plan, clear of every circle on an
+    independent re-simulation (CVODES, shapely)."""
+    base = load_problem(ROOT / "problems" / "field_benchmark.yaml")
+    circles = ((-1.866, -0.2114, 0.2), (-0.8345, -0.1828, 0.25), (0.9395, 0.0386, 0.15),
+               (2.1161, 0.1641, 0.2), (0.0753, 0.876, 0.18))
+    layout = FieldLayout(obstacles=tuple(CircleObstacle(center=(x, y), radius_m=r) for x, y, r in circles),
+                         waypoints=base.field_layout.waypoints, keep_in=base.field_layout.keep_in)
+    p = base.replace(field_layout=layout, name="moved circles")
+    r = solve(p)
+    assert r.verified, r.describe()
+    assert r.check.min_clearance_m > 0.0
+    sim = _independent_resim(r, p)
+    R = p.robot.footprint_radius_m
+    gap = min(Point(x, y).buffer(rad, 256).distance(Point(px, py)) - R
+              for x, y, rad in circles for px, py in sim.states[:, POSITION])
+    assert gap > 0.0 and r.check.min_clearance_m == pytest.approx(gap, abs=2e-4)
