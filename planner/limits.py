@@ -118,7 +118,7 @@ class Boundary:
         Field bounds [m].
     interval_scale : dict or None
         ``{limit name: ndarray (N,)}``: factors (<= 1) on that limit's row bounds in each mesh
-        interval, on top of the margin (the local back-off of :func:`planner.strategy.back_off`).
+        interval, on top of the margin (the local back-off of :func:`planner.backoff.back_off`).
     """
 
     x_start: np.ndarray

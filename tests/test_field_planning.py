@@ -167,7 +167,7 @@ def test_tightened_clearance_pushes_out_the_clipped_interval_and_its_neighbours(
     interval 0 none; a polygon-free layout has no polygon factors; no clip, no factors."""
     from types import SimpleNamespace
 
-    from planner.strategy import tightened_clearance
+    from planner.backoff import tightened_clearance
 
     R, m, r = 0.09, 0.003, 0.2
     disc = CircleObstacle(center=(0.0, 0.0), radius_m=r)

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from planner import Planner
+from planner.backoff import tightened_scales
 from planner.planner import Job
-from planner.strategy import duration_error_estimate, observed_order, rescaled, tightened_scales
+from planner.strategy import duration_error_estimate, observed_order, rescaled
 from planner.transcription import Collocation
 
 from ._yaml_helpers import GOOD, assert_names, load_error, write

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from planner.backoff import tightened_margins
 from planner.constraints import FULL, constraint_set
 from planner.limits import (
     Boundary,
@@ -24,7 +25,7 @@ from planner.limits import (
 from planner.model import STATE_DIM, TWIST, Wheel
 from planner.planner import Job, Planner
 from planner.problem import BoundaryState, Margins
-from planner.strategy import distinct, orientation_offsets, refine_mesh, tightened_margins
+from planner.strategy import distinct, orientation_offsets, refine_mesh
 from planner.transcription import Collocation
 
 COARSE = Collocation(30, 3, "radau")
