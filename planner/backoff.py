@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from .field import CircleObstacle, PolygonObstacle
 from .model import HEADING, TWIST, to_world
 from .transcription import Collocation
 
@@ -137,7 +138,7 @@ def tightened_scales(job, att, exceeded: dict | None = None):
 
 
 #: The obstacle rows a local back-off can push out, and the obstacles they keep out.
-_CLEARANCE_ROWS = (("obstacle_circle", "CircleObstacle"), ("obstacle_polygon", "PolygonObstacle"))
+_CLEARANCE_ROWS = (("obstacle_circle", CircleObstacle), ("obstacle_polygon", PolygonObstacle))
 
 
 def tightened_clearance(job, att) -> dict:
@@ -162,7 +163,7 @@ def tightened_clearance(job, att) -> dict:
     old = att.interval_scale or {}
     out = {}
     for name, kind in _CLEARANCE_ROWS:
-        obs = [o for o in obstacles if type(o).__name__ == kind]
+        obs = [o for o in obstacles if isinstance(o, kind)]
         if not obs:
             continue
         per = np.column_stack([obstacle_clearance_m(xy, [o], R) for o in obs])      # (n, n_obs)
@@ -171,7 +172,7 @@ def tightened_clearance(job, att) -> dict:
         ck = c[np.arange(N), nearest]
         if not (ck < 0).any():
             continue
-        rho = np.array([(o.radius_m if kind == "CircleObstacle" else 0.0) + R + m for o in obs])[nearest]
+        rho = np.array([(o.radius_m if kind is CircleObstacle else 0.0) + R + m for o in obs])[nearest]
         f = np.where(ck < 0, (1.0 + (m - ck) / rho) ** 2, 1.0)
         f[:-1] = np.maximum(f[:-1], f[1:])   # the interval before: its end is this one's start
         f[1:] = np.maximum(f[1:], f[:-1].copy())
