@@ -72,7 +72,7 @@ def _child(calls: list, counter, conn) -> None:
         conn.close()
 
 
-def solve_all(calls: list, workers: int | None = None) -> list:
+def solve_all(calls: list, workers: int | None = None, idle=None) -> list:
     """Make the calls ``(solver, arguments)``, in parallel processes when that is possible.
 
     Parameters
@@ -81,6 +81,9 @@ def solve_all(calls: list, workers: int | None = None) -> list:
         ``nlpsol`` functions and the keyword arguments of one call each.
     workers : int, optional
         Processes, the parent included (default :func:`default_workers`); 1: one after the other.
+    idle : callable, optional
+        Called without arguments in the parent once it has no call left to take while children
+        still run (not when the calls run one after the other): other work for the idle core.
 
     Returns
     -------
@@ -106,6 +109,8 @@ def solve_all(calls: list, workers: int | None = None) -> list:
             children.append((proc, recv))
         for i in _claims(counter, len(calls)):
             results[i] = _call(*calls[i])
+        if children and idle is not None:
+            idle()
     for proc, recv in children:
         try:
             got = recv.recv()

@@ -15,6 +15,7 @@ model's limits, the start and goal, the field) and the :class:`~planner.strategy
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 
 import numpy as np
@@ -141,10 +142,12 @@ class Planner:
         method = job.phased(method or Collocation(ps.intervals, ps.degree, ps.scheme))
         if job.no_motion():
             return job.zero_motion_result(time.perf_counter() - t0)
-        attempts = strategy.first_attempts(job, method, ps.starts if starts is None else starts, warm_start)
+        refining = ps.refine if refine is None else refine
+        attempts = strategy.first_attempts(job, method, ps.starts if starts is None else starts, warm_start,
+                                           prepare=refining)
         attempts = strategy.with_fallbacks(job, method, attempts)
         change = float("nan")
-        if (ps.refine if refine is None else refine) and any(a.success for a in attempts):
+        if refining and any(a.success for a in attempts):
             best, history = strategy.race(job, attempts, self.options.race_factor)
             if best.success:
                 best, change = strategy.refine(job, best, method, history)
@@ -325,7 +328,7 @@ class Job:
         sol = call.solver(**call.arguments)
         return call.attempt(self, sol, call.solver.stats(), dense)
 
-    def attempts(self, method: Collocation, starts: list, dense: bool = True) -> list:
+    def attempts(self, method: Collocation, starts: list, dense: bool = True, prepare: bool = False) -> list:
         """Independent first attempts on one mesh, solved side by side (:mod:`planner.parallel`).
 
         Parameters
@@ -335,6 +338,9 @@ class Job:
             Keyword arguments of :meth:`solve_call` (``T``, ``amplitude``, ``motion``) per attempt.
         dense : bool
             As in :meth:`attempt`.
+        prepare : bool
+            While forked processes still solve starts, build the NLPs and solvers of the race and
+            refinement meshes that follow (:meth:`prepare_meshes`).
 
         Returns
         -------
@@ -344,8 +350,23 @@ class Job:
         from .parallel import solve_all
 
         calls = [self.solve_call(method, **kw) for kw in starts]
-        solved = solve_all([(c.solver, c.arguments) for c in calls], self.options.start_processes)
+        idle = functools.partial(self.prepare_meshes, method) if prepare else None
+        solved = solve_all([(c.solver, c.arguments) for c in calls], self.options.start_processes, idle=idle)
         return [c.attempt(self, sol, stats, dense) for c, (sol, stats) in zip(calls, solved, strict=True)]
+
+    def prepare_meshes(self, method: Collocation) -> None:
+        """Build the NLPs and IPOPT solvers that follow first attempts on ``method`` when refining:
+        the race mesh (``race_factor`` times finer) and its first refinement (twice finer again),
+        each with the warm solver, the latter with the back-off's restart solver too. They are
+        kept by the planner and the NLP (the same objects the later solves get), so building them
+        early changes no result; the multi-start calls this while its forked processes still
+        solve (:func:`planner.parallel.solve_all`'s ``idle``)."""
+        opts = self.options
+        race = method.scaled(opts.race_factor)
+        fine = race.scaled(2.0)
+        warm = opts.warm_ipopt()
+        for m, o in ((race, warm), (fine, warm), (fine, opts.restart_ipopt(warm))):
+            self.planner.nlp(m, self.constraints).solver(o, opts.assembled_derivatives)
 
     def solve_call(self, method: Collocation, T: float, *, amplitude: float = 0.0, warm: Attempt | None = None,
                    alpha=None, margins=None, previous: PlanResult | None = None, motion=None,

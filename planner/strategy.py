@@ -67,8 +67,9 @@ def _usable(job, warm_start) -> bool:
             and warm_start.duration_s > 0 and len(warm_start.t_s) > 1)
 
 
-def first_attempts(job, method: Collocation, starts: int, warm_start=None) -> list:
-    """The multi-start on the first mesh, or one start from a previous plan (same robot and set)."""
+def first_attempts(job, method: Collocation, starts: int, warm_start=None, prepare: bool = False) -> list:
+    """The multi-start on the first mesh, or one start from a previous plan (same robot and set);
+    ``prepare``: build the next meshes' NLPs while forked processes solve (:meth:`Job.attempts`)."""
     if _usable(job, warm_start):
         w = warm_start.solver
         meth = Collocation(w.intervals, w.degree, w.scheme)
@@ -76,7 +77,7 @@ def first_attempts(job, method: Collocation, starts: int, warm_start=None) -> li
         job.log.note("warm-started from a previous plan")
         return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha, dense=False)]
     return job.attempts(method, [{"T": max(m.duration_s, 0.05), "amplitude": a, "motion": m}
-                                 for m, a in job.guesses(starts)], dense=False)
+                                 for m, a in job.guesses(starts)], dense=False, prepare=prepare)
 
 
 def with_fallbacks(job, method: Collocation, attempts: list) -> list:

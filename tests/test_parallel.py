@@ -12,6 +12,7 @@ from planner.collocation_defaults import BENCH_MESH
 from planner.options import SolverOptions
 from planner.parallel import default_workers, solve_all
 from planner.solve import solve
+from planner.transcription import Collocation
 
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forking is used on Linux only")
 forking = pytest.mark.skipif(not sys.platform.startswith("linux") or len(os.sched_getaffinity(0)) < 2,
@@ -125,3 +126,53 @@ def test_the_multi_start_does_not_depend_on_the_processes(table3, one_thread):
     assert out[0].duration_s == out[1].duration_s
     assert out[0].verified and out[1].verified
     np.testing.assert_array_equal(out[0].controls.values, out[1].controls.values)
+
+
+class _Clock:
+    """An ``idle`` hook that records when and where it ran."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self):
+        import time
+
+        self.calls.append((time.perf_counter(), os.getpid()))
+
+
+@forking
+def test_idle_work_runs_in_the_parent_while_a_child_still_solves(one_thread):
+    """The parent, out of calls, runs ``idle`` once, before the child's long call ends; with one
+    process (nothing to wait for) ``idle`` does not run. (The parent takes the first, 0.3 s call;
+    the child, started meanwhile, the second, 1.5 s.)"""
+    import time
+
+    clock, f = _Clock(), _Sleeps()
+    t0 = time.perf_counter()
+    out = solve_all([(f, {"seconds": s}) for s in (0.3, 1.5)], 2, idle=clock)
+    assert len(clock.calls) == 1 and clock.calls[0][1] == os.getpid()
+    assert clock.calls[0][0] - t0 < 1.2   # the long call was still running in the child
+    assert [st["pid"] for _, st in out][1] != os.getpid()
+    assert [float(s["x"][0]) for s, _ in out] == [0.3, 1.5]
+    serial = _Clock()
+    solve_all([(f, {"seconds": 0.01})], 1, idle=serial)
+    assert serial.calls == []
+
+
+@forking
+def test_the_prepared_meshes_are_the_ones_refinement_solves(table3, one_thread):
+    """``Job.prepare_meshes`` builds the race mesh and its refinement ahead; the default solve's final
+    NLP is that very object, and the plan equals the one solved in a single process (no idle time,
+    nothing prepared ahead) to the last bit."""
+    from planner.planner import Job, Planner
+
+    planner = Planner.for_problem(table3, SolverOptions())
+    job = Job(planner, table3)
+    method = job.phased(Collocation(table3.planner.intervals, table3.planner.degree, table3.planner.scheme))
+    job.prepare_meshes(method)
+    fine = planner.nlp(method.scaled(planner.options.race_factor).scaled(2.0), job.constraints)
+    r = planner.solve(table3)
+    assert r.solver_state.nlp is fine
+    one = solve(table3, options=SolverOptions(start_processes=1))
+    assert one.duration_s == r.duration_s
+    np.testing.assert_array_equal(one.controls.values, r.controls.values)
