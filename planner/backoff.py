@@ -111,6 +111,13 @@ def tightened_margins(job, att, limits=None):
     return new
 
 
+def _with_neighbours(f: np.ndarray, tighter) -> None:
+    """Give each interval's neighbours its factor where that is ``tighter`` (``np.minimum`` for
+    upper bounds, ``np.maximum`` for lower ones), in place: the interval before ends at its start."""
+    f[:-1] = tighter(f[:-1], f[1:])
+    f[1:] = tighter(f[1:], f[:-1].copy())
+
+
 def tightened_scales(job, att, exceeded: dict | None = None):
     """Per-interval factors on the limits found exceeded between points, or None.
 
@@ -131,8 +138,7 @@ def tightened_scales(job, att, exceeded: dict | None = None):
             continue
         over = r > job.options.tolerances.ratio * kept
         f = np.where(over, (kept / np.maximum(r, 1e-12)) ** power - 0.001, 1.0)
-        f[:-1] = np.minimum(f[:-1], f[1:])   # the interval before: its end is this one's start
-        f[1:] = np.minimum(f[1:], f[:-1].copy())
+        _with_neighbours(f, np.minimum)
         new[name], changed = np.array(old.get(name, np.ones(N)), float) * f, True
     return new if changed else None
 
@@ -153,7 +159,7 @@ def tightened_clearance(job, att) -> dict:
     so that the margin holds between the points too. All obstacles of a kind share one factor per
     interval (the others are far away where one is clipped). Multiplies the attempt's own factors.
     """
-    from .field_geometry import obstacle_clearance_m  # field problems only
+    from .field_geometry import _obstacle_distances  # field problems only (shapely)
 
     obstacles = job.layout.obstacles
     if not obstacles:
@@ -166,16 +172,14 @@ def tightened_clearance(job, att) -> dict:
         obs = [o for o in obstacles if isinstance(o, kind)]
         if not obs:
             continue
-        per = np.column_stack([obstacle_clearance_m(xy, [o], R) for o in obs])      # (n, n_obs)
-        c = per.reshape(N, -1, len(obs)).min(axis=1)                                # (N, n_obs)
+        c = (_obstacle_distances(xy, obs) - R).reshape(N, -1, len(obs)).min(axis=1)   # (N, n_obs)
         nearest = c.argmin(axis=1)
         ck = c[np.arange(N), nearest]
         if not (ck < 0).any():
             continue
         rho = np.array([(o.radius_m if kind is CircleObstacle else 0.0) + R + m for o in obs])[nearest]
         f = np.where(ck < 0, (1.0 + (m - ck) / rho) ** 2, 1.0)
-        f[:-1] = np.maximum(f[:-1], f[1:])   # the interval before: its end is this one's start
-        f[1:] = np.maximum(f[1:], f[:-1].copy())
+        _with_neighbours(f, np.maximum)
         out[name] = np.array(old.get(name, np.ones(N)), float) * f
     return out
 

@@ -363,7 +363,7 @@ class Job:
         solve (:func:`planner.parallel.solve_all`'s ``idle``)."""
         opts = self.options
         race = method.scaled(opts.race_factor)
-        fine = race.scaled(2.0)
+        fine = race.scaled(strategy.REFINE_FACTOR)
         warm = opts.warm_ipopt()
         for m, o in ((race, warm), (fine, warm), (fine, opts.restart_ipopt(warm))):
             self.planner.nlp(m, self.constraints).solver(o, opts.assembled_derivatives)

@@ -148,6 +148,10 @@ def rescaled(att, factor: float) -> tuple[Collocation, np.ndarray]:
     return method, np.repeat(durations / counts, counts) / durations.sum()
 
 
+#: How much finer each refinement mesh is than the one before.
+REFINE_FACTOR = 2.0
+
+
 def refine(job, best, method: Collocation, history: list):
     """Solve ``best`` on meshes twice as fine until the Richardson error estimate is small enough.
 
@@ -176,7 +180,7 @@ def refine(job, best, method: Collocation, history: list):
     order = job.planner.convergence_order
     change = math.nan
     while True:
-        meth, alpha = rescaled(best, 2.0)
+        meth, alpha = rescaled(best, REFINE_FACTOR)
         if meth.intervals > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")
             break
