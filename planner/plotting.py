@@ -38,11 +38,10 @@ from .motion_plots import (
     plot_actuators,
     plot_paths,
     plot_speed_accel,
-    robot_shapes,
-    wheel_positions,
     write_solution_plots,
 )
 from .plot_common import cone_section, polytope_edges
+from .robot_plots import robot_shapes, wheel_positions
 
 __all__ = [
     "CUBE_EDGES", "actuator_histories", "animate_motions", "cone_section", "cube_scale",

@@ -484,7 +484,7 @@ def test_paths_with_the_wheel_polygon(robot, robot5, plan, short_turn):
 def test_moving_the_drawn_robot_equals_drawing_it_there(robot5):
     from matplotlib.figure import Figure
 
-    from planner.motion_plots import draw_robot, move_robot
+    from planner.robot_plots import draw_robot, move_robot
 
     a, b = (0.1, -0.2, 0.3), (1.5, 0.7, -2.0)
     ax = Figure().add_subplot(1, 1, 1)
@@ -798,7 +798,7 @@ def test_setpoints_csv_of_four_wheels(result4, tmp_path):
 
 # ---------------------------------------------------------------------- no pyplot, no GUI
 
-PLOT_MODULES = ("plotting", "plot_common", "cone_plots", "motion_plots", "bench_plots", "sim_plots")
+PLOT_MODULES = ("plotting", "plot_common", "cone_plots", "motion_plots", "robot_plots", "bench_plots", "sim_plots")
 
 
 def imported_modules(path, top_level_only=False):
