@@ -87,19 +87,41 @@ class Attempt:
         self.times = np.concatenate([[0.0], np.cumsum(H)])
         self.alpha = H / H.sum() if H.sum() > 0 else nlp.uniform()
         self.dense = bool(dense)
-        self._check(job)
+        self._job = job
+        self.ppi = self._grid(job)
+        self._sim = self._verdict = None
 
-    def _check(self, job) -> None:
-        """Re-simulate the controls on this attempt's grid and judge the result."""
+    def _grid(self, job) -> int:
+        """Points per interval of this attempt's check grid."""
         nlp, H = self.nlp, np.diff(self.times)
-        self.ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
+        ppi = job.options.check_factor * (nlp.layout.d + 1) + 1
         if self.dense and isinstance(nlp.model, RampModel) and len(H):   # rows >= ramp_rows_hz: held, they pass
-            self.ppi = max(self.ppi, min(int(np.ceil(H.max() * job.options.ramp_rows_hz)) + 1, 4001))
-        self.sim = resimulate(job, nlp, self.times, self.values, self.ppi)
+            ppi = max(ppi, min(int(np.ceil(H.max() * job.options.ramp_rows_hz)) + 1, 4001))
+        return ppi
+
+    def _check(self) -> None:
+        """Re-simulate the controls on this attempt's grid and judge the result."""
+        job = self._job
+        self._sim = resimulate(job, self.nlp, self.times, self.values, self.ppi)
         g = job.problem.goal
-        check = verify(job.robot, self.sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
+        check = verify(job.robot, self._sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
                        job.options.tolerances, job.integrator_description, job.problem.field)
-        self.check = check_field(check, self.sim, job.problem, self.phase_times_s, job.options.tolerances)
+        self._verdict = check_field(check, self._sim, job.problem, self.phase_times_s, job.options.tolerances)
+
+    @property
+    def sim(self) -> Resimulation:
+        """The dense re-simulation of this attempt's controls (made when first asked for: the
+        multi-start's starts that are not raced are never re-simulated)."""
+        if self._sim is None:
+            self._check()
+        return self._sim
+
+    @property
+    def check(self):
+        """The verdict of the re-simulation (:class:`planner.verify.Verification`, with the field's checks)."""
+        if self._verdict is None:
+            self._check()
+        return self._verdict
 
     def rechecked(self, job) -> "Attempt":
         """This attempt, checked on the dense grid (itself when it already was)."""
@@ -107,7 +129,9 @@ class Attempt:
             return self
         out = copy.copy(self)
         out.dense = True
-        out._check(job)
+        out._job = job
+        out.ppi = out._grid(job)
+        out._sim = out._verdict = None
         return out
 
     @property

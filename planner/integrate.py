@@ -71,6 +71,7 @@ class ZOHIntegrator:
         self.nx = dynamics.size1_in(0)
         self.nu = dynamics.size1_in(1)
         self._cvodes: dict = {}
+        self._sweeps: dict = {}
 
     @property
     def description(self) -> str:
@@ -87,6 +88,31 @@ class ZOHIntegrator:
             self._cvodes[taus] = ca.integrator("zoh", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, list(taus),
                                                {"abstol": self.atol, "reltol": self.rtol})
         return self._cvodes[taus]
+
+    def _sweep(self, points: int, intervals: int) -> ca.Function:
+        """CVODES over ``intervals`` consecutive normalised intervals in one call (a ``mapaccum`` of
+        :meth:`_cvodes_on` on ``points`` equally spaced points): ``(x0, P[nu+1, K]) -> (x_end, X)``."""
+        key = (points, intervals)
+        if key not in self._sweeps:
+            one = self._cvodes_on(tuple(np.linspace(0.0, 1.0, points)[1:].tolist()))
+            x = ca.MX.sym("x", self.nx)
+            p = ca.MX.sym("p", self.nu + 1)
+            xf = one(x0=x, p=p)["xf"]
+            step = ca.Function("zoh_step", [x, p], [xf[:, -1], ca.vec(xf)])
+            self._sweeps[key] = step.mapaccum("zoh_sweep", intervals)
+        return self._sweeps[key]
+
+    def _run_grid(self, x0, times_s, U, points: int) -> ZOHRun:
+        """:meth:`run` on ``points`` equally spaced points per interval, all intervals in one CVODES call."""
+        K = len(U)
+        H = np.diff(times_s)
+        out = self._sweep(points, K)(x0, np.column_stack([U, H]).T)
+        inner = np.asarray(out[1], float).T.reshape(K, points - 1, self.nx)
+        starts = np.vstack([x0[None], inner[:-1, -1]])
+        X = np.concatenate([starts[:, None], inner], axis=1).reshape(-1, self.nx)
+        t = times_s[:-1, None] + H[:, None] * np.linspace(0.0, 1.0, points)[None]
+        t[:, -1] = times_s[1:]
+        return ZOHRun(t.ravel(), X, np.repeat(U, points, axis=0))
 
     def _interval(self, x, u, t0, t1, te, k):
         """States at times ``te`` (sorted, in ``[t0, t1]``, ending at ``t1``) from ``x`` at ``t0``."""
@@ -132,6 +158,9 @@ class ZOHIntegrator:
             t_eval = times_s
         t_eval = None if t_eval is None else np.asarray(t_eval, float)
         x = np.asarray(x0, float).copy()
+        if (self.backend == "cvodes" and points_per_interval is not None and points_per_interval >= 2
+                and len(U) and np.all(np.diff(times_s) > 0)):
+            return self._run_grid(x, times_s, U, int(points_per_interval))
         ts, xs, us = [], [], []
         for k in range(len(U)):
             t0, t1 = times_s[k], times_s[k + 1]

@@ -8,13 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from planner import Planner
+from planner import Planner, load_problem
 from planner.backoff import tightened_scales
 from planner.planner import Job
 from planner.strategy import duration_error_estimate, observed_order, rescaled
 from planner.transcription import Collocation
 
 from ._yaml_helpers import GOOD, assert_names, load_error, write
+from .conftest import ROOT
 
 MESH = Collocation(30, 1, "hermite_simpson")
 
@@ -169,6 +170,22 @@ def test_rechecked_is_dense_and_agrees_with_the_coarse_check(solved):
     # the same controls: the ratios agree to the grid's resolution, the end state exactly
     assert dense.check.max_traction_ratio == pytest.approx(coarse.check.max_traction_ratio, abs=2e-3)
     assert np.allclose(dense.sim.states[-1], coarse.sim.states[-1], atol=1e-8)
+
+
+def test_starts_not_raced_are_never_resimulated(monkeypatch):
+    """The check of an attempt runs when its verdict or re-simulation is first asked for: on the
+    field benchmark two of three starts are more than 2 % slower and not raced, so the solve
+    re-simulates the raced start's race leg and refinements, never those two."""
+    import planner.attempt as attempt_module
+
+    calls = []
+    real = attempt_module.resimulate
+    monkeypatch.setattr(attempt_module, "resimulate",
+                        lambda job, nlp, *a: calls.append(nlp.layout.N) or real(job, nlp, *a))
+    problem = load_problem(ROOT / "problems" / "field_benchmark.yaml")
+    result = Planner.for_problem(problem).solve(problem)
+    assert result.verified and 40 not in calls          # no start on the first (40-interval) mesh checked
+    assert calls and min(calls) > 40
 
 
 def test_turn_rate_bound_takes_the_interval_factors():

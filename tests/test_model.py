@@ -162,6 +162,27 @@ def test_simulation_matches_a_second_integrator(robot):
     np.testing.assert_allclose(a.controls[5:10], np.tile(-E, (5, 1)))   # each interval under its own control
 
 
+def test_cvodes_sweep_equals_the_interval_loop_and_dop853(robot):
+    """The one-call CVODES sweep (equally spaced check points) against the same backend interval
+    by interval (``t_eval``: the loop) and against scipy's DOP853, on uneven intervals."""
+    rng = np.random.default_rng(3)
+    H = rng.uniform(0.01, 0.05, 30)
+    times = np.concatenate([[0.0], np.cumsum(H)])
+    U = rng.uniform(-12.0, 12.0, (30, robot.wheel_count))
+    x0 = np.array([0.1, -0.2, 0.3, 0.2, -0.1, 1.0])
+    integ = ZOHIntegrator(robot.dynamics, "cvodes")
+    swept = integ.run(x0, times, U, points_per_interval=7)
+    assert integ._sweeps                                       # it took the one-call path
+    grid = swept.t_s.reshape(30, 7)
+    loop = [integ.run(x0 if k == 0 else swept.states[7 * k - 1], times[k:k + 2], U[k:k + 1], t_eval=grid[k])
+            for k in range(30)]
+    np.testing.assert_allclose(swept.t_s, np.concatenate([r.t_s for r in loop]), atol=1e-15)
+    np.testing.assert_allclose(swept.states, np.concatenate([r.states for r in loop]), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(swept.controls, np.repeat(U, 7, axis=0))
+    dop = ZOHIntegrator(robot.dynamics, "scipy").run(x0, times, U, points_per_interval=7)
+    np.testing.assert_allclose(swept.states, dop.states, rtol=1e-7, atol=1e-8)
+
+
 def test_table_II_only_for_the_papers_layout(robot):
     """k1..k4 describe the symmetric three-wheel robot at any size; another layout has no Table II."""
     bigger = robot.replace(wheels=tuple(Wheel(a, 0.1) for a in (30.0, 150.0, 270.0)))
