@@ -184,7 +184,7 @@ def refine(job, best, method: Collocation, history: list):
         if meth.intervals > opts.max_intervals:
             job.log.note(f"refinement stopped at the {opts.max_intervals}-interval cap")
             break
-        nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha), method)
+        nxt = back_off(job, job.attempt(meth, best.T, warm=best, alpha=alpha, dense=False), method)
         if not nxt.success:
             job.log.note(f"refinement to {meth.intervals} intervals did not converge ({nxt.status}); "
                          f"kept {best.intervals}")
