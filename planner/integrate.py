@@ -106,8 +106,14 @@ class ZOHIntegrator:
         """:meth:`run` on ``points`` equally spaced points per interval, all intervals in one CVODES call."""
         K = len(U)
         H = np.diff(times_s)
-        out = self._sweep(points, K)(x0, np.column_stack([U, H]).T)
-        inner = np.asarray(out[1], float).T.reshape(K, points - 1, self.nx)
+        P = np.ascontiguousarray(np.column_stack([U, H]), float)      # column-major (nu + 1, K)
+        ends, inner = np.empty((K, self.nx)), np.empty((K, points - 1, self.nx))
+        buf, run = self._sweep(points, K).buffer()                   # NumPy memory in and out, no copies
+        buf.set_arg(0, memoryview(np.ascontiguousarray(x0, float)))
+        buf.set_arg(1, memoryview(P))
+        buf.set_res(0, memoryview(ends))
+        buf.set_res(1, memoryview(inner))
+        run()
         starts = np.vstack([x0[None], inner[:-1, -1]])
         X = np.concatenate([starts[:, None], inner], axis=1).reshape(-1, self.nx)
         t = times_s[:-1, None] + H[:, None] * np.linspace(0.0, 1.0, points)[None]

@@ -74,6 +74,10 @@ POSITION = slice(0, 2)
 HEADING = 2
 #: The body-frame velocity ``(vx_body, vy_body, omega)`` inside a state vector.
 TWIST = slice(3, 6)
+#: Rows per call of the mapped EOM when many states are evaluated at once (the checks' grids).
+EOM_CHUNK = 4096
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Robot(PaperCoefficients):
     """An immutable omni-directional robot with N >= 3 wheels (the paper's Table I for N = 3).
@@ -360,15 +364,39 @@ class Robot(PaperCoefficients):
         """
         return self._evaluate(state, E)
 
+    @cached_property
+    def _eom_chunk(self) -> ca.Function:
+        """:attr:`_eom_function` mapped over :data:`EOM_CHUNK` points (built once per robot)."""
+        return self._eom_function.map(EOM_CHUNK)
+
     def _evaluate(self, state, E):
+        """``(state_dot (n, 6), traction_N (n, N))`` of ``n`` states and voltages (rows), through
+        :attr:`_eom_function` mapped over chunks of :data:`EOM_CHUNK` rows; NumPy rows are the
+        column-major matrices CasADi reads and writes, passed without conversion (``Function.buffer``)."""
         state = np.asarray(state, float)
         E = np.asarray(E, float)
         single = state.ndim == 1 and E.ndim == 1
-        n = max(state.reshape(-1, STATE_DIM).shape[0], E.reshape(-1, self.wheel_count).shape[0])
+        nw = self.wheel_count
+        n = max(state.reshape(-1, STATE_DIM).shape[0], E.reshape(-1, nw).shape[0])
         S = np.broadcast_to(state.reshape(-1, STATE_DIM), (n, STATE_DIM))
-        U = np.broadcast_to(E.reshape(-1, self.wheel_count), (n, self.wheel_count))
-        xdot, T = self._eom_function.map(n)(S.T, U.T)
-        xdot, T = np.asarray(xdot).T, np.asarray(T).T
+        U = np.broadcast_to(E.reshape(-1, nw), (n, nw))
+        if n < EOM_CHUNK // 8:    # few rows (one state in a loop): one call, no padding
+            xdot, T = self._eom_function.map(n)(S.T, U.T)
+            xdot, T = np.asarray(xdot).T, np.asarray(T).T
+            return (xdot[0], T[0]) if single else (xdot, T)
+        xdot, T = np.empty((n, STATE_DIM)), np.empty((n, nw))
+        buf, run = self._eom_chunk.buffer()
+        for a in range(0, n, EOM_CHUNK):
+            b = min(a + EOM_CHUNK, n)
+            s, u = np.zeros((EOM_CHUNK, STATE_DIM)), np.zeros((EOM_CHUNK, nw))
+            s[: b - a], u[: b - a] = S[a:b], U[a:b]
+            out_x, out_t = np.empty((EOM_CHUNK, STATE_DIM)), np.empty((EOM_CHUNK, nw))
+            for i, arg in enumerate((s, u)):
+                buf.set_arg(i, memoryview(arg))
+            for i, res in enumerate((out_x, out_t)):
+                buf.set_res(i, memoryview(res))
+            run()
+            xdot[a:b], T[a:b] = out_x[: b - a], out_t[: b - a]
         return (xdot[0], T[0]) if single else (xdot, T)
 
     def f(self, state, E) -> np.ndarray:

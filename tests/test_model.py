@@ -183,6 +183,23 @@ def test_cvodes_sweep_equals_the_interval_loop_and_dop853(robot):
     np.testing.assert_allclose(swept.states, dop.states, rtol=1e-7, atol=1e-8)
 
 
+def test_many_rows_of_the_eom_equal_row_by_row_calls(robot):
+    """The chunked evaluation of many states (more than one chunk, the last one partial) gives what
+    ``dynamics`` and ``traction_function`` give one state at a time."""
+    from planner.model import EOM_CHUNK
+
+    rng = np.random.default_rng(5)
+    n = EOM_CHUNK + 123
+    X = rng.uniform(-1.0, 1.0, (n, 6))
+    E = rng.uniform(-12.0, 12.0, (n, robot.wheel_count))
+    xdot, T = robot.f_and_traction(X, E)
+    assert xdot.shape == (n, 6) and T.shape == (n, robot.wheel_count)
+    for i in (0, 1, EOM_CHUNK - 1, EOM_CHUNK, n - 1):
+        np.testing.assert_allclose(xdot[i], np.asarray(robot.dynamics(X[i], E[i])).ravel(), rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(T[i], np.asarray(robot.traction_function(X[i], E[i])).ravel(), rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(robot.f(X[:7], E[:7]), xdot[:7], rtol=1e-13, atol=1e-12)   # the few-rows path
+
+
 def test_table_II_only_for_the_papers_layout(robot):
     """k1..k4 describe the symmetric three-wheel robot at any size; another layout has no Table II."""
     bigger = robot.replace(wheels=tuple(Wheel(a, 0.1) for a in (30.0, 150.0, 270.0)))
