@@ -90,6 +90,8 @@ class Attempt:
         self._job = job
         self.ppi = self._grid(job)
         self._sim = self._verdict = None
+        #: ``{factor: Attempt}``: this attempt solved on finer meshes by the race (:func:`planner.strategy.race_leg`)
+        self.race_legs: dict = {}
 
     def _grid(self, job) -> int:
         """Points per interval of this attempt's check grid."""

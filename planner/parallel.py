@@ -6,8 +6,9 @@ and its solver are built (the children inherit them, nothing is pickled but the 
 each process takes the next call not yet taken (a shared counter) until none is left, so that a
 long solve does not hold back calls queued behind it in the same process (on the field
 benchmark the third of three starts takes 113 IPOPT iterations, the other two 47 and 60). The
-parent collects the children's results through pipes. The results are those of the same calls
-made one after the other (IPOPT is deterministic; tested). Where forking is not safe or not
+parent collects the children's results through pipes, each as soon as it is solved, and while it
+waits it may do other work with them (``idle``). The results are those of the same calls made one
+after the other (IPOPT is deterministic; tested). Where forking is not safe or not
 possible -- not Linux, fewer than two CPUs, a daemonic worker process (a multiprocessing pool's, a
 Dask worker's), more than one thread in the process -- or when a child fails, the calls run in the
 parent, one after the other.
@@ -16,6 +17,7 @@ parent, one after the other.
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
 import os
 import sys
 import threading
@@ -58,18 +60,57 @@ def _claims(counter, n: int):
         yield i
 
 
-def _child(calls: list, counter, conn) -> None:
-    """Solve the calls this child claims; send ``[(i, sol, stats), ...]``, or ``None`` on failure."""
+#: What a child sends after its last result (``_FAILED`` when a call raised: the parent solves the
+#: calls it did not receive itself).
+_DONE, _FAILED = "done", "failed"
+
+
+def _roomy(conn) -> None:
+    """Give a pipe room for one solution (Linux ``F_SETPIPE_SZ``), so that a child does not wait on a
+    busy parent to take a result before it starts its next call; a no-op where it is not possible."""
     try:
-        out = []
+        import fcntl
+
+        fcntl.fcntl(conn.fileno(), 1031, 1 << 20)   # F_SETPIPE_SZ, 1 MiB
+    except (ImportError, OSError, ValueError):
+        pass
+
+
+def _child(calls: list, counter, conn) -> None:
+    """Solve the calls this child claims, sending each ``(i, sol, stats)`` when solved, then ``_DONE``
+    (``_FAILED`` on an error)."""
+    try:
         for i in _claims(counter, len(calls)):
             sol, stats = _call(*calls[i])
-            out.append((i, _plain(sol), stats))
-        conn.send(out)
-    except Exception:   # the parent solves the calls this child claimed itself
-        conn.send(None)
+            conn.send((i, _plain(sol), stats))
+        conn.send(_DONE)
+    except Exception:   # the parent solves the calls it did not receive itself
+        conn.send(_FAILED)
     finally:
         conn.close()
+
+
+def _collect(children: list, results: dict, idle) -> None:
+    """Take the children's results into ``results`` until every child is done; meanwhile call
+    ``idle(results)`` (a copy) whenever a new result came in or the last call did some work."""
+    open_ = dict(children)          # connection -> process
+    busy = idle is not None
+    while open_:
+        ready = multiprocessing.connection.wait(list(open_), timeout=0 if busy else None)
+        for conn in ready:
+            try:
+                msg = conn.recv()
+            except EOFError:
+                msg = _FAILED
+            if isinstance(msg, tuple):
+                i, sol, stats = msg
+                results[i] = (sol, stats)
+                busy = idle is not None
+                continue
+            open_.pop(conn).join()
+            conn.close()
+        if busy and open_:
+            busy = bool(idle(dict(results)))
 
 
 def solve_all(calls: list, workers: int | None = None, idle=None) -> list:
@@ -82,8 +123,10 @@ def solve_all(calls: list, workers: int | None = None, idle=None) -> list:
     workers : int, optional
         Processes, the parent included (default :func:`default_workers`); 1: one after the other.
     idle : callable, optional
-        Called without arguments in the parent once it has no call left to take while children
-        still run (not when the calls run one after the other): other work for the idle core.
+        ``idle(results) -> bool``, called in the parent once it has no call left to take while
+        children still run (not when the calls run one after the other), with the results so far
+        (``{index: (solution, stats)}``): other work for the idle core. Called again while it returns
+        True and whenever another result arrives; it must not change the results.
 
     Returns
     -------
@@ -99,6 +142,7 @@ def solve_all(calls: list, workers: int | None = None, idle=None) -> list:
         counter = ctx.Value("l", 0)
         for _ in range(1, workers):
             recv, send = ctx.Pipe(duplex=False)
+            _roomy(send)
             proc = ctx.Process(target=_child, args=(calls, counter, send), daemon=True)
             try:
                 proc.start()
@@ -106,20 +150,10 @@ def solve_all(calls: list, workers: int | None = None, idle=None) -> list:
                 recv.close()
                 break
             send.close()
-            children.append((proc, recv))
+            children.append((recv, proc))
         for i in _claims(counter, len(calls)):
             results[i] = _call(*calls[i])
-        if children and idle is not None:
-            idle()
-    for proc, recv in children:
-        try:
-            got = recv.recv()
-        except EOFError:
-            got = None
-        proc.join()
-        for i, sol, stats in got or []:
-            results[i] = (sol, stats)
-        recv.close()
+    _collect(children, results, idle if children else None)
     for i, call in enumerate(calls):   # a failed child: solved here
         if i not in results:
             results[i] = _call(*call)

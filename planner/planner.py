@@ -15,7 +15,6 @@ model's limits, the start and goal, the field) and the :class:`~planner.strategy
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 
 import numpy as np
@@ -340,7 +339,8 @@ class Job:
             As in :meth:`attempt`.
         prepare : bool
             While forked processes still solve starts, build the NLPs and solvers of the race and
-            refinement meshes that follow (:meth:`prepare_meshes`).
+            refinement meshes that follow (:meth:`prepare_meshes`) and solve the race leg of the
+            fastest start so far (:class:`planner.strategy.StartsIdle`).
 
         Returns
         -------
@@ -350,9 +350,11 @@ class Job:
         from .parallel import solve_all
 
         calls = [self.solve_call(method, **kw) for kw in starts]
-        idle = functools.partial(self.prepare_meshes, method) if prepare else None
+        made: dict = {}   # the Attempts the idle parent already made (with their race legs), by index
+        idle = strategy.StartsIdle(self, method, calls, made, dense) if prepare else None
         solved = solve_all([(c.solver, c.arguments) for c in calls], self.options.start_processes, idle=idle)
-        return [c.attempt(self, sol, stats, dense) for c, (sol, stats) in zip(calls, solved, strict=True)]
+        return [made[i] if i in made else c.attempt(self, sol, stats, dense)
+                for i, (c, (sol, stats)) in enumerate(zip(calls, solved, strict=True))]
 
     def prepare_meshes(self, method: Collocation) -> None:
         """Build the NLPs and IPOPT solvers that follow first attempts on ``method`` when refining:

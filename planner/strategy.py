@@ -238,8 +238,7 @@ def race(job, attempts: list, factor: float):
         job.log.note(f"{sum(a.T > window for a in starts)} of {len(starts)} distinct starts more than "
                      f"{100 * job.options.race_window:g} % slower than the fastest: not raced")
     for a in (a for a in starts if a.T <= window):
-        meth, alpha = rescaled(a, factor)
-        leg = job.attempt(meth, a.T, warm=a, alpha=alpha, dense=False)
+        leg = race_leg(job, a, factor)
         legs.append((leg, [(a.intervals, a.T), (leg.intervals, leg.T)]) if leg.success else (a, [(a.intervals, a.T)]))
     if len(legs) > 1:
         job.log.note(f"raced {len(legs)} distinct starts on ~{legs[0][0].intervals} intervals: "
@@ -247,6 +246,60 @@ def race(job, attempts: list, factor: float):
     fastest = min(leg[0].T for leg in legs)
     verified = [leg for leg in legs if leg[0].verified and leg[0].T <= 1.005 * fastest] or legs
     return min(verified, key=lambda leg: leg[0].T)
+
+
+def race_leg(job, start, factor: float):
+    """``start`` solved, warm, on a mesh ``factor`` times finer (checked on the collocation grid):
+    one leg of :func:`race`. Kept on the start, so a leg solved ahead (:class:`StartsIdle`) is reused."""
+    if factor not in start.race_legs:
+        meth, alpha = rescaled(start, factor)
+        start.race_legs[factor] = job.attempt(meth, start.T, warm=start, alpha=alpha, dense=False)
+    return start.race_legs[factor]
+
+
+class StartsIdle:
+    """Work for the parent process while a forked process still solves a start (the ``idle`` of
+    :func:`planner.parallel.solve_all`): first the race and refinement meshes' NLPs and solvers
+    (:meth:`Job.prepare_meshes <planner.planner.Job.prepare_meshes>`), then the race leg of the
+    fastest start solved so far (:func:`race_leg`). Both are what the solve does next anyway, with
+    the same inputs, so the plan does not change; a leg whose start turns out not to be raced (a
+    faster start came in later) is work the idle core did for nothing.
+
+    Parameters
+    ----------
+    job : Job
+    method : Collocation
+        The mesh of the starts.
+    calls : list of SolveCall
+        The starts' calls, in order.
+    attempts : dict
+        ``{index: Attempt}`` of the starts, filled here and by the caller (one Attempt per start).
+    dense : bool
+        The starts' check grid (:class:`~planner.attempt.Attempt`).
+    """
+
+    def __init__(self, job, method: Collocation, calls: list, attempts: dict, dense: bool = False):
+        self.job, self.method, self.calls, self.attempts, self.dense = job, method, calls, attempts, bool(dense)
+        self.prepared = False
+
+    def __call__(self, results: dict) -> bool:
+        """Do one piece of work; False when there is nothing left to do with ``results``."""
+        if not self.prepared:
+            self.job.prepare_meshes(self.method)
+            self.prepared = True
+            return True
+        for i, (sol, stats) in results.items():
+            if i not in self.attempts:
+                self.attempts[i] = self.calls[i].attempt(self.job, sol, stats, self.dense)
+        factor = self.job.options.race_factor
+        done = [a for a in self.attempts.values() if a.success]
+        if not done:
+            return False
+        fastest = min(done, key=lambda a: a.T)
+        if factor in fastest.race_legs:
+            return False
+        race_leg(self.job, fastest, factor)
+        return True
 
 
 def finish(job, best, method: Collocation):

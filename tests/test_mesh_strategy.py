@@ -143,6 +143,7 @@ class _Leg:
         self.T, self.intervals, self.success, self.verified = T, intervals, success, verified
         self.nlp = type("N", (), {"method": Collocation(intervals, 1, "hermite_simpson")})()
         self.phase_times_s = np.array([0.0, T])
+        self.race_legs = {}
 
 
 def test_race_solves_close_starts_finer_and_keeps_the_shortest():
@@ -157,6 +158,20 @@ def test_race_solves_close_starts_finer_and_keeps_the_shortest():
     assert all(dense is False for *_, dense in job.calls)          # the race is checked cheaply
     assert best is legs[4.15] and history == [(40, 4.15), (100, 4.07)]
     assert any("not raced" in n for n in job.log.notes)
+
+
+def test_race_reuses_a_leg_solved_ahead():
+    """A start whose race leg the idle parent already solved (``race_legs``) is not solved again; the
+    others are, and the pick is the same as without the leg solved ahead."""
+    from planner.strategy import race
+
+    starts = [_Leg(4.10, 40), _Leg(4.15, 40)]
+    ahead = _Leg(4.08, 100)
+    starts[0].race_legs[2.5] = ahead
+    job = _StubJob({4.15: _Leg(4.09, 100)})
+    best, history = race(job, starts, 2.5)
+    assert [c[:2] for c in job.calls] == [(100, 4.15)]
+    assert best is ahead and history == [(40, 4.10), (100, 4.08)]
 
 
 def test_rechecked_is_dense_and_agrees_with_the_coarse_check(solved):

@@ -195,8 +195,9 @@ def test_many_rows_of_the_eom_equal_row_by_row_calls(robot):
     xdot, T = robot.f_and_traction(X, E)
     assert xdot.shape == (n, 6) and T.shape == (n, robot.wheel_count)
     for i in (0, 1, EOM_CHUNK - 1, EOM_CHUNK, n - 1):
-        np.testing.assert_allclose(xdot[i], np.asarray(robot.dynamics(X[i], E[i])).ravel(), rtol=1e-13, atol=1e-12)
-        np.testing.assert_allclose(T[i], np.asarray(robot.traction_function(X[i], E[i])).ravel(), rtol=1e-13, atol=1e-12)
+        one = (np.asarray(robot.dynamics(X[i], E[i])).ravel(), np.asarray(robot.traction_function(X[i], E[i])).ravel())
+        np.testing.assert_allclose(xdot[i], one[0], rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(T[i], one[1], rtol=1e-13, atol=1e-12)
     np.testing.assert_allclose(robot.f(X[:7], E[:7]), xdot[:7], rtol=1e-13, atol=1e-12)   # the few-rows path
 
 

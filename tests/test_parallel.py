@@ -129,34 +129,49 @@ def test_the_multi_start_does_not_depend_on_the_processes(table3, one_thread):
 
 
 class _Clock:
-    """An ``idle`` hook that records when and where it ran."""
+    """An ``idle`` hook that records when and where it ran, and the results it was given."""
 
     def __init__(self):
         self.calls = []
 
-    def __call__(self):
+    def __call__(self, results):
         import time
 
-        self.calls.append((time.perf_counter(), os.getpid()))
+        self.calls.append((time.perf_counter(), os.getpid(), sorted(results)))
+        return False
 
 
 @forking
 def test_idle_work_runs_in_the_parent_while_a_child_still_solves(one_thread):
-    """The parent, out of calls, runs ``idle`` once, before the child's long call ends; with one
-    process (nothing to wait for) ``idle`` does not run. (The parent takes the first, 0.3 s call;
-    the child, started meanwhile, the second, 1.5 s.)"""
+    """The parent, out of calls, runs ``idle`` with the results so far before the child's long call
+    ends, and again once that result came in; with one process (nothing to wait for) ``idle`` does
+    not run. (The parent takes the first, 0.3 s call; the child, started meanwhile, the second, 1.5 s.)"""
     import time
 
     clock, f = _Clock(), _Sleeps()
     t0 = time.perf_counter()
     out = solve_all([(f, {"seconds": s}) for s in (0.3, 1.5)], 2, idle=clock)
-    assert len(clock.calls) == 1 and clock.calls[0][1] == os.getpid()
-    assert clock.calls[0][0] - t0 < 1.2   # the long call was still running in the child
+    assert all(pid == os.getpid() for _, pid, _ in clock.calls)
+    assert clock.calls[0][0] - t0 < 1.2 and clock.calls[0][2] == [0]   # the long call still ran in the child
+    assert clock.calls[-1][2] == [0, 1] and len(clock.calls) == 2       # once more with the child's result
     assert [st["pid"] for _, st in out][1] != os.getpid()
     assert [float(s["x"][0]) for s, _ in out] == [0.3, 1.5]
     serial = _Clock()
     solve_all([(f, {"seconds": 0.01})], 1, idle=serial)
     assert serial.calls == []
+
+
+@forking
+def test_results_stream_from_the_child_as_each_call_is_solved(one_thread):
+    """A child sends each result when it is solved: the idle parent sees the child's short call
+    while the child still runs its long one (calls: the parent's 0.2 s; the child's 0.05 s, then 1.5 s)."""
+    import time
+
+    clock, f = _Clock(), _Sleeps()
+    t0 = time.perf_counter()
+    solve_all([(f, {"seconds": s}) for s in (0.2, 0.05, 1.5)], 2, idle=clock)
+    seen = [(t - t0, got) for t, _, got in clock.calls]
+    assert any(got == [0, 1] and t < 1.2 for t, got in seen), seen
 
 
 @forking
@@ -176,3 +191,30 @@ def test_the_prepared_meshes_are_the_ones_refinement_solves(table3, one_thread):
     one = solve(table3, options=SolverOptions(start_processes=1))
     assert one.duration_s == r.duration_s
     np.testing.assert_array_equal(one.controls.values, r.controls.values)
+
+
+@forking
+def test_a_race_leg_solved_by_the_idle_parent_changes_no_plan(one_thread, monkeypatch):
+    """On the field benchmark the parent runs out of starts while the child solves the slow third
+    one: it solves the race leg of the fastest start so far (``StartsIdle``), which the race then
+    reuses; the plan is the one a single process gives, to the last bit."""
+    from planner import load_problem
+    from planner.strategy import StartsIdle
+
+    from .conftest import ROOT
+
+    ahead = []
+    real = StartsIdle.__call__
+
+    def recording(self, results):
+        did = real(self, results)
+        ahead.extend(leg for a in self.attempts.values() for leg in a.race_legs.values() if leg not in ahead)
+        return did
+
+    monkeypatch.setattr(StartsIdle, "__call__", recording)
+    problem = load_problem(ROOT / "problems" / "field_benchmark.yaml")
+    two = solve(problem, options=SolverOptions(start_processes=2))
+    assert ahead, "no race leg was solved while the child still ran"
+    one = solve(problem, options=SolverOptions(start_processes=1))
+    assert two.verified and one.duration_s == two.duration_s
+    np.testing.assert_array_equal(one.controls.values, two.controls.values)
