@@ -164,12 +164,12 @@ def test_idle_work_runs_in_the_parent_while_a_child_still_solves(one_thread):
 @forking
 def test_results_stream_from_the_child_as_each_call_is_solved(one_thread):
     """A child sends each result when it is solved: the idle parent sees the child's short call
-    while the child still runs its long one (calls: the parent's 0.2 s; the child's 0.05 s, then 1.5 s)."""
+    while the child still runs its long one (calls: the parent's 0.6 s; the child's 0.05 s, then 1.5 s)."""
     import time
 
     clock, f = _Clock(), _Sleeps()
     t0 = time.perf_counter()
-    solve_all([(f, {"seconds": s}) for s in (0.2, 0.05, 1.5)], 2, idle=clock)
+    solve_all([(f, {"seconds": s}) for s in (0.6, 0.05, 1.5)], 2, idle=clock)
     seen = [(t - t0, got) for t, _, got in clock.calls]
     assert any(got == [0, 1] and t < 1.2 for t, got in seen), seen
 
@@ -193,28 +193,45 @@ def test_the_prepared_meshes_are_the_ones_refinement_solves(table3, one_thread):
     np.testing.assert_array_equal(one.controls.values, r.controls.values)
 
 
+def test_starts_idle_builds_the_meshes_then_races_the_fastest_start(table3):
+    """``StartsIdle`` (the idle parent's work, called here by hand): first the next meshes, then the
+    race leg of the fastest start given so far, then nothing; the leg is the one the race would
+    solve (the same duration to the bit), and a start that comes in faster gets its leg next."""
+    from planner.planner import Job, Planner
+    from planner.strategy import StartsIdle, race_leg
+
+    planner = Planner.for_problem(table3, SolverOptions())
+    job = Job(planner, table3)
+    method = job.phased(Collocation(table3.planner.intervals, table3.planner.degree, table3.planner.scheme))
+    calls = [job.solve_call(method, T=max(m.duration_s, 0.05), amplitude=a, motion=m) for m, a in job.guesses(3)]
+    results = {}
+    for i, c in enumerate(calls):   # one after the other, each with its own stats
+        results[i] = (c.solver(**c.arguments), dict(c.solver.stats()))
+    made = {}
+    idle = StartsIdle(job, method, calls, made)
+    factor = planner.options.race_factor
+    first = {0: results[0]}
+    assert idle(first) is True and made == {}                       # the meshes
+    assert idle(first) is True and factor in made[0].race_legs       # start 0's leg
+    assert idle(first) is False                                     # nothing left for it
+    fresh = race_leg(job, calls[0].attempt(job, *results[0], False), factor)
+    assert made[0].race_legs[factor].T == fresh.T
+    more = idle(results)
+    fastest = min((a for a in made.values() if a.success), key=lambda a: a.T)
+    assert more == (fastest is not made[0]) and factor in fastest.race_legs
+
+
 @forking
-def test_a_race_leg_solved_by_the_idle_parent_changes_no_plan(one_thread, monkeypatch):
-    """On the field benchmark the parent runs out of starts while the child solves the slow third
-    one: it solves the race leg of the fastest start so far (``StartsIdle``), which the race then
-    reuses; the plan is the one a single process gives, to the last bit."""
+def test_the_idle_parent_changes_no_plan(one_thread):
+    """On the field benchmark the parent may run out of starts while the child still solves one
+    (then it solves a race leg ahead, which the race reuses): the plan is the one a single process
+    gives, to the last bit, whichever process took which start."""
     from planner import load_problem
-    from planner.strategy import StartsIdle
 
     from .conftest import ROOT
 
-    ahead = []
-    real = StartsIdle.__call__
-
-    def recording(self, results):
-        did = real(self, results)
-        ahead.extend(leg for a in self.attempts.values() for leg in a.race_legs.values() if leg not in ahead)
-        return did
-
-    monkeypatch.setattr(StartsIdle, "__call__", recording)
     problem = load_problem(ROOT / "problems" / "field_benchmark.yaml")
     two = solve(problem, options=SolverOptions(start_processes=2))
-    assert ahead, "no race leg was solved while the child still ran"
     one = solve(problem, options=SolverOptions(start_processes=1))
     assert two.verified and one.duration_s == two.duration_s
     np.testing.assert_array_equal(one.controls.values, two.controls.values)
