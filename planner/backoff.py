@@ -5,7 +5,7 @@ were crossed (see :mod:`planner.strategy`, "Back-off").
 tightened in the intervals where they were (:func:`tightened_scales`; through the margins for a
 limit without per-interval rows, :func:`tightened_margins`) and the obstacle rows pushed out where
 the footprint clipped an obstacle (:func:`tightened_clearance`); a plan still unverified gets one
-re-solve on a twice finer mesh.
+re-solve on a twice finer mesh, backed off in its turn.
 """
 
 from __future__ import annotations
@@ -21,17 +21,21 @@ from .transcription import Collocation
 __all__ = ["back_off", "tightened_clearance", "tightened_margins", "tightened_scales"]
 
 
-def _finer_for_goal(job, att, method: Collocation):
+def _finer_for_goal(job, att, method: Collocation, back_off_there: bool = True):
     """One re-solve on a twice finer mesh when the re-simulation missed the goal or a waypoint, or
-    crossed a segment limit or an obstacle between the collocation points."""
+    crossed a segment limit, an obstacle, the traction or the wheel-speed limit between the
+    collocation points (what bulges between points shrinks with the interval); with
+    ``back_off_there``, that mesh is backed off in its turn (once: it goes no finer)."""
     c = att.check
-    between = ("goal", "waypoint", "segment", "the footprint")
+    between = ("goal", "waypoint", "segment", "the footprint", "traction ratio", "wheel_speed ratio")
     if not any(r.startswith(between) for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
         return att
     finer = att.nlp.method.scaled(2)
     nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins,
                       dense=att.dense)
-    job.log.note(f"goal missed on re-simulation ({'; '.join(c.reasons)}): re-solved on {finer.intervals} intervals")
+    job.log.note(f"unverified after the back-off ({'; '.join(c.reasons)}): re-solved on {finer.intervals} intervals")
+    if back_off_there and nxt.success and not nxt.check.verified:
+        nxt = back_off(job, nxt, method, finer=False)
     return nxt if nxt.success and nxt.check.verified else att
 
 
@@ -184,13 +188,14 @@ def tightened_clearance(job, att) -> dict:
     return out
 
 
-def back_off(job, att, method: Collocation):
+def back_off(job, att, method: Collocation, finer: bool = True):
     """Re-solve with the limits the check found exceeded between grid points tightened (<= 3 rounds).
 
     Tightened in the intervals where they were exceeded (:func:`tightened_scales`), else (a limit
     without per-interval rows) through its margin (:func:`tightened_margins`). Also when the plan
     is verified but eats into the problem's own margins between points; a verified plan is never
-    traded for an unverified one.
+    traded for an unverified one. A plan still unverified then gets one re-solve on a twice finer
+    mesh, itself backed off (``finer``; :func:`_finer_for_goal`).
     """
     for _ in range(3):
         if not att.success:
@@ -202,7 +207,7 @@ def back_off(job, att, method: Collocation):
             scale = {**(scale if scale is not None else (att.interval_scale or {})), **clear}
         new = tightened_margins(job, att, limits=set(exceeded) - _rows_per_interval(att.nlp))
         if scale is None and new is None:  # nothing crossed between points, or the mesh is too coarse
-            return att if att.check.verified else _finer_for_goal(job, att, method)
+            return att if att.check.verified or not finer else _finer_for_goal(job, att, method)
         c = att.check
         tight = ", ".join(f"{k} in {int((v != 1).sum())} intervals ({'up' if k in clear else 'down'} to "
                           f"{(v.max() if k in clear else v.min()):.4f})" for k, v in (scale or {}).items()
@@ -214,4 +219,4 @@ def back_off(job, att, method: Collocation):
         if not nxt.success or (att.check.verified and not nxt.check.verified):
             return att
         att = nxt
-    return att if att.check.verified else _finer_for_goal(job, att, method)
+    return att if att.check.verified or not finer else _finer_for_goal(job, att, method)

@@ -14,7 +14,7 @@ Back-off (:func:`back_off`)
     neighbours (:func:`planner.backoff.tightened_scales`; through its margin for a limit without
     per-interval rows; obstacle rows pushed out where the footprint clips an obstacle) and the mesh
     re-solved (three rounds at most). A plan still unverified, or a goal missed on re-simulation,
-    gets one re-solve on a twice finer mesh (:mod:`planner.backoff`).
+    gets one re-solve on a twice finer mesh, backed off in its turn (:mod:`planner.backoff`).
 Race (:func:`race`)
     Every distinct converged start is re-solved on a mesh ``race_factor`` times finer (the first
     mesh ranks local optima poorly); the shortest goes on. The multi-start and the race are checked

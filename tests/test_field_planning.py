@@ -206,3 +206,24 @@ def test_a_plan_that_clipped_a_circle_between_points_is_backed_off_to_clearance(
     gap = min(Point(x, y).buffer(rad, 256).distance(Point(px, py)) - R
               for x, y, rad in circles for px, py in sim.states[:, POSITION])
     assert gap > 0.0 and r.check.min_clearance_m == pytest.approx(gap, abs=2e-4)
+
+
+def test_traction_still_crossed_after_the_back_off_is_fixed_on_a_finer_mesh(ssl4):
+    """A layout not in ``problems/`` (waypoints in the gaps between two circles and the keep-in edge),
+    on the problem's 40 intervals without refinement: three back-off rounds leave the traction 0.7 %
+    over between points; the re-solve on 80 intervals, backed off in its turn, is verified, and an
+    independent re-simulation (CVODES) keeps the traction within 0.5 % of its limit."""
+    base = load_problem(ROOT / "problems" / "field_benchmark.yaml")
+    layout = FieldLayout(obstacles=(CircleObstacle(center=(-0.2235, 0.3287), radius_m=0.4026),
+                                    CircleObstacle(center=(1.3531, 0.1785), radius_m=0.4781)),
+                         waypoints=(Waypoint(x_m=-0.2235, y_m=0.8656), Waypoint(x_m=1.3531, y_m=0.8283)),
+                         keep_in=KeepIn(vertices=((-3.0, -1.0), (3.0, -1.0), (3.0, 1.0), (-3.0, 1.0))))
+    rest = (0.0, 0.0, 0.0)
+    p = base.replace(field_layout=layout, name="squeeze",
+                     start=BoundaryState(pose=(-2.6, -0.0269, 0.0), velocity=rest, phi_free=False),
+                     goal=BoundaryState(pose=(2.6, -0.1413, 0.0), velocity=rest, phi_free=False))
+    r = solve(p.with_planner(refine=False, starts=1))
+    assert r.verified, r.describe()
+    assert r.intervals == 80 and any("re-solved on 80 intervals" in n for n in r.notes)
+    sim = _independent_resim(r, p)
+    assert np.abs(sim.traction_N).max() / p.robot.traction_limit_N <= 1.005
