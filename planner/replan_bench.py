@@ -115,7 +115,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     scenario : str
         ``"goal_moves"`` or ``"mpc"``.
     intervals : int
-        Mesh intervals (of the re-planner's scheme, ``replanner_kw``; degree-3 Radau by default).
+        Mesh intervals (of the re-planner's scheme, ``replanner_kw``; by default Hermite-Simpson from
+        60 intervals on, degree-3 Radau below).
     solver : str
         A :data:`planner.replan_solvers.VARIANTS` name.
     seed : int

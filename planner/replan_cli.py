@@ -35,8 +35,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--scenario", choices=SCENARIOS, default="goal_moves",
                    help="goal_moves: the goal moves by up to 0.3 m / 0.3 rad; mpc: the start advances 20 ms")
     r.add_argument("--intervals", type=_positive, default=100, help="mesh intervals (default 100)")
-    r.add_argument("--scheme", choices=["radau", "hermite_simpson", "legendre"], default="radau",
-                   help="the re-planner's transcription (default radau, degree 3; hermite_simpson is degree 1)")
+    r.add_argument("--scheme", choices=["radau", "hermite_simpson", "legendre"], default=None,
+                   help="the re-planner's transcription (default: hermite_simpson, degree 1, from 60 intervals "
+                        "on; radau, degree 3, below)")
     r.add_argument("--solver", choices=[v for v in VARIANTS if v != "fatrop"], default="ipopt")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--reference-every", type=int, default=50, metavar="N",
@@ -58,7 +59,7 @@ def run(args) -> int:
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
                         check_backend=args.check_backend, scheme=args.scheme,
-                        degree=1 if args.scheme == "hermite_simpson" else 3)
+                        degree=None if args.scheme is None else (1 if args.scheme == "hermite_simpson" else 3))
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))
     else:

@@ -176,6 +176,10 @@ def held_planner(problem: Problem, options: SolverOptions | None = None) -> Plan
     return planner
 
 
+#: The re-planner's default mesh is Hermite-Simpson from this many intervals on (degree-3 Radau below).
+HS_FROM_INTERVALS = 60
+
+
 class Replanner:
     """Re-plans one robot's motion with new start and goal states on one compiled NLP.
 
@@ -184,9 +188,13 @@ class Replanner:
     problem : Problem
         The robot, constraint set (``full`` or ``no_slip_off``), margins, field and the first
         boundary conditions (solved once in the constructor: compiles and gives the first point).
-    intervals, degree : int
-    scheme : str
-        The mesh (:class:`~planner.transcription.Collocation`).
+    intervals : int
+    degree : int, optional
+    scheme : str, optional
+        The mesh (:class:`~planner.transcription.Collocation`). Default: Hermite-Simpson (degree 1,
+        the main planner's scheme) from :data:`HS_FROM_INTERVALS` intervals on, degree-3 Radau on
+        coarser meshes (where Hermite-Simpson's held-voltage plans miss the goal's turn rate on
+        re-simulation). ``degree`` defaults to 1 for Hermite-Simpson, else 3.
     options : SolverOptions, optional
         Default ``SolverOptions(expand=True, tol=1e-6)``.
     solver : str
@@ -206,7 +214,7 @@ class Replanner:
         (the full planner's back-off step, which the loop does not run); the check's 1.005 then holds.
     """
 
-    def __init__(self, problem: Problem, intervals: int = 100, degree: int = 3, scheme: str = "radau",
+    def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
                  options: SolverOptions | None = None, solver: str = "ipopt", check: bool = True,
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005):
@@ -218,6 +226,10 @@ class Replanner:
         self.margins = dataclasses.replace(m, friction=m.friction + float(traction_margin))
         self.options = SolverOptions(expand=True, tol=1e-6) if options is None else options
         self.planner = held_planner(problem, self.options)
+        if scheme is None:
+            scheme = "hermite_simpson" if intervals >= HS_FROM_INTERVALS else "radau"
+        if degree is None:
+            degree = 1 if scheme == "hermite_simpson" else 3
         self.method = Collocation(intervals, degree, scheme)
         job = Job(self.planner, problem)
         self.nlp = self.planner.nlp(self.method, job.constraints)

@@ -168,3 +168,19 @@ def test_assembled_derivatives_variant_gives_the_default_plans(table3):
         a, b = default.update(start=START, goal=goal), assembled.update(start=START, goal=goal)
         assert a.verified and b.verified
         assert abs(a.duration_s - b.duration_s) < 1e-6
+
+
+def test_default_mesh_is_hermite_simpson_from_60_intervals(rp, table3):
+    """The default mesh: Hermite-Simpson (degree 1) from 60 intervals on, its updates verified and
+    within 1 % of a cold multi-start solve of the same boundary conditions on the same mesh;
+    degree-3 Radau on coarser meshes."""
+    from planner.replanner import HS_FROM_INTERVALS
+
+    assert (rp.method.scheme, rp.method.degree) == ("radau", 3)
+    fine = Replanner(table3, intervals=HS_FROM_INTERVALS)
+    assert (fine.method.scheme, fine.method.degree) == ("hermite_simpson", 1)
+    plan = fine.update(start=START, goal=GOAL)
+    assert plan.status is ReplanStatus.OK and plan.verified
+    q = _problem_of(table3, START, GOAL)
+    cold = held_planner(q).solve(held_problem(q), method=fine.method, refine=False)
+    assert plan.duration_s == pytest.approx(cold.duration_s, rel=0.01)
