@@ -21,11 +21,11 @@ from .transcription import Collocation
 __all__ = ["back_off", "tightened_clearance", "tightened_margins", "tightened_scales"]
 
 
-def _finer_for_goal(job, att, method: Collocation, back_off_there: bool = True):
+def _finer_for_goal(job, att, method: Collocation):
     """One re-solve on a twice finer mesh when the re-simulation missed the goal or a waypoint, or
     crossed a segment limit, an obstacle, the traction or the wheel-speed limit between the
-    collocation points (what bulges between points shrinks with the interval); with
-    ``back_off_there``, that mesh is backed off in its turn (once: it goes no finer)."""
+    collocation points (what bulges between points shrinks with the interval); that mesh is backed
+    off in its turn (once: it goes no finer)."""
     c = att.check
     between = ("goal", "waypoint", "segment", "the footprint", "traction ratio", "wheel_speed ratio")
     if not any(r.startswith(between) for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
@@ -34,7 +34,7 @@ def _finer_for_goal(job, att, method: Collocation, back_off_there: bool = True):
     nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins,
                       dense=att.dense)
     job.log.note(f"unverified after the back-off ({'; '.join(c.reasons)}): re-solved on {finer.intervals} intervals")
-    if back_off_there and nxt.success and not nxt.check.verified:
+    if nxt.success and not nxt.check.verified:
         nxt = back_off(job, nxt, method, finer=False)
     return nxt if nxt.success and nxt.check.verified else att
 

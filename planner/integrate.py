@@ -91,7 +91,8 @@ class ZOHIntegrator:
 
     def _sweep(self, points: int, intervals: int) -> ca.Function:
         """CVODES over ``intervals`` consecutive normalised intervals in one call (a ``mapaccum`` of
-        :meth:`_cvodes_on` on ``points`` equally spaced points): ``(x0, P[nu+1, K]) -> (x_end, X)``."""
+        :meth:`_cvodes_on` on ``points`` equally spaced points): ``(x0, P[nu+1, K]) -> (ends[nx, K], X)``,
+        ``ends`` each interval's end state, ``X`` its states after the start, stacked per interval."""
         key = (points, intervals)
         if key not in self._sweeps:
             one = self._cvodes_on(tuple(np.linspace(0.0, 1.0, points)[1:].tolist()))
@@ -114,7 +115,7 @@ class ZOHIntegrator:
         buf.set_res(0, memoryview(ends))
         buf.set_res(1, memoryview(inner))
         run()
-        starts = np.vstack([x0[None], inner[:-1, -1]])
+        starts = np.vstack([x0[None], ends[:-1]])
         X = np.concatenate([starts[:, None], inner], axis=1).reshape(-1, self.nx)
         t = times_s[:-1, None] + H[:, None] * np.linspace(0.0, 1.0, points)[None]
         t[:, -1] = times_s[1:]

@@ -385,18 +385,17 @@ class Robot(PaperCoefficients):
             xdot, T = np.asarray(xdot).T, np.asarray(T).T
             return (xdot[0], T[0]) if single else (xdot, T)
         xdot, T = np.empty((n, STATE_DIM)), np.empty((n, nw))
+        chunk = [np.zeros((EOM_CHUNK, STATE_DIM)), np.zeros((EOM_CHUNK, nw)),     # in: states, voltages
+                 np.empty((EOM_CHUNK, STATE_DIM)), np.empty((EOM_CHUNK, nw))]     # out: state_dot, traction
         buf, run = self._eom_chunk.buffer()
+        for i in range(2):
+            buf.set_arg(i, memoryview(chunk[i]))
+            buf.set_res(i, memoryview(chunk[2 + i]))
         for a in range(0, n, EOM_CHUNK):
             b = min(a + EOM_CHUNK, n)
-            s, u = np.zeros((EOM_CHUNK, STATE_DIM)), np.zeros((EOM_CHUNK, nw))
-            s[: b - a], u[: b - a] = S[a:b], U[a:b]
-            out_x, out_t = np.empty((EOM_CHUNK, STATE_DIM)), np.empty((EOM_CHUNK, nw))
-            for i, arg in enumerate((s, u)):
-                buf.set_arg(i, memoryview(arg))
-            for i, res in enumerate((out_x, out_t)):
-                buf.set_res(i, memoryview(res))
+            chunk[0][: b - a], chunk[1][: b - a] = S[a:b], U[a:b]
             run()
-            xdot[a:b], T[a:b] = out_x[: b - a], out_t[: b - a]
+            xdot[a:b], T[a:b] = chunk[2][: b - a], chunk[3][: b - a]
         return (xdot[0], T[0]) if single else (xdot, T)
 
     def f(self, state, E) -> np.ndarray:

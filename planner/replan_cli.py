@@ -58,8 +58,7 @@ def run(args) -> int:
     rep = run_benchmark(load_problem(args.problem), count=args.count, scenario=args.scenario,
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
-                        check_backend=args.check_backend, scheme=args.scheme,
-                        degree=None if args.scheme is None else (1 if args.scheme == "hermite_simpson" else 3))
+                        check_backend=args.check_backend, scheme=args.scheme)
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))
     else:
