@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from .kkt import ipopt_linear_solver, resolved
 from .verify import Tolerances
 
 
@@ -23,7 +24,10 @@ class SolverOptions:
     print_level : int
         IPOPT verbosity (0 silent).
     linear_solver : str
-        IPOPT's linear solver (``mumps`` ships with CasADi).
+        IPOPT's linear solver (:mod:`planner.kkt`): ``"auto"`` (default: ``"ldl"`` where it was
+        built at install time, else ``"mumps"``), ``"ldl"`` (omniplan's sparse LDLᵀ, through
+        IPOPT's MA27 interface; about 1.6x faster re-plans and cold solves measured, README, Speed)
+        or ``"mumps"`` (ships with CasADi).
     mumps_pivot_order : int
         MUMPS ordering; 0 (AMD) measured ~30 % faster than the default on these banded KKT systems.
     mumps_scaling : bool
@@ -106,7 +110,7 @@ class SolverOptions:
     max_iter: int = 1500
     tol: float = 1e-6
     print_level: int = 0
-    linear_solver: str = "mumps"
+    linear_solver: str = "auto"
     mumps_pivot_order: int = 0
     mumps_scaling: bool = False
     expand: bool = False
@@ -129,13 +133,15 @@ class SolverOptions:
     start_processes: int | None = None
     tolerances: Tolerances = Tolerances()
 
+    def __post_init__(self):
+        resolved(self.linear_solver)  # a clear error now rather than inside the first solve
+
     def ipopt(self) -> dict:
         """The ``nlpsol`` options dict."""
         return {"print_time": False, "expand": self.expand,
                 "ipopt": {"max_iter": self.max_iter, "tol": self.tol, "print_level": self.print_level,
-                          "sb": "yes", "linear_solver": self.linear_solver,
-                          "mumps_pivot_order": self.mumps_pivot_order,
-                          **({} if self.mumps_scaling else {"mumps_scaling": 0, "mumps_permuting_scaling": 0}),
+                          "sb": "yes",
+                          **ipopt_linear_solver(self.linear_solver, self.mumps_pivot_order, self.mumps_scaling),
                           "acceptable_tol": 1e-6, "acceptable_iter": 10}}
 
     def warm_ipopt(self) -> dict:

@@ -39,6 +39,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="the re-planner's transcription (default: hermite_simpson, degree 1, from 60 intervals "
                         "on; radau, degree 3, below)")
     r.add_argument("--solver", choices=[v for v in VARIANTS if v != "fatrop"], default="ipopt")
+    r.add_argument("--linear-solver", choices=["auto", "ldl", "mumps"], default="auto",
+                   help="IPOPT's linear solver (planner.kkt; default auto: ldl where it was built)")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--reference-every", type=int, default=50, metavar="N",
                    help="compare every N-th update with a cold multi-start solve (0: never; default 50)")
@@ -52,13 +54,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     """Run ``omniplan replan-bench``; returns the exit status (0)."""
+    from .options import SolverOptions
     from .problem import load_problem
     from .replan_bench import run_benchmark
+    from .replanner import replanner_options
 
+    options = replanner_options(SolverOptions(linear_solver=args.linear_solver))
     rep = run_benchmark(load_problem(args.problem), count=args.count, scenario=args.scenario,
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
-                        check_backend=args.check_backend, scheme=args.scheme)
+                        check_backend=args.check_backend, scheme=args.scheme, options=options)
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))
     else:

@@ -157,6 +157,12 @@ def held_problem(problem: Problem) -> Problem:
     return problem
 
 
+def replanner_options(options: SolverOptions) -> SolverOptions:
+    """``options`` as the re-planner uses them: the NLP expanded to SX (it is solved again and again),
+    IPOPT's tolerance 1e-6; the rest (the linear solver, the check's tolerances ...) as given."""
+    return dataclasses.replace(options, expand=True, tol=1e-6)
+
+
 def held_planner(problem: Problem, options: SolverOptions | None = None) -> Planner:
     """The :class:`Planner` of ``problem`` with the voltages held per interval (the re-planner's model).
 
@@ -196,7 +202,7 @@ class Replanner:
         coarser meshes (where Hermite-Simpson's held-voltage plans miss the goal's turn rate on
         re-simulation). ``degree`` defaults to 1 for Hermite-Simpson, else 3.
     options : SolverOptions, optional
-        Default ``SolverOptions(expand=True, tol=1e-6)``.
+        Default ``replanner_options(SolverOptions())`` (expanded to SX, tolerance 1e-6).
     solver : str
         A variant of :data:`planner.replan_solvers.VARIANTS` (default ``"ipopt"``).
     check : bool
@@ -224,7 +230,7 @@ class Replanner:
         self.problem = problem
         m = problem.planner.margins
         self.margins = dataclasses.replace(m, friction=m.friction + float(traction_margin))
-        self.options = SolverOptions(expand=True, tol=1e-6) if options is None else options
+        self.options = replanner_options(SolverOptions()) if options is None else options
         self.planner = held_planner(problem, self.options)
         if scheme is None:
             scheme = "hermite_simpson" if intervals >= HS_FROM_INTERVALS else "radau"
@@ -384,4 +390,5 @@ class Replanner:
         return t, X, acc
 
 
-__all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "held_planner", "held_problem"]
+__all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "held_planner", "held_problem",
+           "replanner_options"]

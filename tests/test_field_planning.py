@@ -50,21 +50,26 @@ def _independent_resim(result, problem):
 
 def test_stop_waypoint_splits_the_move_into_two(table3):
     """At a stop waypoint with a fixed heading the state is fixed: with held voltages (no voltage
-    state carried across the waypoint) the plan is two independent moves."""
-    w = Waypoint(x_m=0.6, y_m=0.4, phi_rad=0.0, stop=True)
+    state carried across the waypoint) the plan is two independent moves.
+
+    The moves are one straight move translated, so that each has one optimum: with the waypoint at
+    (0.6, 0.4) m and the goal at (1.2, -0.1) m the first move has two local optima (1.5867 and
+    1.6196 s on 20 intervals), and which one a single start reaches depends on the linear
+    solver's rounding (measured: MUMPS and omniplan's LDL reach different ones)."""
+    w = Waypoint(x_m=0.6, y_m=0.0, phi_rad=0.0, stop=True)
     table3 = table3.with_planner(control="hold")
-    p = _move(table3, (0.0, 0.0, 0.0), (1.2, -0.1, 0.0), FieldLayout(waypoints=(w,)))
+    p = _move(table3, (0.0, 0.0, 0.0), (1.2, 0.0, 0.0), FieldLayout(waypoints=(w,)))
     r = solve(p, method=Collocation(40, 3), starts=1, refine=False)
     assert r.verified, r.describe()
     n1, n2 = r.solver.phase_intervals
-    first = solve(_move(table3, (0.0, 0.0, 0.0), (0.6, 0.4, 0.0)), method=Collocation(n1, 3), starts=1, refine=False)
-    second = solve(_move(table3, (0.6, 0.4, 0.0), (1.2, -0.1, 0.0)), method=Collocation(n2, 3), starts=1,
+    first = solve(_move(table3, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0)), method=Collocation(n1, 3), starts=1, refine=False)
+    second = solve(_move(table3, (0.6, 0.0, 0.0), (1.2, 0.0, 0.0)), method=Collocation(n2, 3), starts=1,
                    refine=False)
     assert r.duration_s == pytest.approx(first.duration_s + second.duration_s, rel=1e-4)
     assert r.waypoint_times_s[0] == pytest.approx(first.duration_s, rel=1e-4)
     # the re-simulated state at the waypoint's time: at rest there
     k = int(np.argmin(np.abs(r.t_s - r.waypoint_times_s[0])))
-    assert np.hypot(*(r.states[k, POSITION] - [0.6, 0.4])) < 2e-3 and np.abs(r.states[k, TWIST]).max() < 5e-3
+    assert np.hypot(*(r.states[k, POSITION] - [0.6, 0.0])) < 2e-3 and np.abs(r.states[k, TWIST]).max() < 5e-3
     assert [s.index for s in r.segments] == [0, 1]
     assert sum(s.duration_s for s in r.segments) == pytest.approx(r.duration_s)
 

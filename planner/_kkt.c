@@ -1,0 +1,538 @@
+/*
+ * omniplan's sparse LDL^T factorization of IPOPT's KKT systems, behind IPOPT's MA27 calling
+ * convention (IPOPT loads it with `linear_solver ma27` and `hsllib <this file>`).
+ *
+ * Not HSL's MA27: only its four entry points and their argument lists are kept, so that IPOPT's
+ * own MA27 interface (memory handling, inertia check, perturbation) drives it. The method is
+ * different and simpler:
+ *
+ *   analysis   (ma27ad_): minimum-degree ordering of the symmetric pattern (exact degrees on the
+ *              elimination graph; rows denser than 10 sqrt(n) ordered last), kept per pattern so
+ *              that re-solving one NLP skips it; elimination tree and column counts of L.
+ *   factorize  (ma27bd_): up-looking LDL^T with 1x1 pivots in that order, no pivot search; the
+ *              inertia is the sign count of D (Sylvester's law). Static pivoting, as PARDISO
+ *              does: a pivot below CNTL(1) (IPOPT's ma27_pivtol, 1e-8) times the largest entry of
+ *              its row is raised to that size, with its own sign (a constraint row's exact zero:
+ *              negative). The first factorization of a pattern that needs this orders again,
+ *              keeping rows with a zero diagonal (constraint rows) until a neighbour is
+ *              eliminated; that ordering is kept for the pattern. Accuracy is IPOPT's to judge:
+ *              it refines every solve iteratively against the unperturbed matrix, and asks for
+ *              a larger ma27_pivtol, then perturbs the system, when the residual stays large.
+ *              A pivot that is not finite is reported as a rank deficiency (IFLAG 3).
+ *   solve      (ma27cd_): permuted forward / diagonal / backward substitution.
+ *
+ * All factor data lives in the arrays IPOPT passes (IKEEP keeps the ordering from the analysis
+ * to each factorization, IW and A hold the factor for the solves), so the code keeps no state
+ * but the ordering cache. Indices are 1-based (Fortran), as IPOPT passes them.
+ *
+ * The same file is a (method-less) Python extension module, `planner._kkt`, so that setuptools
+ * builds it and Python finds its path (planner/kkt.py).
+ */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef int fint; /* IPOPT's ipfint: 32-bit in CasADi's build */
+
+/* ------------------------------------------------------------------ ordering cache */
+
+#define CACHE_SLOTS 16
+
+typedef struct {
+    uint64_t hash;
+    fint n, nz;
+    fint *irn, *icn; /* copies of the pattern, to confirm a hash match */
+    fint *perm;      /* pivot order: perm[k] = 0-based original index of the k-th pivot */
+    int constrained; /* the order keeps zero-diagonal rows until a neighbour is eliminated */
+} cache_slot;
+
+static cache_slot cache[CACHE_SLOTS];
+static long orderings_computed = 0, reorderings = 0, perturbed_factorizations = 0, zero_pivot_reports = 0;
+static int cache_next = 0;
+static pthread_mutex_t cache_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static uint64_t pattern_hash(fint n, fint nz, const fint *irn, const fint *icn) {
+    uint64_t h = 1469598103934665603ULL;
+    const uint64_t prime = 1099511628211ULL;
+    h = (h ^ (uint64_t)n) * prime;
+    h = (h ^ (uint64_t)nz) * prime;
+    for (fint e = 0; e < nz; e++) {
+        h = (h ^ (uint64_t)(uint32_t)irn[e]) * prime;
+        h = (h ^ (uint64_t)(uint32_t)icn[e]) * prime;
+    }
+    return h;
+}
+
+/* The slot holding this pattern, or NULL (call with the lock held). */
+static cache_slot *cache_find(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn) {
+    for (int s = 0; s < CACHE_SLOTS; s++) {
+        cache_slot *c = &cache[s];
+        if (c->perm && c->hash == h && c->n == n && c->nz == nz &&
+            memcmp(c->irn, irn, sizeof(fint) * (size_t)nz) == 0 &&
+            memcmp(c->icn, icn, sizeof(fint) * (size_t)nz) == 0)
+            return c;
+    }
+    return NULL;
+}
+
+/* Copy a cached ordering of this pattern into perm: -1 if none, else its constrained flag. */
+static int cache_get(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, fint *perm) {
+    int found = -1;
+    pthread_mutex_lock(&cache_lock);
+    cache_slot *c = cache_find(h, n, nz, irn, icn);
+    if (c) {
+        memcpy(perm, c->perm, sizeof(fint) * (size_t)n);
+        found = c->constrained;
+    }
+    pthread_mutex_unlock(&cache_lock);
+    return found;
+}
+
+/* Keep perm as this pattern's ordering (replacing the one kept before, if any). */
+static void cache_put(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, const fint *perm,
+                      int constrained) {
+    pthread_mutex_lock(&cache_lock);
+    cache_slot *old = cache_find(h, n, nz, irn, icn);
+    if (old) {
+        memcpy(old->perm, perm, sizeof(fint) * (size_t)n);
+        old->constrained = constrained;
+        pthread_mutex_unlock(&cache_lock);
+        return;
+    }
+    pthread_mutex_unlock(&cache_lock);
+    fint *ci = malloc(sizeof(fint) * (size_t)(nz > 0 ? nz : 1));
+    fint *cj = malloc(sizeof(fint) * (size_t)(nz > 0 ? nz : 1));
+    fint *cp = malloc(sizeof(fint) * (size_t)(n > 0 ? n : 1));
+    if (!ci || !cj || !cp) {
+        free(ci); free(cj); free(cp);
+        return;
+    }
+    memcpy(ci, irn, sizeof(fint) * (size_t)nz);
+    memcpy(cj, icn, sizeof(fint) * (size_t)nz);
+    memcpy(cp, perm, sizeof(fint) * (size_t)n);
+    pthread_mutex_lock(&cache_lock);
+    cache_slot *c = &cache[cache_next];
+    cache_next = (cache_next + 1) % CACHE_SLOTS;
+    free(c->irn); free(c->icn); free(c->perm);
+    c->hash = h; c->n = n; c->nz = nz; c->irn = ci; c->icn = cj; c->perm = cp; c->constrained = constrained;
+    pthread_mutex_unlock(&cache_lock);
+}
+
+/* ------------------------------------------------------------------ minimum degree */
+
+typedef struct {
+    fint *v;
+    fint len, cap;
+} adj_list;
+
+static int adj_push(adj_list *a, fint w) {
+    if (a->len == a->cap) {
+        fint cap = a->cap ? 2 * a->cap : 8;
+        fint *v = realloc(a->v, sizeof(fint) * (size_t)cap);
+        if (!v) return 0;
+        a->v = v; a->cap = cap;
+    }
+    a->v[a->len++] = w;
+    return 1;
+}
+
+/* Degree buckets: doubly linked lists of the live vertices of each degree. */
+typedef struct {
+    fint *head, *next, *prev, *deg;
+    fint n;
+} buckets;
+
+static void bucket_insert(buckets *b, fint v, fint d) {
+    if (d > b->n - 1) d = b->n - 1;
+    b->deg[v] = d;
+    b->prev[v] = -1;
+    b->next[v] = b->head[d];
+    if (b->head[d] >= 0) b->prev[b->head[d]] = v;
+    b->head[d] = v;
+}
+
+static void bucket_remove(buckets *b, fint v) {
+    fint d = b->deg[v];
+    if (b->prev[v] >= 0) b->next[b->prev[v]] = b->next[v];
+    else b->head[d] = b->next[v];
+    if (b->next[v] >= 0) b->prev[b->next[v]] = b->prev[v];
+}
+
+/* Minimum-degree pivot order of the symmetric pattern (1-based triplets): perm[k] = vertex.
+ * With wait != NULL, a vertex with wait[v] set (a zero diagonal) is not eliminated before one of its
+ * neighbours is (its diagonal is then filled in by that elimination), unless nothing else is left.
+ * Returns 0 on allocation failure. */
+static int min_degree(fint n, fint nz, const fint *irn, const fint *icn, const char *wait, fint *perm) {
+    int ok = 0;
+    adj_list *adj = calloc((size_t)n, sizeof(adj_list));
+    fint *mark = malloc(sizeof(fint) * (size_t)n);
+    char *gone = calloc((size_t)n, 1);
+    buckets b = {malloc(sizeof(fint) * (size_t)n), malloc(sizeof(fint) * (size_t)n),
+                 malloc(sizeof(fint) * (size_t)n), malloc(sizeof(fint) * (size_t)n), n};
+    if (!adj || !mark || !gone || !b.head || !b.next || !b.prev || !b.deg) goto done;
+    for (fint i = 0; i < n; i++) { mark[i] = -1; b.head[i] = -1; }
+
+    for (fint e = 0; e < nz; e++) {
+        fint i = irn[e] - 1, j = icn[e] - 1;
+        if (i < 0 || j < 0 || i >= n || j >= n || i == j) continue;
+        if (!adj_push(&adj[i], j) || !adj_push(&adj[j], i)) goto done;
+    }
+    fint stamp = 0;
+    for (fint i = 0; i < n; i++) { /* remove duplicate neighbours */
+        fint m = 0;
+        for (fint p = 0; p < adj[i].len; p++) {
+            fint w = adj[i].v[p];
+            if (mark[w] != i) { mark[w] = i; adj[i].v[m++] = w; }
+        }
+        adj[i].len = m;
+    }
+    for (fint i = 0; i < n; i++) mark[i] = -1;
+
+    /* Dense vertices are ordered last, without taking part in the elimination. */
+    fint dense = (fint)(10.0 * sqrt((double)n));
+    if (dense < 16) dense = 16;
+    fint k = 0, nlast = 0;
+    fint *last = malloc(sizeof(fint) * (size_t)n);
+    if (!last) goto done;
+    for (fint i = 0; i < n; i++) {
+        if (adj[i].len > dense) { gone[i] = 2; last[nlast++] = i; }
+    }
+    /* A waiting vertex whose neighbours are all dense goes after them. */
+    char *waiting = calloc((size_t)n, 1);
+    if (!waiting) { free(last); goto done; }
+    for (fint i = 0; i < n; i++) {
+        if (gone[i]) continue;
+        fint m = 0, m0 = adj[i].len;
+        for (fint p = 0; p < adj[i].len; p++)
+            if (!gone[adj[i].v[p]]) adj[i].v[m++] = adj[i].v[p];
+        adj[i].len = m;
+        if (wait && wait[i] && m == 0 && m0 > 0) gone[i] = 3;
+        else if (wait && wait[i] && m > 0) { waiting[i] = 1; b.deg[i] = m; }
+        else bucket_insert(&b, i, m);
+    }
+    for (fint i = 0; i < n; i++)
+        if (gone[i] == 3) last[nlast++] = i;
+
+    fint mindeg = 0;
+    while (k < n - nlast) {
+        while (mindeg < n && b.head[mindeg] < 0) mindeg++;
+        if (mindeg == n) { /* only waiting vertices are left: release them all */
+            for (fint i = 0; i < n; i++)
+                if (waiting[i]) { waiting[i] = 0; bucket_insert(&b, i, adj[i].len); }
+            mindeg = 0;
+            continue;
+        }
+        fint v = b.head[mindeg];
+        bucket_remove(&b, v);
+        gone[v] = 1;
+        perm[k++] = v;
+        adj_list *av = &adj[v];
+        /* Each neighbour u loses v and gains v's other neighbours (v's clique). */
+        for (fint p = 0; p < av->len; p++) {
+            fint u = av->v[p];
+            adj_list *au = &adj[u];
+            stamp++;
+            fint m = 0;
+            for (fint q = 0; q < au->len; q++) {
+                fint w = au->v[q];
+                if (w != v) { au->v[m++] = w; mark[w] = stamp; }
+            }
+            au->len = m;
+            mark[u] = stamp;
+            for (fint q = 0; q < av->len; q++) {
+                fint w = av->v[q];
+                if (mark[w] != stamp) { mark[w] = stamp; if (!adj_push(au, w)) { free(last); free(waiting); goto done; } }
+            }
+            if (waiting[u]) waiting[u] = 0;
+            else bucket_remove(&b, u);
+            bucket_insert(&b, u, au->len);
+            if (b.deg[u] < mindeg) mindeg = b.deg[u];
+        }
+        free(av->v); av->v = NULL; av->len = av->cap = 0;
+    }
+    for (fint i = 0; i < nlast; i++) perm[k++] = last[i];
+    free(last);
+    free(waiting);
+    ok = 1;
+done:
+    if (adj) for (fint i = 0; i < n; i++) free(adj[i].v);
+    free(adj); free(mark); free(gone);
+    free(b.head); free(b.next); free(b.prev); free(b.deg);
+    return ok;
+}
+
+/* ------------------------------------------------------------------ symbolic factorization */
+
+/* The permuted upper pattern in compressed columns: column j of P A P^T holds rows i <= j.
+ * cp (n+1), ci (nz), src (nz): entry p of column j is triplet src[p]. Out-of-range entries
+ * are dropped. */
+static void permuted_upper(fint n, fint nz, const fint *irn, const fint *icn, const fint *iperm,
+                           fint *cp, fint *ci, fint *src) {
+    for (fint j = 0; j <= n; j++) cp[j] = 0;
+    for (fint e = 0; e < nz; e++) {
+        fint i = irn[e] - 1, j = icn[e] - 1;
+        if (i < 0 || j < 0 || i >= n || j >= n) continue;
+        fint a = iperm[i], c = iperm[j];
+        cp[(a > c ? a : c) + 1]++;
+    }
+    for (fint j = 0; j < n; j++) cp[j + 1] += cp[j];
+    for (fint e = 0; e < nz; e++) {
+        fint i = irn[e] - 1, j = icn[e] - 1;
+        if (i < 0 || j < 0 || i >= n || j >= n) continue;
+        fint a = iperm[i], c = iperm[j];
+        fint col = a > c ? a : c, row = a > c ? c : a;
+        fint p = cp[col]++;
+        ci[p] = row;
+        src[p] = e;
+    }
+    for (fint j = n; j > 0; j--) cp[j] = cp[j - 1];
+    cp[0] = 0;
+}
+
+/* Elimination tree and column counts of L (strictly lower, by columns) of the permuted matrix;
+ * lp (n+1) gets the column pointers. Returns nnz(L). flag: n ints of work. */
+static fint etree_counts(fint n, const fint *cp, const fint *ci, fint *parent, fint *lnz, fint *flag,
+                         fint *lp) {
+    for (fint k = 0; k < n; k++) {
+        parent[k] = -1; flag[k] = k; lnz[k] = 0;
+        for (fint p = cp[k]; p < cp[k + 1]; p++) {
+            fint i = ci[p];
+            for (; i < k && flag[i] != k; i = parent[i]) {
+                if (parent[i] == -1) parent[i] = k;
+                lnz[i]++;
+                flag[i] = k;
+            }
+        }
+    }
+    lp[0] = 0;
+    for (fint k = 0; k < n; k++) lp[k + 1] = lp[k] + lnz[k];
+    return lp[n];
+}
+
+/* ------------------------------------------------------------------ MA27 entry points */
+
+/* Integer workspace layout after a factorization: [n, nnzL, perm (n), Lp (n+1), Li (nnzL)], work
+ * arrays at its top; real workspace: [D (n), Lx (nnzL), Y (n)], the matrix values at its top.
+ * IKEEP (3n, kept by IPOPT from the analysis to every factorization): [perm (n), iperm (n),
+ * constrained flag, unused]. */
+static fint liw_needed(fint n, fint nz, fint nnzl) { return 2 + n + (n + 1) + nnzl + (n + 1) + 2 * nz + 5 * n; }
+static fint la_needed(fint n, fint nz, fint nnzl) { return n + nnzl + 2 * n + nz; }
+
+static void set_order(fint n, fint *ikeep, const fint *perm, int constrained) {
+    if (perm != ikeep) memcpy(ikeep, perm, sizeof(fint) * (size_t)n);
+    for (fint k = 0; k < n; k++) ikeep[n + ikeep[k]] = k;
+    for (fint k = 0; k < n; k++) ikeep[2 * n + k] = 0;
+    ikeep[2 * n] = constrained;
+}
+
+static void count(long *counter) {
+    pthread_mutex_lock(&cache_lock);
+    (*counter)++;
+    pthread_mutex_unlock(&cache_lock);
+}
+
+void ma27id_(fint *icntl, double *cntl) {
+    for (int i = 0; i < 30; i++) icntl[i] = 0;
+    for (int i = 0; i < 5; i++) cntl[i] = 0.0;
+    cntl[0] = 1e-8; /* static pivoting: a pivot below cntl[0] * (its row's max |a_ij|) is raised to that */
+}
+
+void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint *liw, fint *ikeep, fint *iw1,
+             fint *nsteps, fint *iflag, fint *icntl, double *cntl, fint *info, double *ops) {
+    (void)iw; (void)liw; (void)iw1; (void)iflag; (void)icntl; (void)cntl;
+    fint n = *N, nz = *NZ;
+    for (int i = 0; i < 20; i++) info[i] = 0;
+    *ops = 0.0;
+    *nsteps = n > 0 ? n : 1;
+    if (n < 1) { info[0] = -1; info[1] = n; return; }
+    if (nz < 0) { info[0] = -2; info[1] = nz; return; }
+    uint64_t h = pattern_hash(n, nz, irn, icn);
+    int constrained = cache_get(h, n, nz, irn, icn, ikeep);
+    if (constrained < 0) {
+        if (!min_degree(n, nz, irn, icn, NULL, ikeep)) { info[0] = -3; info[1] = n; return; }
+        count(&orderings_computed);
+        constrained = 0;
+        cache_put(h, n, nz, irn, icn, ikeep, 0);
+    }
+    set_order(n, ikeep, ikeep, constrained);
+    fint *work = malloc(sizeof(fint) * (size_t)(2 * nz + 5 * n + 2));
+    if (!work) { info[0] = -3; info[1] = n; return; }
+    fint *cp = work, *ci = cp + (n + 1), *src = ci + nz, *parent = src + nz, *lnz = parent + n;
+    fint *flag = lnz + n, *lp = flag + n;
+    permuted_upper(n, nz, irn, icn, ikeep + n, cp, ci, src);
+    fint nnzl = etree_counts(n, cp, ci, parent, lnz, flag, lp);
+    double flops = 0.0;
+    for (fint k = 0; k < n; k++) flops += (double)lnz[k] * (double)lnz[k];
+    free(work);
+    info[4] = la_needed(n, nz, nnzl);
+    info[5] = liw_needed(n, nz, nnzl);
+    *ops = flops;
+}
+
+/* LDL^T in the order of ikeep of the values in a (in triplet order: at a's start, or already moved to its
+ * top by an earlier call); the factor into a and iw. A pivot smaller than tau * (the largest |a_ij| of
+ * its row in the unfactored matrix) is replaced by that size (static pivoting), with its own sign, or
+ * for an exact zero the sign of the row's diagonal, negative for a zero diagonal (a constraint row);
+ * *perturbed counts them. Returns the number of pivots that are not finite, or -3 / -4 (info[1]: the
+ * size needed) if iw / a is too small. */
+static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double *a, fint la, int moved,
+                      fint *iw, fint liw, const fint *ikeep, double tau, fint *perturbed, fint *info) {
+    fint need_min = 2 + n + (n + 1) + (n + 1) + 2 * nz + 5 * n;
+    if (liw < need_min) { info[1] = need_min; return -3; }
+    fint *lp = iw + 2 + n, *li = lp + (n + 1);
+    fint *cp = iw + liw - (n + 1), *ci = cp - nz, *src = ci - nz;
+    fint *parent = src - n, *lnz = parent - n, *flag = lnz - n, *pattern = flag - n;
+    permuted_upper(n, nz, irn, icn, ikeep + n, cp, ci, src);
+    fint nnzl = etree_counts(n, cp, ci, parent, lnz, flag, lp);
+    if (liw < liw_needed(n, nz, nnzl)) { info[1] = liw_needed(n, nz, nnzl); return -3; }
+    if (la < la_needed(n, nz, nnzl)) { info[1] = la_needed(n, nz, nnzl); return -4; }
+    double *raw = a + (la - nz); /* the values move to the top of A, out of the factor's way */
+    if (!moved) memmove(raw, a, sizeof(double) * (size_t)nz);
+    iw[0] = n; iw[1] = nnzl;
+    memcpy(iw + 2, ikeep, sizeof(fint) * (size_t)n);
+    double *d = a, *lx = a + n, *y = lx + nnzl;
+    double *rowmax = y + n; /* (n doubles, part of the Y work space) the largest |a_ij| of each row, permuted */
+    for (fint k = 0; k < n; k++) rowmax[k] = 0.0;
+    for (fint k = 0; k < n; k++)
+        for (fint p = cp[k]; p < cp[k + 1]; p++) {
+            double v = fabs(raw[src[p]]);
+            rowmax[k] = fmax(rowmax[k], v);
+            rowmax[ci[p]] = fmax(rowmax[ci[p]], v);
+        }
+    fint zero = 0, neg = 0;
+    *perturbed = 0;
+    for (fint k = 0; k < n; k++) {
+        y[k] = 0.0;
+        fint t = n;
+        flag[k] = k;
+        lnz[k] = 0;
+        for (fint p = cp[k]; p < cp[k + 1]; p++) { /* scatter column k; the pattern of row k of L */
+            fint i = ci[p];
+            y[i] += raw[src[p]];
+            fint len = 0;
+            for (; flag[i] != k; i = parent[i]) { pattern[len++] = i; flag[i] = k; }
+            while (len > 0) pattern[--t] = pattern[--len];
+        }
+        double dk = y[k], akk = y[k];
+        y[k] = 0.0;
+        for (; t < n; t++) {
+            fint i = pattern[t];
+            double yi = y[i];
+            y[i] = 0.0;
+            fint p2 = lp[i] + lnz[i];
+            for (fint p = lp[i]; p < p2; p++) y[li[p]] -= lx[p] * yi;
+            double l = yi / d[i];
+            dk -= l * yi;
+            li[p2] = k;
+            lx[p2] = l;
+            lnz[i]++;
+        }
+        if (!isfinite(dk)) { zero++; dk = 1.0; }
+        else if (fabs(dk) < tau * rowmax[k] || dk == 0.0) {
+            double small = tau * (rowmax[k] > 0.0 ? rowmax[k] : 1.0);
+            (*perturbed)++;
+            dk = (dk > 0.0 || (dk == 0.0 && akk > 0.0)) ? small : -small;
+        }
+        if (dk < 0.0) neg++;
+        d[k] = dk;
+    }
+    info[14] = neg;
+    info[8] = nnzl + n;
+    info[9] = nnzl + 2 * n + 3;
+    return zero;
+}
+
+/* The rows whose diagonal (duplicates summed) is zero: wait[i] = 1. */
+static void zero_diagonal(fint n, fint nz, const fint *irn, const fint *icn, const double *raw, double *work,
+                          char *wait) {
+    for (fint i = 0; i < n; i++) work[i] = 0.0;
+    for (fint e = 0; e < nz; e++)
+        if (irn[e] == icn[e] && irn[e] >= 1 && irn[e] <= n) work[irn[e] - 1] += raw[e];
+    for (fint i = 0; i < n; i++) wait[i] = work[i] == 0.0;
+}
+
+void ma27bd_(fint *N, fint *NZ, const fint *irn, const fint *icn, double *a, fint *la, fint *iw, fint *liw,
+             fint *ikeep, fint *nsteps, fint *maxfrt, fint *iw1, fint *icntl, double *cntl, fint *info) {
+    (void)nsteps; (void)iw1; (void)icntl; (void)cntl;
+    fint n = *N, nz = *NZ;
+    for (int i = 0; i < 20; i++) info[i] = 0;
+    *maxfrt = n;
+    fint perturbed = 0;
+    fint zero = factorize(n, nz, irn, icn, a, *la, 0, iw, *liw, ikeep, cntl[0], &perturbed, info);
+    if (zero >= 0 && perturbed > 0 && !ikeep[2 * n]) {
+        const double *raw = a + (*la - nz);
+        /* A zero pivot of a row with a zero diagonal (a constraint row eliminated before its variables):
+         * order again, keeping such rows until a neighbour is eliminated, for this and later solves. */
+        char *wait = malloc((size_t)n);
+        double *work = malloc(sizeof(double) * (size_t)n);
+        fint *perm = malloc(sizeof(fint) * (size_t)n);
+        int ok = wait && work && perm;
+        if (ok) {
+            zero_diagonal(n, nz, irn, icn, raw, work, wait);
+            ok = min_degree(n, nz, irn, icn, wait, perm);
+        }
+        if (ok) {
+            set_order(n, ikeep, perm, 1);
+            cache_put(pattern_hash(n, nz, irn, icn), n, nz, irn, icn, perm, 1);
+            count(&reorderings);
+            zero = factorize(n, nz, irn, icn, a, *la, 1, iw, *liw, ikeep, cntl[0], &perturbed, info);
+        }
+        free(wait); free(work); free(perm);
+    }
+    if (zero < 0) { info[0] = zero; return; }
+    if (perturbed > 0) count(&perturbed_factorizations);
+    if (zero > 0) {
+        count(&zero_pivot_reports);
+        info[0] = 3;
+        info[1] = n - zero; /* the rank IPOPT is told */
+    }
+}
+
+void ma27cd_(fint *N, double *a, fint *la, fint *iw, fint *liw, double *w, fint *maxfrt, double *rhs, fint *iw1,
+             fint *nsteps, fint *icntl, fint *info) {
+    (void)la; (void)liw; (void)maxfrt; (void)iw1; (void)nsteps; (void)icntl; (void)info;
+    fint n = *N;
+    const fint *perm = iw + 2, *lp = perm + n, *li = lp + (n + 1);
+    const double *d = a, *lx = a + n;
+    double *x = w;
+    for (fint k = 0; k < n; k++) x[k] = rhs[perm[k]];
+    for (fint j = 0; j < n; j++) {
+        double xj = x[j];
+        if (xj != 0.0)
+            for (fint p = lp[j]; p < lp[j + 1]; p++) x[li[p]] -= lx[p] * xj;
+    }
+    for (fint j = 0; j < n; j++) x[j] /= d[j];
+    for (fint j = n - 1; j >= 0; j--) {
+        double s = x[j];
+        for (fint p = lp[j]; p < lp[j + 1]; p++) s -= lx[p] * x[li[p]];
+        x[j] = s;
+    }
+    for (fint k = 0; k < n; k++) rhs[perm[k]] = x[k];
+}
+
+/* Counts in this process: [orderings computed (the others came from the cache), re-orderings after a
+ * perturbed pivot, factorizations with a perturbed pivot, factorizations reported rank-deficient to
+ * IPOPT]. */
+void omniplan_kkt_counts(long *out) {
+    pthread_mutex_lock(&cache_lock);
+    out[0] = orderings_computed;
+    out[1] = reorderings;
+    out[2] = perturbed_factorizations;
+    out[3] = zero_pivot_reports;
+    pthread_mutex_unlock(&cache_lock);
+}
+
+/* ------------------------------------------------------------------ Python module */
+
+static struct PyModuleDef kkt_module = {
+    PyModuleDef_HEAD_INIT, "_kkt",
+    "omniplan's sparse LDL^T for IPOPT's KKT systems (loaded by IPOPT as its hsllib; see planner.kkt).",
+    -1, NULL, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__kkt(void) { return PyModule_Create(&kkt_module); }
