@@ -27,7 +27,7 @@ SOLVERS = ("mumps", "ldl")
 
 
 def _table3(problem, options) -> dict:
-    from planner import solve
+    from planner.solve import solve
 
     t = time.perf_counter()
     r = solve(problem, options=options)
@@ -49,6 +49,19 @@ def _cold(problems, options) -> dict:
     return {"wall_s": wall, "duration_sum_s": float(sum(durations)), "verified": verified, "count": len(problems)}
 
 
+def _feasible(problem) -> bool:
+    """Whether the problem passes the planner's up-front boundary checks (the ``hard_*`` problems need not)."""
+    from planner.boundary_check import check_boundaries
+    from planner.constraints import constraint_set
+    from planner.errors import InfeasibleProblem
+
+    try:
+        check_boundaries(problem, constraint_set(problem.planner.constraints))
+    except InfeasibleProblem:
+        return False
+    return True
+
+
 def _replan(problem, options, count: int) -> dict:
     from planner.replan_bench import run_benchmark
 
@@ -66,7 +79,8 @@ def measure(repeat: int, count: int) -> dict:
 
     table3 = load_problem(ROOT / "problems" / "table3.yaml")
     shipped = [load_problem(p) for p in sorted((ROOT / "problems").glob("*.yaml"))]
-    shipped = [p for p in shipped if p.start is not None and p.goal is not None and p.field_layout.empty]
+    shipped = [p for p in shipped if p.start is not None and p.goal is not None and p.field_layout.empty
+               and _feasible(p)]
     rows = {s: [] for s in SOLVERS}
     for s in SOLVERS:  # first calls, not timed
         _table3(table3, SolverOptions(linear_solver=s))

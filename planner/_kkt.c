@@ -12,13 +12,11 @@
  *   factorize  (ma27bd_): up-looking LDL^T with 1x1 pivots in that order, no pivot search; the
  *              inertia is the sign count of D (Sylvester's law). Static pivoting, as PARDISO
  *              does: a pivot below CNTL(1) (IPOPT's ma27_pivtol, 1e-8) times the largest entry of
- *              its row is raised to that size, with its own sign (a constraint row's exact zero:
- *              negative). The first factorization of a pattern that needs this orders again,
- *              keeping rows with a zero diagonal (constraint rows) until a neighbour is
- *              eliminated; that ordering is kept for the pattern. Accuracy is IPOPT's to judge:
- *              it refines every solve iteratively against the unperturbed matrix, and asks for
- *              a larger ma27_pivtol, then perturbs the system, when the residual stays large.
- *              A pivot that is not finite is reported as a rank deficiency (IFLAG 3).
+ *              its row is raised to that size, with its own sign (an exact zero: the sign of the
+ *              row's diagonal, negative for a zero diagonal, a constraint row's). Accuracy is
+ *              IPOPT's to judge: it refines every solve iteratively against the unperturbed matrix,
+ *              and asks for a larger ma27_pivtol, then perturbs the system, when the residual stays
+ *              large. A pivot that is not finite is reported as a rank deficiency (IFLAG 3).
  *   solve      (ma27cd_): permuted forward / diagonal / backward substitution.
  *
  * All factor data lives in the arrays IPOPT passes (IKEEP keeps the ordering from the analysis
@@ -49,11 +47,10 @@ typedef struct {
     fint n, nz;
     fint *irn, *icn; /* copies of the pattern, to confirm a hash match */
     fint *perm;      /* pivot order: perm[k] = 0-based original index of the k-th pivot */
-    int constrained; /* the order keeps zero-diagonal rows until a neighbour is eliminated */
 } cache_slot;
 
 static cache_slot cache[CACHE_SLOTS];
-static long orderings_computed = 0, reorderings = 0, perturbed_factorizations = 0, zero_pivot_reports = 0;
+static long orderings_computed = 0, perturbed_factorizations = 0, zero_pivot_reports = 0;
 static int cache_next = 0;
 static pthread_mutex_t cache_lock = PTHREAD_MUTEX_INITIALIZER;
 
@@ -81,31 +78,21 @@ static cache_slot *cache_find(uint64_t h, fint n, fint nz, const fint *irn, cons
     return NULL;
 }
 
-/* Copy a cached ordering of this pattern into perm: -1 if none, else its constrained flag. */
+/* Copy a cached ordering of this pattern into perm; 1 if found. */
 static int cache_get(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, fint *perm) {
-    int found = -1;
+    int found = 0;
     pthread_mutex_lock(&cache_lock);
     cache_slot *c = cache_find(h, n, nz, irn, icn);
     if (c) {
         memcpy(perm, c->perm, sizeof(fint) * (size_t)n);
-        found = c->constrained;
+        found = 1;
     }
     pthread_mutex_unlock(&cache_lock);
     return found;
 }
 
-/* Keep perm as this pattern's ordering (replacing the one kept before, if any). */
-static void cache_put(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, const fint *perm,
-                      int constrained) {
-    pthread_mutex_lock(&cache_lock);
-    cache_slot *old = cache_find(h, n, nz, irn, icn);
-    if (old) {
-        memcpy(old->perm, perm, sizeof(fint) * (size_t)n);
-        old->constrained = constrained;
-        pthread_mutex_unlock(&cache_lock);
-        return;
-    }
-    pthread_mutex_unlock(&cache_lock);
+/* Keep perm as this pattern's ordering (in the oldest slot). */
+static void cache_put(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, const fint *perm) {
     fint *ci = malloc(sizeof(fint) * (size_t)(nz > 0 ? nz : 1));
     fint *cj = malloc(sizeof(fint) * (size_t)(nz > 0 ? nz : 1));
     fint *cp = malloc(sizeof(fint) * (size_t)(n > 0 ? n : 1));
@@ -120,7 +107,7 @@ static void cache_put(uint64_t h, fint n, fint nz, const fint *irn, const fint *
     cache_slot *c = &cache[cache_next];
     cache_next = (cache_next + 1) % CACHE_SLOTS;
     free(c->irn); free(c->icn); free(c->perm);
-    c->hash = h; c->n = n; c->nz = nz; c->irn = ci; c->icn = cj; c->perm = cp; c->constrained = constrained;
+    c->hash = h; c->n = n; c->nz = nz; c->irn = ci; c->icn = cj; c->perm = cp;
     pthread_mutex_unlock(&cache_lock);
 }
 
@@ -165,10 +152,8 @@ static void bucket_remove(buckets *b, fint v) {
 }
 
 /* Minimum-degree pivot order of the symmetric pattern (1-based triplets): perm[k] = vertex.
- * With wait != NULL, a vertex with wait[v] set (a zero diagonal) is not eliminated before one of its
- * neighbours is (its diagonal is then filled in by that elimination), unless nothing else is left.
  * Returns 0 on allocation failure. */
-static int min_degree(fint n, fint nz, const fint *irn, const fint *icn, const char *wait, fint *perm) {
+static int min_degree(fint n, fint nz, const fint *irn, const fint *icn, fint *perm) {
     int ok = 0;
     adj_list *adj = calloc((size_t)n, sizeof(adj_list));
     fint *mark = malloc(sizeof(fint) * (size_t)n);
@@ -203,31 +188,18 @@ static int min_degree(fint n, fint nz, const fint *irn, const fint *icn, const c
     for (fint i = 0; i < n; i++) {
         if (adj[i].len > dense) { gone[i] = 2; last[nlast++] = i; }
     }
-    /* A waiting vertex whose neighbours are all dense goes after them. */
-    char *waiting = calloc((size_t)n, 1);
-    if (!waiting) { free(last); goto done; }
     for (fint i = 0; i < n; i++) {
         if (gone[i]) continue;
-        fint m = 0, m0 = adj[i].len;
+        fint m = 0;
         for (fint p = 0; p < adj[i].len; p++)
             if (!gone[adj[i].v[p]]) adj[i].v[m++] = adj[i].v[p];
         adj[i].len = m;
-        if (wait && wait[i] && m == 0 && m0 > 0) gone[i] = 3;
-        else if (wait && wait[i] && m > 0) { waiting[i] = 1; b.deg[i] = m; }
-        else bucket_insert(&b, i, m);
+        bucket_insert(&b, i, m);
     }
-    for (fint i = 0; i < n; i++)
-        if (gone[i] == 3) last[nlast++] = i;
 
     fint mindeg = 0;
     while (k < n - nlast) {
-        while (mindeg < n && b.head[mindeg] < 0) mindeg++;
-        if (mindeg == n) { /* only waiting vertices are left: release them all */
-            for (fint i = 0; i < n; i++)
-                if (waiting[i]) { waiting[i] = 0; bucket_insert(&b, i, adj[i].len); }
-            mindeg = 0;
-            continue;
-        }
+        while (b.head[mindeg] < 0) mindeg++;
         fint v = b.head[mindeg];
         bucket_remove(&b, v);
         gone[v] = 1;
@@ -247,10 +219,9 @@ static int min_degree(fint n, fint nz, const fint *irn, const fint *icn, const c
             mark[u] = stamp;
             for (fint q = 0; q < av->len; q++) {
                 fint w = av->v[q];
-                if (mark[w] != stamp) { mark[w] = stamp; if (!adj_push(au, w)) { free(last); free(waiting); goto done; } }
+                if (mark[w] != stamp) { mark[w] = stamp; if (!adj_push(au, w)) { free(last); goto done; } }
             }
-            if (waiting[u]) waiting[u] = 0;
-            else bucket_remove(&b, u);
+            bucket_remove(&b, u);
             bucket_insert(&b, u, au->len);
             if (b.deg[u] < mindeg) mindeg = b.deg[u];
         }
@@ -258,7 +229,6 @@ static int min_degree(fint n, fint nz, const fint *irn, const fint *icn, const c
     }
     for (fint i = 0; i < nlast; i++) perm[k++] = last[i];
     free(last);
-    free(waiting);
     ok = 1;
 done:
     if (adj) for (fint i = 0; i < n; i++) free(adj[i].v);
@@ -318,18 +288,12 @@ static fint etree_counts(fint n, const fint *cp, const fint *ci, fint *parent, f
 /* ------------------------------------------------------------------ MA27 entry points */
 
 /* Integer workspace layout after a factorization: [n, nnzL, perm (n), Lp (n+1), Li (nnzL)], work
- * arrays at its top; real workspace: [D (n), Lx (nnzL), Y (n)], the matrix values at its top.
- * IKEEP (3n, kept by IPOPT from the analysis to every factorization): [perm (n), iperm (n),
- * constrained flag, unused]. */
+ * arrays at its top; real workspace: [D (n), Lx (nnzL), Y and row maxima (2n)], the matrix values at
+ * its top. IKEEP (3n, kept by IPOPT from the analysis to every factorization): [perm (n), iperm (n),
+ * unused (n)]. */
 static fint liw_needed(fint n, fint nz, fint nnzl) { return 2 + n + (n + 1) + nnzl + (n + 1) + 2 * nz + 5 * n; }
 static fint la_needed(fint n, fint nz, fint nnzl) { return n + nnzl + 2 * n + nz; }
 
-static void set_order(fint n, fint *ikeep, const fint *perm, int constrained) {
-    if (perm != ikeep) memcpy(ikeep, perm, sizeof(fint) * (size_t)n);
-    for (fint k = 0; k < n; k++) ikeep[n + ikeep[k]] = k;
-    for (fint k = 0; k < n; k++) ikeep[2 * n + k] = 0;
-    ikeep[2 * n] = constrained;
-}
 
 static void count(long *counter) {
     pthread_mutex_lock(&cache_lock);
@@ -353,14 +317,13 @@ void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint
     if (n < 1) { info[0] = -1; info[1] = n; return; }
     if (nz < 0) { info[0] = -2; info[1] = nz; return; }
     uint64_t h = pattern_hash(n, nz, irn, icn);
-    int constrained = cache_get(h, n, nz, irn, icn, ikeep);
-    if (constrained < 0) {
-        if (!min_degree(n, nz, irn, icn, NULL, ikeep)) { info[0] = -3; info[1] = n; return; }
+    if (!cache_get(h, n, nz, irn, icn, ikeep)) {
+        if (!min_degree(n, nz, irn, icn, ikeep)) { info[0] = -3; info[1] = n; return; }
         count(&orderings_computed);
-        constrained = 0;
-        cache_put(h, n, nz, irn, icn, ikeep, 0);
+        cache_put(h, n, nz, irn, icn, ikeep);
     }
-    set_order(n, ikeep, ikeep, constrained);
+    for (fint k = 0; k < n; k++) ikeep[n + ikeep[k]] = k;
+    for (fint k = 0; k < n; k++) ikeep[2 * n + k] = 0;
     fint *work = malloc(sizeof(fint) * (size_t)(2 * nz + 5 * n + 2));
     if (!work) { info[0] = -3; info[1] = n; return; }
     fint *cp = work, *ci = cp + (n + 1), *src = ci + nz, *parent = src + nz, *lnz = parent + n;
@@ -375,14 +338,13 @@ void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint
     *ops = flops;
 }
 
-/* LDL^T in the order of ikeep of the values in a (in triplet order: at a's start, or already moved to its
- * top by an earlier call); the factor into a and iw. A pivot smaller than tau * (the largest |a_ij| of
+/* LDL^T in the order of ikeep of the values in a (in triplet order); the factor into a and iw. A pivot smaller than tau * (the largest |a_ij| of
  * its row in the unfactored matrix) is replaced by that size (static pivoting), with its own sign, or
  * for an exact zero the sign of the row's diagonal, negative for a zero diagonal (a constraint row);
  * *perturbed counts them. Returns the number of pivots that are not finite, or -3 / -4 (info[1]: the
  * size needed) if iw / a is too small. */
-static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double *a, fint la, int moved,
-                      fint *iw, fint liw, const fint *ikeep, double tau, fint *perturbed, fint *info) {
+static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double *a, fint la, fint *iw, fint liw,
+                      const fint *ikeep, double tau, fint *perturbed, fint *info) {
     fint need_min = 2 + n + (n + 1) + (n + 1) + 2 * nz + 5 * n;
     if (liw < need_min) { info[1] = need_min; return -3; }
     fint *lp = iw + 2 + n, *li = lp + (n + 1);
@@ -393,7 +355,7 @@ static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double 
     if (liw < liw_needed(n, nz, nnzl)) { info[1] = liw_needed(n, nz, nnzl); return -3; }
     if (la < la_needed(n, nz, nnzl)) { info[1] = la_needed(n, nz, nnzl); return -4; }
     double *raw = a + (la - nz); /* the values move to the top of A, out of the factor's way */
-    if (!moved) memmove(raw, a, sizeof(double) * (size_t)nz);
+    memmove(raw, a, sizeof(double) * (size_t)nz);
     iw[0] = n; iw[1] = nnzl;
     memcpy(iw + 2, ikeep, sizeof(fint) * (size_t)n);
     double *d = a, *lx = a + n, *y = lx + nnzl;
@@ -448,15 +410,6 @@ static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double 
     return zero;
 }
 
-/* The rows whose diagonal (duplicates summed) is zero: wait[i] = 1. */
-static void zero_diagonal(fint n, fint nz, const fint *irn, const fint *icn, const double *raw, double *work,
-                          char *wait) {
-    for (fint i = 0; i < n; i++) work[i] = 0.0;
-    for (fint e = 0; e < nz; e++)
-        if (irn[e] == icn[e] && irn[e] >= 1 && irn[e] <= n) work[irn[e] - 1] += raw[e];
-    for (fint i = 0; i < n; i++) wait[i] = work[i] == 0.0;
-}
-
 void ma27bd_(fint *N, fint *NZ, const fint *irn, const fint *icn, double *a, fint *la, fint *iw, fint *liw,
              fint *ikeep, fint *nsteps, fint *maxfrt, fint *iw1, fint *icntl, double *cntl, fint *info) {
     (void)nsteps; (void)iw1; (void)icntl; (void)cntl;
@@ -464,27 +417,7 @@ void ma27bd_(fint *N, fint *NZ, const fint *irn, const fint *icn, double *a, fin
     for (int i = 0; i < 20; i++) info[i] = 0;
     *maxfrt = n;
     fint perturbed = 0;
-    fint zero = factorize(n, nz, irn, icn, a, *la, 0, iw, *liw, ikeep, cntl[0], &perturbed, info);
-    if (zero >= 0 && perturbed > 0 && !ikeep[2 * n]) {
-        const double *raw = a + (*la - nz);
-        /* A zero pivot of a row with a zero diagonal (a constraint row eliminated before its variables):
-         * order again, keeping such rows until a neighbour is eliminated, for this and later solves. */
-        char *wait = malloc((size_t)n);
-        double *work = malloc(sizeof(double) * (size_t)n);
-        fint *perm = malloc(sizeof(fint) * (size_t)n);
-        int ok = wait && work && perm;
-        if (ok) {
-            zero_diagonal(n, nz, irn, icn, raw, work, wait);
-            ok = min_degree(n, nz, irn, icn, wait, perm);
-        }
-        if (ok) {
-            set_order(n, ikeep, perm, 1);
-            cache_put(pattern_hash(n, nz, irn, icn), n, nz, irn, icn, perm, 1);
-            count(&reorderings);
-            zero = factorize(n, nz, irn, icn, a, *la, 1, iw, *liw, ikeep, cntl[0], &perturbed, info);
-        }
-        free(wait); free(work); free(perm);
-    }
+    fint zero = factorize(n, nz, irn, icn, a, *la, iw, *liw, ikeep, cntl[0], &perturbed, info);
     if (zero < 0) { info[0] = zero; return; }
     if (perturbed > 0) count(&perturbed_factorizations);
     if (zero > 0) {
@@ -516,15 +449,13 @@ void ma27cd_(fint *N, double *a, fint *la, fint *iw, fint *liw, double *w, fint 
     for (fint k = 0; k < n; k++) rhs[perm[k]] = x[k];
 }
 
-/* Counts in this process: [orderings computed (the others came from the cache), re-orderings after a
- * perturbed pivot, factorizations with a perturbed pivot, factorizations reported rank-deficient to
- * IPOPT]. */
+/* Counts in this process: [orderings computed (the others came from the cache), factorizations with a
+ * perturbed pivot, factorizations reported rank-deficient to IPOPT]. */
 void omniplan_kkt_counts(long *out) {
     pthread_mutex_lock(&cache_lock);
     out[0] = orderings_computed;
-    out[1] = reorderings;
-    out[2] = perturbed_factorizations;
-    out[3] = zero_pivot_reports;
+    out[1] = perturbed_factorizations;
+    out[2] = zero_pivot_reports;
     pthread_mutex_unlock(&cache_lock);
 }
 

@@ -78,6 +78,7 @@ def bench_one(problem: Problem) -> dict:
         row[f"{cs}_status"] = r.status.value
         row[f"{cs}_solve_time_s"] = r.solve_time_s
         row[f"{cs}_iterations"] = r.iterations
+        row[f"{cs}_linear_solver_fallbacks"] = r.solver.linear_solver_fallbacks
     row["verified"] = bool(row.get("full_verified"))
     if row["verified"] and row.get("full_duration_s", 0) > 0:
         row["speedup"] = row["cubic_cone_duration_s"] / row["full_duration_s"]

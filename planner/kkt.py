@@ -8,15 +8,15 @@ rows) it spent 55 of an update's 90 ms in the linear solver (IPOPT's own timing 
 ``planner/_kkt.c`` is a small sparse LDLᵀ for these systems, compiled at install time
 (``setup.py``): a minimum-degree ordering kept per sparsity pattern (a compiled NLP's pattern does
 not change from solve to solve), an up-looking factorization with 1x1 pivots and no pivoting, and
-the inertia from the signs of D. A zero pivot (a constraint row, whose diagonal is zero, ordered
-before all of its variables) makes it order again, keeping the rows with a zero diagonal until a
-neighbour is eliminated; that ordering is kept for the pattern. IPOPT drives it through its own MA27 interface
+the inertia from the signs of D, and static pivoting (as PARDISO does): a pivot below
+``ma27_pivtol`` (1e-8) times the largest entry of its row (a constraint row ordered before its
+variables has a zero pivot) is raised to that size. IPOPT drives it through its own MA27 interface
 (``linear_solver ma27``, the library named by ``hsllib``): IPOPT's inertia correction,
 perturbation of singular systems and iterative refinement are unchanged. It is not HSL's MA27.
 
 Without pivoting a factorization can be inaccurate where MUMPS's threshold pivoting would not be;
-IPOPT refines every solve against the unfactored matrix and perturbs the system when that fails,
-and every plan is re-simulated before it is called verified either way. ``linear_solver="mumps"``
+IPOPT refines every solve against the unperturbed matrix (and perturbs the system when that
+fails), and every plan is re-simulated before it is called verified either way. ``linear_solver="mumps"``
 (:class:`planner.options.SolverOptions`) goes back to MUMPS.
 """
 
@@ -66,6 +66,76 @@ def ipopt_linear_solver(name: str, mumps_pivot_order: int = 0, mumps_scaling: bo
     return {"linear_solver": "mumps", "mumps_pivot_order": mumps_pivot_order, **scaling}
 
 
+def uses_ldl(options: dict) -> bool:
+    """Whether the ``nlpsol`` options ``options`` select the LDLᵀ (:func:`ipopt_linear_solver`)."""
+    ip = options.get("ipopt", {})
+    return ip.get("linear_solver") == "ma27" and ip.get("hsllib") is not None and ip.get("hsllib") == library_path()
+
+
+def with_mumps(options: dict) -> dict:
+    """The ``nlpsol`` options ``options`` with MUMPS as the linear solver instead of the LDLᵀ."""
+    ip = {k: v for k, v in options["ipopt"].items() if k not in ("linear_solver", "hsllib", "linear_system_scaling")}
+    return {**options, "ipopt": {**ip, **ipopt_linear_solver("mumps")}}
+
+
+def converged(stats: dict) -> bool:
+    """Whether an IPOPT solve succeeded (its acceptable level included), from its ``stats()``."""
+    return bool(stats.get("success")) or stats.get("return_status") == "Solved_To_Acceptable_Level"
+
+
+class FallbackSolver:
+    """An IPOPT solver with the LDLᵀ that solves again with MUMPS when it does not converge.
+
+    Called like the CasADi ``nlpsol`` function it wraps (keyword arguments ``x0``, ``lbx`` ...), and
+    ``stats()`` gives the statistics of the solve that produced the returned solution. After a
+    fallback they hold ``linear_solver: "mumps"`` and ``ldl_return_status``, the LDLᵀ solve's status;
+    otherwise ``linear_solver: "ldl"``. Without pivoting the LDLᵀ can be inaccurate where MUMPS is not
+    (measured: one refinement solve of 12 field problems, IPOPT's restoration ending in
+    ``Infeasible_Problem_Detected``); the fallback costs time only then.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(options) -> casadi.Function``, the ``nlpsol`` of the NLP for some options.
+    options : dict
+        ``nlpsol`` options selecting the LDLᵀ (:func:`uses_ldl`).
+    """
+
+    def __init__(self, build, options: dict):
+        self._build, self._options = build, options
+        self.primary = build(options)
+        self._fallback = None
+        self._stats: dict = {}
+        self.fallbacks = 0
+
+    def oracle(self):
+        """The NLP (``casadi.Function.oracle`` of the LDLᵀ solver)."""
+        return self.primary.oracle()
+
+    def __call__(self, **arguments) -> dict:
+        sol = self.primary(**arguments)
+        stats = dict(self.primary.stats())
+        if converged(stats):
+            self._stats = {**stats, "linear_solver": "ldl"}
+            return sol
+        if self._fallback is None:
+            self._fallback = self._build(with_mumps(self._options))
+        self.fallbacks += 1
+        sol = self._fallback(**arguments)
+        self._stats = {**dict(self._fallback.stats()), "linear_solver": "mumps",
+                       "ldl_return_status": stats.get("return_status")}
+        return sol
+
+    def stats(self) -> dict:
+        """The statistics of the last call's returned solve (see the class docstring)."""
+        return self._stats
+
+
+def nlpsol(build, options: dict):
+    """``build(options)``, wrapped in a :class:`FallbackSolver` when the options select the LDLᵀ."""
+    return FallbackSolver(build, options) if uses_ldl(options) else build(options)
+
+
 def counts() -> dict:
     """What the LDLᵀ has done in this process (zeros where it was not built).
 
@@ -73,13 +143,12 @@ def counts() -> dict:
     -------
     dict
         ``orderings``: minimum-degree orderings computed (the other analyses took the ordering
-        kept for their sparsity pattern); ``reorderings``: orderings made again after a zero
-        pivot, keeping rows with a zero diagonal (constraint rows) until one of their
-        neighbours is eliminated; ``rank_deficient``: factorizations reported rank-deficient to
-        IPOPT (it then perturbs the system).
+        kept for their sparsity pattern); ``perturbed``: factorizations in which a pivot was raised
+        (static pivoting); ``rank_deficient``: factorizations reported rank-deficient to IPOPT (a
+        pivot that is not finite; IPOPT then perturbs the system).
     """
-    out = (ctypes.c_long * 4)()
+    out = (ctypes.c_long * 3)()
     path = library_path()
     if path is not None:
         ctypes.CDLL(path).omniplan_kkt_counts(out)
-    return {"orderings": out[0], "reorderings": out[1], "perturbed": out[2], "rank_deficient": out[3]}
+    return {"orderings": out[0], "perturbed": out[1], "rank_deficient": out[2]}

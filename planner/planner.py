@@ -27,6 +27,7 @@ from .constraints import constraint_set
 from .errors import InfeasibleProblem
 from .field_check import segment_summaries
 from .field_limits import field_constraints
+from .kkt import resolved
 from .limits import Boundary, FieldLimit, GoalState, StartState
 from .model import HEADING, TWIST
 from .options import SolverOptions
@@ -163,7 +164,9 @@ class Planner:
                             duration_error_estimate_s=strategy.duration_error_estimate(
                                 history, self.convergence_order)[0],
                             mesh_history=tuple(history), solver_status=best.status,
-                            phase_intervals=best.nlp.method.phase_counts)
+                            phase_intervals=best.nlp.method.phase_counts,
+                            linear_solver=resolved(self.options.linear_solver),
+                            linear_solver_fallbacks=job.linear_solver_fallbacks)
         return job.result(best, stats)
 
 
@@ -192,6 +195,10 @@ class SolveCall:
 
     def attempt(self, job: "Job", sol: dict, stats: dict, dense: bool) -> Attempt:
         """The :class:`Attempt` (solution and check) of this call's ``sol`` and ``stats``."""
+        if "ldl_return_status" in stats:
+            job.linear_solver_fallbacks += 1
+            job.log.note(f"IPOPT with omniplan's LDLᵀ ended {stats['ldl_return_status']} on "
+                         f"{self.nlp.method.intervals} intervals; solved again with MUMPS")
         return Attempt(job, self.nlp, sol, stats, self.margins, self.arguments["p"], dense=dense,
                        interval_scale=self.interval_scale)
 
@@ -206,6 +213,8 @@ class Job:
     constraints : tuple of Constraint
         The model's limits, the start and goal states and the field.
     log : SolveLog
+    linear_solver_fallbacks : int
+        IPOPT solves that did not converge with omniplan's LDLᵀ and were solved again with MUMPS.
     """
 
     def __init__(self, planner: Planner, problem: Problem):
@@ -220,6 +229,7 @@ class Job:
                             + field_constraints(self.layout, self.robot.footprint_radius_m,
                                                 self.options.obstacle_margin_m))
         self.log = strategy.SolveLog()
+        self.linear_solver_fallbacks = 0   # IPOPT solves redone with MUMPS (SolveCall.attempt)
         self._cubic = None
         self._paths = None
 

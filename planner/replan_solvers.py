@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from .kkt import converged
 from .options import SolverOptions
 
 #: The variants :func:`build_solver` knows.
@@ -109,11 +110,6 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Func
                                   "stage, and H couples the stages: structure detection fails (see "
                                   "planner.replan_solvers)")
     raise ValueError(f"solver must be one of {VARIANTS}, got {variant!r}")
-
-
-def converged(stats: dict) -> bool:
-    """Whether a solve of any variant succeeded (IPOPT's acceptable level included)."""
-    return bool(stats.get("success")) or stats.get("return_status") == "Solved_To_Acceptable_Level"
 
 
 __all__ = ["VARIANTS", "WARM_IPOPT", "build_solver", "converged", "ipopt_options"]

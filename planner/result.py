@@ -188,6 +188,11 @@ class SolverStats:
     duration_error_estimate_s : float
         Richardson's estimate of the final duration's discretisation error from the last two
         meshes (:func:`planner.strategy.duration_error_estimate`) [s]; ``nan`` after one mesh.
+    linear_solver : str
+        IPOPT's linear solver (``"ldl"``, omniplan's LDLᵀ, or ``"mumps"``; :mod:`planner.kkt`).
+    linear_solver_fallbacks : int
+        IPOPT solves of this plan that did not converge with the LDLᵀ and were solved again with
+        MUMPS (:class:`planner.kkt.FallbackSolver`).
     """
 
     solve_time_s: float
@@ -203,6 +208,8 @@ class SolverStats:
     solver_status: str = ""
     phase_intervals: tuple = ()
     duration_error_estimate_s: float = float("nan")
+    linear_solver: str = ""
+    linear_solver_fallbacks: int = 0
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -444,7 +451,8 @@ class PlanResult(PeakMixin):
             "goal_position_error_m": c.goal_position_error_m, "goal_phi_error_rad": c.goal_phi_error_rad,
             "goal_velocity_error_m_s": c.goal_velocity_error_m_s,
             "goal_omega_error_rad_s": c.goal_omega_error_rad_s,
-            "check": c.to_dict(), "solver_status": s.solver_status, "notes": list(self.notes),
+            "check": c.to_dict(), "solver_status": s.solver_status, "linear_solver": s.linear_solver,
+            "linear_solver_fallbacks": s.linear_solver_fallbacks, "notes": list(self.notes),
             "peak_speed_m_s": self.peak_speed_m_s if len(self.t_s) else 0.0,
             "peak_accel_m_s2": self.peak_accel_m_s2 if len(self.t_s) else 0.0,
             "waypoint_times_s": list(self.waypoint_times_s),

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from .derivatives import MappedCall, assembled_derivatives
+from .kkt import nlpsol
 
 #: Transcription schemes: Radau and Legendre collocation of any degree, and (as an extra)
 #: separated Hermite-Simpson (degree 1: the midpoint state is the one collocation variable).
@@ -344,7 +345,8 @@ class NLP:
         return defects, x_end, pts + ([x_end] if method.checks_end_separately else [])
 
     def solver(self, options: dict, assembled: bool = True) -> ca.Function:
-        """The (cached) IPOPT solver for these ``nlpsol`` options.
+        """The (cached) IPOPT solver for these ``nlpsol`` options (with omniplan's LDLᵀ: a
+        :class:`planner.kkt.FallbackSolver`, which solves again with MUMPS when it fails).
 
         ``assembled``: hand IPOPT the derivatives of :attr:`derivatives` (built once per NLP and
         shared by all its solvers) instead of CasADi's own; not with ``expand``, whose SX
@@ -353,7 +355,7 @@ class NLP:
         extra = self.derivatives if assembled and not options.get("expand") else {}
         key = (repr(sorted(options.items())), bool(extra))
         if key not in self._solvers:
-            self._solvers[key] = ca.nlpsol("omniplan", "ipopt", self._nlp, {**options, **extra})
+            self._solvers[key] = nlpsol(lambda o: ca.nlpsol("omniplan", "ipopt", self._nlp, {**o, **extra}), options)
         return self._solvers[key]
 
     @cached_property

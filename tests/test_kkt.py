@@ -193,11 +193,10 @@ def test_an_unknown_linear_solver_is_refused_when_the_options_are_made():
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_a_zero_dual_block_is_factorized_after_ordering_again(seed):
-    """IPOPT's KKT matrix before any perturbation: the constraint rows' diagonal is exactly zero. The
-    minimum-degree order puts a constraint row first (fewest neighbours) and hits a zero pivot; the
-    solver orders again (constraint rows wait for a neighbour), keeps that order for the pattern, and
-    the factorization has the matrix's inertia and, refined, its solution."""
+def test_a_zero_dual_block_has_the_right_inertia_and_refined_solution(seed):
+    """IPOPT's KKT matrix before any perturbation: the constraint rows' diagonal is exactly zero, so a
+    constraint row that the minimum-degree order puts before its variables has a zero pivot. Static
+    pivoting raises it; the inertia is the matrix's and, refined, so is the solution."""
     rng = np.random.default_rng(100 + seed)
     nx = int(rng.integers(20, 60))
     K = kkt_matrix(rng, nx, int(rng.integers(3, nx // 2)), dual_diag=0.0)
@@ -212,7 +211,28 @@ def test_a_zero_dual_block_is_factorized_after_ordering_again(seed):
     x, residual = refined(solver, K, rng.normal(size=len(K)))
     assert residual < 1e-10
     after = kkt.counts()
-    assert after["reorderings"] == before["reorderings"] + 1 and after["rank_deficient"] == before["rank_deficient"]
-    again = MA27()  # the same pattern: the ordering kept is the second one, no zero pivot, no new ordering
-    assert again.run(irn, icn, v, len(K))[0] == 0
-    assert kkt.counts()["orderings"] == after["orderings"] and kkt.counts()["reorderings"] == after["reorderings"]
+    assert after["perturbed"] == before["perturbed"] + 1 and after["rank_deficient"] == before["rank_deficient"]
+
+
+def test_a_solve_that_fails_with_ldl_is_solved_again_with_mumps():
+    """``FallbackSolver``: an LDLᵀ solve that does not converge (here: one iteration allowed) is made
+    again with MUMPS (given the iterations it needs), whose solution and statistics are returned."""
+    import casadi as ca
+
+    x = ca.MX.sym("x", 2)
+    nlp = {"x": x, "f": (x[0] - 1) ** 2 + 10 * (x[1] - x[0] ** 2) ** 2, "g": x[0] + x[1]}
+    opts = SolverOptions(max_iter=1).ipopt()
+    assert kkt.uses_ldl(opts)
+
+    def build(o):
+        if not kkt.uses_ldl(o):
+            o = {**o, "ipopt": {**o["ipopt"], "max_iter": 100}}
+        return ca.nlpsol("fallback_test", "ipopt", nlp, o)
+
+    solver = kkt.nlpsol(build, opts)
+    sol = solver(x0=[-1.0, 2.0], lbg=-10, ubg=10)
+    stats = solver.stats()
+    assert stats["linear_solver"] == "mumps" and stats["ldl_return_status"] == "Maximum_Iterations_Exceeded"
+    assert kkt.converged(stats) and solver.fallbacks == 1
+    assert np.allclose(np.asarray(sol["x"]).ravel(), [1.0, 1.0], atol=1e-6)
+    assert kkt.nlpsol(build, SolverOptions(linear_solver="mumps").ipopt()).__class__ is not kkt.FallbackSolver
