@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from .kkt import resolved
 from .model import to_body
 from .planner import Planner
 from .replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner, held_problem
@@ -169,7 +170,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
             "duration_ratio_samples": {"count": len(ratios), "every": int(reference_every),
                                        "reference": "cold Planner.solve, default multi-start, refine=False, "
                                                     "same mesh, held voltages, tol 1e-8"},
-            "solver": solver, "intervals": int(intervals), "scheme": rp.method.scheme, "degree": rp.method.degree,
+            "solver": solver, "linear_solver": resolved(rp.options.linear_solver),
+            "intervals": int(intervals), "scheme": rp.method.scheme, "degree": rp.method.degree,
             "iterations_median": float(np.median(its)),
             "iterations_p99": float(np.percentile(its, 99)),
             "status_counts": {s: statuses.count(s) for s in sorted(set(statuses))},
