@@ -236,3 +236,15 @@ def test_a_solve_that_fails_with_ldl_is_solved_again_with_mumps():
     assert kkt.converged(stats) and solver.fallbacks == 1
     assert np.allclose(np.asarray(sol["x"]).ravel(), [1.0, 1.0], atol=1e-6)
     assert kkt.nlpsol(build, SolverOptions(linear_solver="mumps").ipopt()).__class__ is not kkt.FallbackSolver
+
+
+def test_without_the_extension_auto_is_mumps_and_ldl_is_refused(monkeypatch):
+    """Where ``planner._kkt`` was not built (no C compiler at install time), ``auto`` means MUMPS and
+    asking for the LDLᵀ is a clear error, not a failure inside IPOPT."""
+    monkeypatch.setattr(kkt, "library_path", lambda: None)
+    assert kkt.resolved("auto") == "mumps"
+    assert SolverOptions().ipopt()["ipopt"]["linear_solver"] == "mumps"
+    assert not kkt.uses_ldl(SolverOptions().ipopt())
+    with pytest.raises(ValueError, match="not built"):
+        SolverOptions(linear_solver="ldl")
+    assert kkt.counts() == {"orderings": 0, "perturbed": 0, "rank_deficient": 0}
