@@ -43,8 +43,12 @@ VARIANTS = ("ipopt", "ipopt-assembled", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti
 #: IPOPT from the previous primal-dual point: a small barrier and almost no push off the bounds
 #: (measured on Table III, 60 updates each: median 322 -> 120 ms and 36 -> 16 iterations in the
 #: model-predictive scenario, 233 -> 147 ms with the goal moved, against mu 1e-3 and pushes 1e-3).
+#: ``fast_step_computation``: no residual check and refinement of each step's linear solve (the
+#: plan is re-simulated anyway); 1000 updates each, the same plans, iterations and verified
+#: fractions, p50 44.9 -> 37.3 ms (goal moved) and 42.4 -> 33.9 ms (model-predictive) (README).
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound_push": 1e-8,
-              "warm_start_mult_bound_push": 1e-8, "warm_start_slack_bound_push": 1e-8}
+              "warm_start_mult_bound_push": 1e-8, "warm_start_slack_bound_push": 1e-8,
+              "fast_step_computation": "yes"}
 
 
 def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None) -> dict:
