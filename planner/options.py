@@ -26,7 +26,8 @@ class SolverOptions:
     linear_solver : str
         IPOPT's linear solver (:mod:`planner.kkt`): ``"auto"`` (default: ``"ldl"`` where it was
         built at install time, else ``"mumps"``), ``"ldl"`` (omniplan's sparse LDLᵀ, through
-        IPOPT's MA27 interface; about 1.6x faster re-plans and cold solves measured, README, Speed)
+        IPOPT's MA27 interface; re-plans 1.7-1.9x and cold 40-interval solves 1.45x faster than MUMPS,
+        measured: README, Speed)
         or ``"mumps"`` (ships with CasADi).
     mumps_pivot_order : int
         MUMPS ordering; 0 (AMD) measured ~30 % faster than the default on these banded KKT systems.
