@@ -38,7 +38,7 @@ def _cold(problems, options) -> dict:
     from planner import Planner
     from planner.transcription import Collocation
 
-    wall, durations, verified = 0.0, [], 0
+    wall, durations, verified, fallbacks = 0.0, [], 0, 0
     for p in problems:
         planner = Planner.for_problem(p, options)
         t = time.perf_counter()
@@ -46,7 +46,9 @@ def _cold(problems, options) -> dict:
         wall += time.perf_counter() - t
         durations.append(r.duration_s)
         verified += int(r.verified)
-    return {"wall_s": wall, "duration_sum_s": float(sum(durations)), "verified": verified, "count": len(problems)}
+        fallbacks += r.solver.linear_solver_fallbacks
+    return {"wall_s": wall, "duration_sum_s": float(sum(durations)), "verified": verified, "count": len(problems),
+            "fallbacks": fallbacks}
 
 
 def _feasible(problem) -> bool:
@@ -110,7 +112,8 @@ def table(rows: dict) -> str:
         r = rows[s][-1]
         lines.append(f"| {s}: Table III duration, verified | {r['table3']['duration_s']:.7f} s, "
                      f"{r['table3']['verified']} | cold: {r['cold']['verified']}/{r['cold']['count']} verified, "
-                     f"durations sum {r['cold']['duration_sum_s']:.6f} s | re-plan verified "
+                     f"durations sum {r['cold']['duration_sum_s']:.6f} s, {r['cold']['fallbacks']} fallbacks "
+                     f"to MUMPS | re-plan verified "
                      f"{100 * r['replan']['verified_fraction']:.1f} % |")
     return "\n".join(lines)
 

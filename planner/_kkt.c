@@ -294,7 +294,6 @@ static fint etree_counts(fint n, const fint *cp, const fint *ci, fint *parent, f
 static fint liw_needed(fint n, fint nz, fint nnzl) { return 2 + n + (n + 1) + nnzl + (n + 1) + 2 * nz + 5 * n; }
 static fint la_needed(fint n, fint nz, fint nnzl) { return n + nnzl + 2 * n + nz; }
 
-
 static void count(long *counter) {
     pthread_mutex_lock(&cache_lock);
     (*counter)++;
@@ -304,7 +303,7 @@ static void count(long *counter) {
 void ma27id_(fint *icntl, double *cntl) {
     for (int i = 0; i < 30; i++) icntl[i] = 0;
     for (int i = 0; i < 5; i++) cntl[i] = 0.0;
-    cntl[0] = 1e-8; /* static pivoting: a pivot below cntl[0] * (its row's max |a_ij|) is raised to that */
+    cntl[0] = 1e-8; /* static pivoting's tau (IPOPT passes its ma27_pivtol here) */
 }
 
 void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint *liw, fint *ikeep, fint *iw1,
@@ -338,15 +337,14 @@ void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint
     *ops = flops;
 }
 
-/* LDL^T in the order of ikeep of the values in a (in triplet order); the factor into a and iw. A pivot smaller than tau * (the largest |a_ij| of
- * its row in the unfactored matrix) is replaced by that size (static pivoting), with its own sign, or
- * for an exact zero the sign of the row's diagonal, negative for a zero diagonal (a constraint row);
- * *perturbed counts them. Returns the number of pivots that are not finite, or -3 / -4 (info[1]: the
+/* LDL^T in the order of ikeep of the values in a (in triplet order); the factor into a and iw. A pivot
+ * smaller than tau * (the largest |a_ij| of its row in the unfactored matrix) is replaced by that size
+ * (static pivoting), with its own sign, or for an exact zero the sign of the row's diagonal, negative
+ * for a zero diagonal (a constraint row); *perturbed counts them. Returns the number of pivots that are not finite, or -3 / -4 (info[1]: the
  * size needed) if iw / a is too small. */
 static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double *a, fint la, fint *iw, fint liw,
                       const fint *ikeep, double tau, fint *perturbed, fint *info) {
-    fint need_min = 2 + n + (n + 1) + (n + 1) + 2 * nz + 5 * n;
-    if (liw < need_min) { info[1] = need_min; return -3; }
+    if (liw < liw_needed(n, nz, 0)) { info[1] = liw_needed(n, nz, 0); return -3; } /* before L's pattern */
     fint *lp = iw + 2 + n, *li = lp + (n + 1);
     fint *cp = iw + liw - (n + 1), *ci = cp - nz, *src = ci - nz;
     fint *parent = src - n, *lnz = parent - n, *flag = lnz - n, *pattern = flag - n;
@@ -412,7 +410,7 @@ static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double 
 
 void ma27bd_(fint *N, fint *NZ, const fint *irn, const fint *icn, double *a, fint *la, fint *iw, fint *liw,
              fint *ikeep, fint *nsteps, fint *maxfrt, fint *iw1, fint *icntl, double *cntl, fint *info) {
-    (void)nsteps; (void)iw1; (void)icntl; (void)cntl;
+    (void)nsteps; (void)iw1; (void)icntl;
     fint n = *N, nz = *NZ;
     for (int i = 0; i < 20; i++) info[i] = 0;
     *maxfrt = n;

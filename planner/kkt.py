@@ -2,12 +2,12 @@
 
 Every IPOPT iteration factorizes the KKT matrix of the NLP once or more (more when IPOPT corrects
 its inertia) and solves with it a few times. CasADi's IPOPT ships MUMPS, which is built for large
-systems: on the re-planner's KKT systems (Table III, 100 Hermite-Simpson intervals, about 4,000
-rows) it spent 55 of an update's 90 ms in the linear solver (IPOPT's own timing statistics).
+systems: on the re-planner's KKT systems (Table III, 100 Hermite-Simpson intervals, 6,508 rows)
+it spent 55 of an update's 90 ms in the linear solver (IPOPT's own timing statistics).
 
 ``planner/_kkt.c`` is a small sparse LDLᵀ for these systems, compiled at install time
 (``setup.py``): a minimum-degree ordering kept per sparsity pattern (a compiled NLP's pattern does
-not change from solve to solve), an up-looking factorization with 1x1 pivots and no pivoting, and
+not change from solve to solve), an up-looking factorization with 1x1 pivots and no pivot search,
 the inertia from the signs of D, and static pivoting (as PARDISO does): a pivot below
 ``ma27_pivtol`` (1e-8) times the largest entry of its row (a constraint row ordered before its
 variables has a zero pivot) is raised to that size. IPOPT drives it through its own MA27 interface
@@ -90,8 +90,10 @@ class FallbackSolver:
     ``stats()`` gives the statistics of the solve that produced the returned solution. After a
     fallback they hold ``linear_solver: "mumps"`` and ``ldl_return_status``, the LDLᵀ solve's status;
     otherwise ``linear_solver: "ldl"``. Without pivoting the LDLᵀ can be inaccurate where MUMPS is not
-    (measured: one refinement solve of 12 field problems, IPOPT's restoration ending in
-    ``Infeasible_Problem_Detected``); the fallback costs time only then.
+    (measured: the 200-interval refinement solve of one field problem of the tests, a triangle
+    obstacle for the four-wheel robot, IPOPT's restoration ending in ``Infeasible_Problem_Detected``).
+    A solve that fails for another reason (an infeasible problem, the iteration limit) is also made
+    again: each failed solve costs a second one.
 
     Parameters
     ----------

@@ -182,6 +182,7 @@ def test_ipopt_with_ldl_finds_mumps_optimum_on_table3():
         planner = Planner(problem.robot, options=SolverOptions(linear_solver=name))
         result = planner.solve(problem, method=method, starts=1, refine=False)
         assert result.verified
+        assert result.solver.linear_solver == name and result.solver.linear_solver_fallbacks == 0
         durations[name] = result.duration_s
     assert durations["ldl"] == pytest.approx(durations["mumps"], rel=1e-6)
 
