@@ -7,8 +7,11 @@
  * different and simpler:
  *
  *   analysis   (ma27ad_): minimum-degree ordering of the symmetric pattern (exact degrees on the
- *              elimination graph; rows denser than 10 sqrt(n) ordered last), kept per pattern so
- *              that re-solving one NLP skips it; elimination tree and column counts of L.
+ *              elimination graph; rows denser than 10 sqrt(n) ordered last) and the symbolic
+ *              factorization in that order (elimination tree, L's pattern by columns and by rows),
+ *              both kept per pattern so that re-solving one NLP skips the ordering and every
+ *              factorization skips the symbolic work (IKEEP names the kept one; a factorization
+ *              whose slot has been refilled since builds its own).
  *   factorize  (ma27bd_): up-looking LDL^T with 1x1 pivots in that order, no pivot search; the
  *              inertia is the sign count of D (Sylvester's law). Static pivoting, as PARDISO
  *              does: a pivot below CNTL(1) (IPOPT's ma27_pivtol, 1e-8) times the largest entry of
@@ -21,7 +24,8 @@
  *
  * All factor data lives in the arrays IPOPT passes (IKEEP keeps the ordering from the analysis
  * to each factorization, IW and A hold the factor for the solves), so the code keeps no state
- * but the ordering cache. Indices are 1-based (Fortran), as IPOPT passes them.
+ * but the cache (16 patterns: ordering and symbolic factorization, under a mutex; a slot in use by
+ * a factorization is not refilled) and counters. Indices are 1-based (Fortran), as IPOPT passes them.
  *
  * The same file is a (method-less) Python extension module, `planner._kkt`, so that setuptools
  * builds it and Python finds its path (planner/kkt.py).
@@ -35,6 +39,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 typedef int fint; /* IPOPT's ipfint: 32-bit in CasADi's build */
 
@@ -42,15 +47,43 @@ typedef int fint; /* IPOPT's ipfint: 32-bit in CasADi's build */
 
 #define CACHE_SLOTS 16
 
+/* The symbolic factorization of one pattern in one ordering (built by symbolic_build), kept with the
+ * ordering so that each numeric factorization of the pattern skips it. */
+typedef struct {
+    fint n, nz, nnzl;
+    double flops;        /* multiply-adds of a numeric factorization: sum over columns of |L_k|^2 */
+    fint *cp, *ci, *src; /* the permuted upper pattern (permuted_upper): (n+1), nz, nz */
+    fint *lp, *li;       /* L by columns: pointers (n+1), row indices (nnzl) in the order the factorization fills them */
+    fint *rp, *rows;     /* L by rows: pointers (n+1), column indices (nnzl) in elimination (topological) order */
+} symbolic;
+
+static void symbolic_free(symbolic *s) {
+    if (!s) return;
+    free(s->cp); free(s->ci); free(s->src); free(s->lp); free(s->li); free(s->rp); free(s->rows);
+    free(s);
+}
+
 typedef struct {
     uint64_t hash;
     fint n, nz;
     fint *irn, *icn; /* copies of the pattern, to confirm a hash match */
     fint *perm;      /* pivot order: perm[k] = 0-based original index of the k-th pivot */
+    symbolic *sym;   /* its symbolic factorization, or NULL until the first analysis attaches one */
+    long gen;        /* which filling of the slot this is (IKEEP's marker names slot and filling) */
+    int users;       /* factorizations using sym right now: the slot is not refilled while > 0 */
 } cache_slot;
 
 static cache_slot cache[CACHE_SLOTS];
+static long cache_generation = 0;
 static long orderings_computed = 0, perturbed_factorizations = 0, zero_pivot_reports = 0;
+static long factorizations = 0, solves = 0, symbolic_rebuilds = 0;
+static double factor_seconds = 0.0, solve_seconds = 0.0, factor_flops = 0.0;
+
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 static int cache_next = 0;
 static pthread_mutex_t cache_lock = PTHREAD_MUTEX_INITIALIZER;
 
@@ -104,10 +137,57 @@ static void cache_put(uint64_t h, fint n, fint nz, const fint *irn, const fint *
     memcpy(cj, icn, sizeof(fint) * (size_t)nz);
     memcpy(cp, perm, sizeof(fint) * (size_t)n);
     pthread_mutex_lock(&cache_lock);
-    cache_slot *c = &cache[cache_next];
-    cache_next = (cache_next + 1) % CACHE_SLOTS;
-    free(c->irn); free(c->icn); free(c->perm);
-    c->hash = h; c->n = n; c->nz = nz; c->irn = ci; c->icn = cj; c->perm = cp;
+    cache_slot *c = NULL;
+    for (int tries = 0; tries < CACHE_SLOTS && !c; tries++) { /* the oldest slot no factorization is using */
+        if (cache[cache_next].users == 0) c = &cache[cache_next];
+        cache_next = (cache_next + 1) % CACHE_SLOTS;
+    }
+    if (c) {
+        free(c->irn); free(c->icn); free(c->perm); symbolic_free(c->sym);
+        cache_generation = cache_generation >= (1L << 26) ? 1 : cache_generation + 1;
+        c->hash = h; c->n = n; c->nz = nz; c->irn = ci; c->icn = cj; c->perm = cp; c->sym = NULL;
+        c->gen = cache_generation;
+    }
+    pthread_mutex_unlock(&cache_lock);
+    if (!c) { free(ci); free(cj); free(cp); }
+}
+
+/* Attach *sym (built for this pattern in the ordering perm) to the slot holding both, unless it has one
+ * (then *sym stays the caller's; else *sym becomes NULL): the marker IKEEP keeps for the factorizations,
+ * or 0 when no slot holds them. */
+static fint cache_attach(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, const fint *perm,
+                         symbolic **sym) {
+    fint marker = 0;
+    pthread_mutex_lock(&cache_lock);
+    cache_slot *c = cache_find(h, n, nz, irn, icn);
+    if (c && memcmp(c->perm, perm, sizeof(fint) * (size_t)n) == 0) {
+        if (!c->sym) { c->sym = *sym; *sym = NULL; }
+        marker = (fint)((c->gen << 4) | (long)(c - cache));
+    }
+    pthread_mutex_unlock(&cache_lock);
+    return marker;
+}
+
+/* The symbolic factorization IKEEP's marker (and check, the pattern hash's low bits) names, pinned for
+ * the caller (release with cache_release), or NULL when its slot has been refilled since. */
+static symbolic *cache_pin(fint marker, fint check, fint n, fint nz, cache_slot **slot) {
+    symbolic *s = NULL;
+    if (marker <= 0) return NULL;
+    pthread_mutex_lock(&cache_lock);
+    cache_slot *c = &cache[marker & (CACHE_SLOTS - 1)];
+    if (c->perm && c->sym && c->gen == (long)(marker >> 4) && c->n == n && c->nz == nz &&
+        (fint)(c->hash & 0x7fffffff) == check) {
+        c->users++;
+        s = c->sym;
+        *slot = c;
+    }
+    pthread_mutex_unlock(&cache_lock);
+    return s;
+}
+
+static void cache_release(cache_slot *c) {
+    pthread_mutex_lock(&cache_lock);
+    c->users--;
     pthread_mutex_unlock(&cache_lock);
 }
 
@@ -285,18 +365,78 @@ static fint etree_counts(fint n, const fint *cp, const fint *ci, fint *parent, f
     return lp[n];
 }
 
+/* The symbolic factorization of the pattern (irn, icn) in the ordering iperm (iperm[i]: the pivot
+ * position of original index i): the permuted upper pattern, L's pattern by columns and by rows (each
+ * row's in the order the up-looking factorization eliminates it). NULL if memory runs out. */
+static symbolic *symbolic_build(fint n, fint nz, const fint *irn, const fint *icn, const fint *iperm) {
+    symbolic *s = calloc(1, sizeof(symbolic));
+    fint *parent = malloc(sizeof(fint) * (size_t)n), *next = malloc(sizeof(fint) * (size_t)n);
+    fint *flag = malloc(sizeof(fint) * (size_t)n), *pattern = malloc(sizeof(fint) * (size_t)n);
+    size_t nz1 = (size_t)(nz > 0 ? nz : 1);
+    int ok = s && parent && next && flag && pattern;
+    if (ok) {
+        s->n = n; s->nz = nz;
+        s->cp = malloc(sizeof(fint) * (size_t)(n + 1)); s->lp = malloc(sizeof(fint) * (size_t)(n + 1));
+        s->rp = malloc(sizeof(fint) * (size_t)(n + 1));
+        s->ci = malloc(sizeof(fint) * nz1); s->src = malloc(sizeof(fint) * nz1);
+        ok = s->cp && s->lp && s->rp && s->ci && s->src;
+    }
+    if (ok) {
+        permuted_upper(n, nz, irn, icn, iperm, s->cp, s->ci, s->src);
+        s->nnzl = etree_counts(n, s->cp, s->ci, parent, next, flag, s->lp);
+        s->flops = 0.0;
+        for (fint k = 0; k < n; k++) s->flops += (double)next[k] * (double)next[k];
+        size_t nl = (size_t)(s->nnzl > 0 ? s->nnzl : 1);
+        s->li = malloc(sizeof(fint) * nl); s->rows = malloc(sizeof(fint) * nl);
+        ok = s->li && s->rows;
+    }
+    if (ok) {
+        fint q = 0;
+        s->rp[0] = 0;
+        for (fint k = 0; k < n; k++) { next[k] = 0; flag[k] = -1; }
+        for (fint k = 0; k < n; k++) {
+            fint t = n;
+            flag[k] = k;
+            for (fint p = s->cp[k]; p < s->cp[k + 1]; p++) { /* row k's pattern: etree paths from column k's rows */
+                fint i = s->ci[p], len = 0;
+                for (; flag[i] != k; i = parent[i]) { pattern[len++] = i; flag[i] = k; }
+                while (len > 0) pattern[--t] = pattern[--len];
+            }
+            for (; t < n; t++) {
+                fint i = pattern[t];
+                s->rows[q++] = i;
+                s->li[s->lp[i] + next[i]++] = k;
+            }
+            s->rp[k + 1] = q;
+        }
+    }
+    free(parent); free(next); free(flag); free(pattern);
+    if (!ok) { symbolic_free(s); return NULL; }
+    return s;
+}
+
 /* ------------------------------------------------------------------ MA27 entry points */
 
-/* Integer workspace layout after a factorization: [n, nnzL, perm (n), Lp (n+1), Li (nnzL)], work
- * arrays at its top; real workspace: [D (n), Lx (nnzL), Y and row maxima (2n)], the matrix values at
- * its top. IKEEP (3n, kept by IPOPT from the analysis to every factorization): [perm (n), iperm (n),
- * unused (n)]. */
-static fint liw_needed(fint n, fint nz, fint nnzl) { return 2 + n + (n + 1) + nnzl + (n + 1) + 2 * nz + 5 * n; }
+/* Integer workspace layout after a factorization: [n, nnzL, perm (n), Lp (n+1), Li (nnzL)], then n ints
+ * of work; real workspace: [D (n), Lx (nnzL), Y and row maxima (2n)], the matrix values at its top.
+ * IKEEP (3n, kept by IPOPT from the analysis to every factorization): [perm (n), iperm (n), the marker
+ * of the kept symbolic factorization and its check (cache_attach), then unused]. */
+static fint liw_needed(fint n, fint nnzl) { return 2 + n + (n + 1) + nnzl + n; }
 static fint la_needed(fint n, fint nz, fint nnzl) { return n + nnzl + 2 * n + nz; }
 
 static void count(long *counter) {
     pthread_mutex_lock(&cache_lock);
     (*counter)++;
+    pthread_mutex_unlock(&cache_lock);
+}
+
+/* Add one call's wall time [s] (and flops) to a counter pair. */
+static void add_time(long *calls, double *seconds, double t0, double *flops_total, double flops) {
+    double dt = now_s() - t0;
+    pthread_mutex_lock(&cache_lock);
+    (*calls)++;
+    *seconds += dt;
+    if (flops_total) *flops_total += flops;
     pthread_mutex_unlock(&cache_lock);
 }
 
@@ -323,42 +463,40 @@ void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint
     }
     for (fint k = 0; k < n; k++) ikeep[n + ikeep[k]] = k;
     for (fint k = 0; k < n; k++) ikeep[2 * n + k] = 0;
-    fint *work = malloc(sizeof(fint) * (size_t)(2 * nz + 5 * n + 2));
-    if (!work) { info[0] = -3; info[1] = n; return; }
-    fint *cp = work, *ci = cp + (n + 1), *src = ci + nz, *parent = src + nz, *lnz = parent + n;
-    fint *flag = lnz + n, *lp = flag + n;
-    permuted_upper(n, nz, irn, icn, ikeep + n, cp, ci, src);
-    fint nnzl = etree_counts(n, cp, ci, parent, lnz, flag, lp);
-    double flops = 0.0;
-    for (fint k = 0; k < n; k++) flops += (double)lnz[k] * (double)lnz[k];
-    free(work);
-    info[4] = la_needed(n, nz, nnzl);
-    info[5] = liw_needed(n, nz, nnzl);
-    *ops = flops;
+    symbolic *s = symbolic_build(n, nz, irn, icn, ikeep + n);
+    if (!s) { info[0] = -3; info[1] = n; return; }
+    info[4] = la_needed(n, nz, s->nnzl);
+    info[5] = liw_needed(n, s->nnzl);
+    *ops = s->flops;
+    if (n >= 2) {
+        fint marker = cache_attach(h, n, nz, irn, icn, ikeep, &s);
+        if (marker) { ikeep[2 * n] = marker; ikeep[2 * n + 1] = (fint)(h & 0x7fffffff); }
+    }
+    symbolic_free(s); /* NULL when the cache took it */
 }
 
-/* LDL^T in the order of ikeep of the values in a (in triplet order); the factor into a and iw. A pivot
- * smaller than tau * (the largest |a_ij| of its row in the unfactored matrix) is replaced by that size
- * (static pivoting), with its own sign, or for an exact zero the sign of the row's diagonal, negative
- * for a zero diagonal (a constraint row); *perturbed counts them. Returns the number of pivots that are not finite, or -3 / -4 (info[1]: the
- * size needed) if iw / a is too small. */
-static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double *a, fint la, fint *iw, fint liw,
-                      const fint *ikeep, double tau, fint *perturbed, fint *info) {
-    if (liw < liw_needed(n, nz, 0)) { info[1] = liw_needed(n, nz, 0); return -3; } /* before L's pattern */
-    fint *lp = iw + 2 + n, *li = lp + (n + 1);
-    fint *cp = iw + liw - (n + 1), *ci = cp - nz, *src = ci - nz;
-    fint *parent = src - n, *lnz = parent - n, *flag = lnz - n, *pattern = flag - n;
-    permuted_upper(n, nz, irn, icn, ikeep + n, cp, ci, src);
-    fint nnzl = etree_counts(n, cp, ci, parent, lnz, flag, lp);
-    if (liw < liw_needed(n, nz, nnzl)) { info[1] = liw_needed(n, nz, nnzl); return -3; }
+/* LDL^T of the values in a (in triplet order) with the symbolic factorization s, the pivot order
+ * perm; the factor into a and iw. A pivot smaller than tau * (the largest |a_ij| of its row in the
+ * unfactored matrix) is replaced by that size (static pivoting), with its own sign, or for an exact
+ * zero the sign of the row's diagonal, negative for a zero diagonal (a constraint row); *perturbed
+ * counts them. Returns the number of pivots that are not finite, or -3 / -4 (info[1]: the size
+ * needed) if iw / a is too small. */
+static fint factorize(const symbolic *s, double *a, fint la, fint *iw, fint liw, const fint *perm, double tau,
+                      fint *perturbed, fint *info) {
+    fint n = s->n, nz = s->nz, nnzl = s->nnzl;
+    if (liw < liw_needed(n, nnzl)) { info[1] = liw_needed(n, nnzl); return -3; }
     if (la < la_needed(n, nz, nnzl)) { info[1] = la_needed(n, nz, nnzl); return -4; }
+    const fint *cp = s->cp, *ci = s->ci, *src = s->src, *rp = s->rp, *rows = s->rows;
     double *raw = a + (la - nz); /* the values move to the top of A, out of the factor's way */
     memmove(raw, a, sizeof(double) * (size_t)nz);
     iw[0] = n; iw[1] = nnzl;
-    memcpy(iw + 2, ikeep, sizeof(fint) * (size_t)n);
+    memcpy(iw + 2, perm, sizeof(fint) * (size_t)n);
+    fint *lp = iw + 2 + n, *li = lp + (n + 1), *next = li + nnzl;
+    memcpy(lp, s->lp, sizeof(fint) * (size_t)(n + 1));
+    memcpy(li, s->li, sizeof(fint) * (size_t)nnzl);
     double *d = a, *lx = a + n, *y = lx + nnzl;
     double *rowmax = y + n; /* (n doubles, part of the Y work space) the largest |a_ij| of each row, permuted */
-    for (fint k = 0; k < n; k++) rowmax[k] = 0.0;
+    for (fint k = 0; k < n; k++) { rowmax[k] = 0.0; y[k] = 0.0; next[k] = 0; }
     for (fint k = 0; k < n; k++)
         for (fint p = cp[k]; p < cp[k + 1]; p++) {
             double v = fabs(raw[src[p]]);
@@ -368,30 +506,19 @@ static fint factorize(fint n, fint nz, const fint *irn, const fint *icn, double 
     fint zero = 0, neg = 0;
     *perturbed = 0;
     for (fint k = 0; k < n; k++) {
-        y[k] = 0.0;
-        fint t = n;
-        flag[k] = k;
-        lnz[k] = 0;
-        for (fint p = cp[k]; p < cp[k + 1]; p++) { /* scatter column k; the pattern of row k of L */
-            fint i = ci[p];
-            y[i] += raw[src[p]];
-            fint len = 0;
-            for (; flag[i] != k; i = parent[i]) { pattern[len++] = i; flag[i] = k; }
-            while (len > 0) pattern[--t] = pattern[--len];
-        }
+        for (fint p = cp[k]; p < cp[k + 1]; p++) y[ci[p]] += raw[src[p]]; /* scatter column k */
         double dk = y[k], akk = y[k];
         y[k] = 0.0;
-        for (; t < n; t++) {
-            fint i = pattern[t];
+        for (fint t = rp[k]; t < rp[k + 1]; t++) { /* row k of L, in elimination order */
+            fint i = rows[t];
             double yi = y[i];
             y[i] = 0.0;
-            fint p2 = lp[i] + lnz[i];
+            fint p2 = lp[i] + next[i];
             for (fint p = lp[i]; p < p2; p++) y[li[p]] -= lx[p] * yi;
             double l = yi / d[i];
             dk -= l * yi;
-            li[p2] = k;
             lx[p2] = l;
-            lnz[i]++;
+            next[i]++;
         }
         if (!isfinite(dk)) { zero++; dk = 1.0; }
         else if (fabs(dk) < tau * rowmax[k] || dk == 0.0) {
@@ -414,9 +541,23 @@ void ma27bd_(fint *N, fint *NZ, const fint *irn, const fint *icn, double *a, fin
     fint n = *N, nz = *NZ;
     for (int i = 0; i < 20; i++) info[i] = 0;
     *maxfrt = n;
+    double t0 = now_s();
+    cache_slot *slot = NULL;
+    symbolic *own = NULL;
+    const symbolic *s = n >= 2 ? cache_pin(ikeep[2 * n], ikeep[2 * n + 1], n, nz, &slot) : NULL;
+    if (!s) { /* not kept (or its slot refilled since the analysis): built for this factorization */
+        own = symbolic_build(n, nz, irn, icn, ikeep + n);
+        if (!own) { info[0] = -3; info[1] = *liw; return; }
+        s = own;
+        count(&symbolic_rebuilds);
+    }
     fint perturbed = 0;
-    fint zero = factorize(n, nz, irn, icn, a, *la, iw, *liw, ikeep, cntl[0], &perturbed, info);
+    fint zero = factorize(s, a, *la, iw, *liw, ikeep, cntl[0], &perturbed, info);
+    double flops = s->flops;
+    if (slot) cache_release(slot);
+    symbolic_free(own);
     if (zero < 0) { info[0] = zero; return; }
+    add_time(&factorizations, &factor_seconds, t0, &factor_flops, flops);
     if (perturbed > 0) count(&perturbed_factorizations);
     if (zero > 0) {
         count(&zero_pivot_reports);
@@ -429,6 +570,7 @@ void ma27cd_(fint *N, double *a, fint *la, fint *iw, fint *liw, double *w, fint 
              fint *nsteps, fint *icntl, fint *info) {
     (void)la; (void)liw; (void)maxfrt; (void)iw1; (void)nsteps; (void)icntl; (void)info;
     fint n = *N;
+    double t0 = now_s();
     const fint *perm = iw + 2, *lp = perm + n, *li = lp + (n + 1);
     const double *d = a, *lx = a + n;
     double *x = w;
@@ -445,15 +587,30 @@ void ma27cd_(fint *N, double *a, fint *la, fint *iw, fint *liw, double *w, fint 
         x[j] = s;
     }
     for (fint k = 0; k < n; k++) rhs[perm[k]] = x[k];
+    add_time(&solves, &solve_seconds, t0, NULL, 0.0);
 }
 
 /* Counts in this process: [orderings computed (the others came from the cache), factorizations with a
- * perturbed pivot, factorizations reported rank-deficient to IPOPT]. */
+ * perturbed pivot, factorizations reported rank-deficient to IPOPT, factorizations, solves,
+ * factorizations that found no kept symbolic factorization and built their own]. */
 void omniplan_kkt_counts(long *out) {
     pthread_mutex_lock(&cache_lock);
     out[0] = orderings_computed;
     out[1] = perturbed_factorizations;
     out[2] = zero_pivot_reports;
+    out[3] = factorizations;
+    out[4] = solves;
+    out[5] = symbolic_rebuilds;
+    pthread_mutex_unlock(&cache_lock);
+}
+
+/* Totals in this process: [seconds in factorizations, seconds in solves, flops of the factorizations
+ * (sum over columns of |L_k|^2)]. */
+void omniplan_kkt_times(double *out) {
+    pthread_mutex_lock(&cache_lock);
+    out[0] = factor_seconds;
+    out[1] = solve_seconds;
+    out[2] = factor_flops;
     pthread_mutex_unlock(&cache_lock);
 }
 

@@ -6,8 +6,10 @@ systems: on the re-planner's KKT systems (Table III, 100 Hermite-Simpson interva
 it spent 55 of an update's 90 ms in the linear solver (IPOPT's own timing statistics).
 
 ``planner/_kkt.c`` is a small sparse LDLᵀ for these systems, compiled at install time
-(``setup.py``): a minimum-degree ordering kept per sparsity pattern (a compiled NLP's pattern does
-not change from solve to solve), an up-looking factorization with 1x1 pivots and no pivot search,
+(``setup.py``): a minimum-degree ordering and the symbolic factorization in it, both kept per
+sparsity pattern (a compiled NLP's pattern does not change from solve to solve; keeping the
+symbolic part made a 40-interval Radau factorization 1.04 -> 0.75 ms, the same numbers), an
+up-looking factorization with 1x1 pivots and no pivot search,
 the inertia from the signs of D, and static pivoting (as PARDISO does): a pivot below
 ``ma27_pivtol`` (1e-8) times the largest entry of its row (a constraint row ordered before its
 variables has a zero pivot) is raised to that size. IPOPT drives it through its own MA27 interface
@@ -147,10 +149,20 @@ def counts() -> dict:
         ``orderings``: minimum-degree orderings computed (the other analyses took the ordering
         kept for their sparsity pattern); ``perturbed``: factorizations in which a pivot was raised
         (static pivoting); ``rank_deficient``: factorizations reported rank-deficient to IPOPT (a
-        pivot that is not finite; IPOPT then perturbs the system).
+        pivot that is not finite; IPOPT then perturbs the system); ``factorizations`` and
+        ``solves``: calls; ``factor_time_s`` and ``solve_time_s``: their summed wall time [s];
+        ``factor_flops``: the factorizations' multiply-adds (the sum over columns of the squared
+        column counts of L); ``symbolic_rebuilt``: factorizations that found no symbolic
+        factorization kept for their pattern (its cache slot refilled since the analysis) and built
+        their own.
     """
-    out = (ctypes.c_long * 3)()
+    out = (ctypes.c_long * 6)()
+    times = (ctypes.c_double * 3)()
     path = library_path()
     if path is not None:
-        ctypes.CDLL(path).omniplan_kkt_counts(out)
-    return {"orderings": out[0], "perturbed": out[1], "rank_deficient": out[2]}
+        lib = ctypes.CDLL(path)
+        lib.omniplan_kkt_counts(out)
+        lib.omniplan_kkt_times(times)
+    return {"orderings": out[0], "perturbed": out[1], "rank_deficient": out[2], "factorizations": out[3],
+            "solves": out[4], "symbolic_rebuilt": out[5],
+            "factor_time_s": times[0], "solve_time_s": times[1], "factor_flops": times[2]}

@@ -165,10 +165,62 @@ def test_the_ordering_is_computed_once_per_pattern():
     before = kkt.counts()["orderings"]
     first, second = MA27(), MA27()
     first.run(irn, icn, v, len(K))
+    rebuilt = kkt.counts()["symbolic_rebuilt"]
     second.run(irn, icn, 2.0 * v, len(K))
     assert kkt.counts()["orderings"] == before + 1
+    assert kkt.counts()["symbolic_rebuilt"] == rebuilt  # the second factorization used the kept symbolic one
     b = rng.normal(size=len(K))
     assert np.allclose(second.solve(b), 0.5 * first.solve(b))
+
+
+def _check_against_numpy(solver, K, rng):
+    """The factorization in ``solver`` has K's inertia and solves with it as NumPy does."""
+    b = rng.normal(size=len(K))
+    exact = np.linalg.solve(K, b)
+    assert np.allclose(solver.solve(b), exact, rtol=1e-8, atol=1e-8 * np.abs(exact).max())
+
+
+def test_a_factorization_after_its_patterns_slot_was_refilled_builds_its_own_symbolic():
+    """The symbolic factorization kept per pattern is named in IKEEP; after 16 other patterns refill every
+    slot of the cache, the same IKEEP names nothing kept and the factorization builds its own: the same
+    numbers either way (it must not use another pattern's)."""
+    rng = np.random.default_rng(11)
+    K = kkt_matrix(rng, 37, 11, 1e-2)
+    irn, icn, v = triplets(rng, K)
+    solver = MA27()
+    info = solver.run(irn, icn, v, len(K))
+    kept = solver.solve(np.arange(len(K), dtype=float))
+    for size in range(18, 34):  # 16 random patterns, new to the cache
+        other = kkt_matrix(rng, size, 5, 1e-2)
+        MA27().run(*triplets(rng, other), len(other))
+    before = kkt.counts()["symbolic_rebuilt"]
+    again = solver.factor(v)
+    assert kkt.counts()["symbolic_rebuilt"] == before + 1
+    assert again[0] == 0 and again[14] == info[14] == np.sum(np.linalg.eigvalsh(K) < 0)
+    assert np.array_equal(solver.solve(np.arange(len(K), dtype=float)), kept)
+    _check_against_numpy(solver, K, rng)
+
+
+def test_factorizations_in_threads_at_once_stay_right():
+    """IPOPT solves in several threads share the process's cache of orderings and symbolic factorizations
+    (ctypes releases the GIL during each call): 4 threads, each analysing, factorizing and solving 12
+    patterns, more than the cache holds, while the others refill it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def work(seed):
+        rng = np.random.default_rng(100 + seed)
+        for _ in range(12):
+            K = kkt_matrix(rng, int(rng.integers(40, 90)), int(rng.integers(5, 20)), 1e-2)
+            irn, icn, v = triplets(rng, K)
+            solver = MA27()
+            for scale in (1.0, 3.0):
+                info = solver.run(irn, icn, scale * v, len(K))
+                assert info[0] == 0 and info[14] == np.sum(np.linalg.eigvalsh(scale * K) < 0)
+                _check_against_numpy(solver, scale * K, rng)
+        return True
+
+    with ThreadPoolExecutor(4) as pool:
+        assert all(pool.map(work, range(4)))
 
 
 def test_ipopt_with_ldl_finds_mumps_optimum_on_table3():
@@ -248,4 +300,4 @@ def test_without_the_extension_auto_is_mumps_and_ldl_is_refused(monkeypatch):
     assert not kkt.uses_ldl(SolverOptions().ipopt())
     with pytest.raises(ValueError, match="not built"):
         SolverOptions(linear_solver="ldl")
-    assert kkt.counts() == {"orderings": 0, "perturbed": 0, "rank_deficient": 0}
+    assert set(kkt.counts().values()) == {0}
