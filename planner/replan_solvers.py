@@ -38,17 +38,20 @@ from .options import SolverOptions
 #: The variants :func:`build_solver` knows.
 VARIANTS = ("ipopt", "ipopt-assembled", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti-qrqp", "fatrop")
 
-#: IPOPT options of a warm restart: a moderate barrier and bound pushes (measured best of
-#: ``mu_init`` 1e-5/1e-4/1e-3 with pushes 1e-9/1e-5/1e-3 on Table III, 100 intervals).
-#: IPOPT from the previous primal-dual point: a small barrier and almost no push off the bounds
+#: IPOPT options of a warm restart from the previous primal-dual point: a small barrier and almost
+#: no push of the variables and multipliers off their bounds
 #: (measured on Table III, 60 updates each: median 322 -> 120 ms and 36 -> 16 iterations in the
 #: model-predictive scenario, 233 -> 147 ms with the goal moved, against mu 1e-3 and pushes 1e-3).
 #: ``fast_step_computation``: no residual check and refinement of each step's linear solve (the
 #: plan is re-simulated anyway); 1000 updates each, the same plans, iterations and verified
 #: fractions, p50 44.9 -> 37.3 ms (goal moved) and 42.4 -> 33.9 ms (model-predictive) (README).
+#: ``warm_start_slack_bound_push`` / ``_frac`` 1e-3 (was 1e-8): the slacks of the inequality rows
+#: start that far inside their bounds, so that the first steps after a moved goal are not cut to a few
+#: percent of Newton's; 400 updates each, the same plans to 1.5e-4: median iterations 19 -> 17 and
+#: p99 91 -> 75 ms with the goal moved, 16 -> 15 iterations model-predictive (README).
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound_push": 1e-8,
-              "warm_start_mult_bound_push": 1e-8, "warm_start_slack_bound_push": 1e-8,
-              "fast_step_computation": "yes"}
+              "warm_start_mult_bound_push": 1e-8, "warm_start_slack_bound_push": 1e-3,
+              "warm_start_slack_bound_frac": 1e-3, "fast_step_computation": "yes"}
 
 
 def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None) -> dict:
