@@ -137,17 +137,21 @@ static void cache_put(uint64_t h, fint n, fint nz, const fint *irn, const fint *
     if (!c) { free(ci); free(cj); free(cp); }
 }
 
-/* Attach *sym (built for this pattern in the ordering perm) to the slot holding both, unless it has one
- * (then *sym stays the caller's; else *sym becomes NULL): the marker IKEEP keeps for the factorizations,
- * or 0 when no slot holds them. */
+/* The marker IKEEP keeps for the factorizations of this pattern in the ordering perm, or 0 when no slot
+ * holds both with a symbolic factorization; *nnzl and *flops: the kept symbolic factorization's. A slot
+ * without one first takes *sym if there is one (*sym then becomes NULL; else it stays the caller's). */
 static fint cache_attach(uint64_t h, fint n, fint nz, const fint *irn, const fint *icn, const fint *perm,
-                         symbolic **sym) {
+                         symbolic **sym, fint *nnzl, double *flops) {
     fint marker = 0;
     pthread_mutex_lock(&cache_lock);
     cache_slot *c = cache_find(h, n, nz, irn, icn);
     if (c && memcmp(c->perm, perm, sizeof(fint) * (size_t)n) == 0) {
-        if (!c->sym) { c->sym = *sym; *sym = NULL; }
-        marker = (fint)((c->gen << 4) | (long)(c - cache));
+        if (!c->sym && *sym) { c->sym = *sym; *sym = NULL; }
+        if (c->sym) {
+            marker = (fint)((c->gen << 4) | (long)(c - cache));
+            *nnzl = c->sym->nnzl;
+            *flops = c->sym->flops;
+        }
     }
     pthread_mutex_unlock(&cache_lock);
     return marker;
@@ -224,15 +228,21 @@ void ma27ad_(fint *N, fint *NZ, const fint *irn, const fint *icn, fint *iw, fint
     }
     for (fint k = 0; k < n; k++) ikeep[n + ikeep[k]] = k;
     for (fint k = 0; k < n; k++) ikeep[2 * n + k] = 0;
-    symbolic *s = symbolic_build(n, nz, irn, icn, ikeep + n);
-    if (!s) { info[0] = -3; info[1] = n; return; }
-    info[4] = la_needed(n, nz, s->nnzl);
-    info[5] = liw_needed(n, s->nnzl);
-    *ops = s->flops;
-    if (n >= 2) {
-        fint marker = cache_attach(h, n, nz, irn, icn, ikeep, &s);
-        if (marker) { ikeep[2 * n] = marker; ikeep[2 * n + 1] = (fint)(h & 0x7fffffff); }
+    symbolic *s = NULL;
+    fint nnzl = 0;
+    double flops = 0.0;
+    fint marker = n >= 2 ? cache_attach(h, n, nz, irn, icn, ikeep, &s, &nnzl, &flops) : 0; /* kept already? */
+    if (!marker) {
+        s = symbolic_build(n, nz, irn, icn, ikeep + n);
+        if (!s) { info[0] = -3; info[1] = n; return; }
+        nnzl = s->nnzl;
+        flops = s->flops;
+        if (n >= 2) marker = cache_attach(h, n, nz, irn, icn, ikeep, &s, &nnzl, &flops);
     }
+    if (marker) { ikeep[2 * n] = marker; ikeep[2 * n + 1] = (fint)(h & 0x7fffffff); }
+    info[4] = la_needed(n, nz, nnzl);
+    info[5] = liw_needed(n, nnzl);
+    *ops = flops;
     symbolic_free(s); /* NULL when the cache took it */
 }
 
@@ -261,8 +271,8 @@ static fint factorize(const symbolic *s, double *a, fint la, fint *iw, fint liw,
     for (fint k = 0; k < n; k++)
         for (fint p = cp[k]; p < cp[k + 1]; p++) {
             double v = fabs(raw[src[p]]);
-            rowmax[k] = fmax(rowmax[k], v);
-            rowmax[ci[p]] = fmax(rowmax[ci[p]], v);
+            if (v > rowmax[k]) rowmax[k] = v; /* not fmax: a call into libm for NaN rules the values do not need */
+            if (v > rowmax[ci[p]]) rowmax[ci[p]] = v;
         }
     fint zero = 0, neg = 0;
     *perturbed = 0;
