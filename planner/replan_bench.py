@@ -170,7 +170,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
             "duration_ratio_samples": {"count": len(ratios), "every": int(reference_every),
                                        "reference": "cold Planner.solve, default multi-start, refine=False, "
                                                     "same mesh, held voltages, tol 1e-8"},
-            "solver": solver, "linear_solver": resolved(rp.options.linear_solver),
+            "solver": solver, "linear_solver": resolved(rp.options.linear_solver), "tol": rp.tol,
             "intervals": int(intervals), "scheme": rp.method.scheme, "degree": rp.method.degree,
             "iterations_median": float(np.median(its)),
             "iterations_p99": float(np.percentile(its, 99)),

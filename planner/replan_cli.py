@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from .jsonio import jsonable
 
@@ -21,6 +22,17 @@ def _positive(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def _tolerance(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {value}")
     return value
 
 
@@ -41,6 +53,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--solver", choices=[v for v in VARIANTS if v != "fatrop"], default="ipopt")
     r.add_argument("--linear-solver", choices=["auto", "ldl", "mumps"], default="auto",
                    help="IPOPT's linear solver (planner.kkt; default auto: ldl where it was built)")
+    r.add_argument("--tol", type=_tolerance, default=None,
+                   help="IPOPT's tolerance of the warm updates (default planner.replan_solvers.WARM_TOL, 1e-4)")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--reference-every", type=int, default=50, metavar="N",
                    help="compare every N-th update with a cold multi-start solve (0: never; default 50)")
@@ -63,7 +77,8 @@ def run(args) -> int:
     rep = run_benchmark(load_problem(args.problem), count=args.count, scenario=args.scenario,
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
-                        check_backend=args.check_backend, scheme=args.scheme, options=options)
+                        check_backend=args.check_backend, scheme=args.scheme, options=options,
+                        **({} if args.tol is None else {"tol": args.tol}))
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))
     else:

@@ -49,15 +49,28 @@ VARIANTS = ("ipopt", "ipopt-assembled", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti
 #: start that far inside their bounds, so that the first steps after a moved goal are not cut to a few
 #: percent of Newton's; 400 updates each, the same plans to 1.5e-4: median iterations 19 -> 17 and
 #: p99 91 -> 75 ms with the goal moved, 16 -> 15 iterations model-predictive (README).
+#: ``constr_viol_tol`` 1e-6: the plan's rows (defects, boundary states, limits) are met to 1e-6 whatever the
+#: optimality tolerance (:data:`WARM_TOL`).
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound_push": 1e-8,
               "warm_start_mult_bound_push": 1e-8, "warm_start_slack_bound_push": 1e-3,
-              "warm_start_slack_bound_frac": 1e-3, "fast_step_computation": "yes"}
+              "warm_start_slack_bound_frac": 1e-3, "fast_step_computation": "yes", "constr_viol_tol": 1e-6}
+
+#: IPOPT's ``tol`` (its scaled NLP error) of the warm solves: 1e-4 (was the cold solve's 1e-6). IPOPT then
+#: stops at the restart's barrier (``mu_init`` 1e-5 = ``tol / 10``) instead of lowering it to 1e-7, which
+#: cost 6-8 iterations of short steps. Measured on Table III, 100 Hermite-Simpson intervals, 300 updates
+#: each: median iterations 18 -> 8 (goal moved) and 15 -> 4 (model-predictive), p50 27.2 -> 17.7 ms and
+#: 23.5 -> 11.6 ms; the plans 0.08-0.11 % longer than at 1e-6 (100 moved goals), their ratio to the cold
+#: multi-start 1.0035 / 1.0018 (median) against 1.0031 / 1.0010, 100 % verified either way (README).
+WARM_TOL = 1e-4
 
 
-def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None) -> dict:
-    """The ``nlpsol`` options of IPOPT, for a warm restart or a cold solve."""
+def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None, tol: float = WARM_TOL) -> dict:
+    """The ``nlpsol`` options of IPOPT, for a warm restart (IPOPT's ``tol``: ``tol``) or a cold solve
+    (``options.tol``)."""
     base = options.ipopt()
     ip = {**base["ipopt"], **(WARM_IPOPT if warm else {})}
+    if warm:
+        ip = {**ip, "tol": float(tol), "acceptable_tol": max(float(tol), ip.get("acceptable_tol", 0.0))}
     return {**base, "expand": options.expand if expand is None else expand, "ipopt": ip}
 
 
@@ -92,8 +105,9 @@ def _sqp(nlp, options: SolverOptions, qpsol: str, max_iter: int) -> ca.Function:
     return ca.nlpsol("omniplan_sqp", "sqpmethod", _problem(nlp, options), opts)
 
 
-def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Function:
-    """The warm-restart solver ``variant`` (:data:`VARIANTS`) of ``nlp``.
+def build_solver(nlp, options: SolverOptions, variant: str = "ipopt", tol: float = WARM_TOL) -> ca.Function:
+    """The warm-restart solver ``variant`` (:data:`VARIANTS`) of ``nlp``; ``tol``: IPOPT's tolerance
+    of the IPOPT variants (:data:`WARM_TOL`).
 
     Raises
     ------
@@ -103,11 +117,11 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Func
         ``fatrop`` (see the module docstring).
     """
     if variant == "ipopt":
-        return nlp.solver(ipopt_options(options, warm=True, expand=True))
+        return nlp.solver(ipopt_options(options, warm=True, expand=True, tol=tol))
     if variant == "ipopt-assembled":
-        return nlp.solver(ipopt_options(options, warm=True, expand=False), assembled=True)
+        return nlp.solver(ipopt_options(options, warm=True, expand=False, tol=tol), assembled=True)
     if variant == "ipopt-mx":
-        return nlp.solver(ipopt_options(options, warm=True, expand=False), assembled=False)
+        return nlp.solver(ipopt_options(options, warm=True, expand=False, tol=tol), assembled=False)
     if variant in ("sqp-qrqp", "sqp-osqp"):
         return _sqp(nlp, options, variant.split("-")[1], 20)
     if variant == "rti-qrqp":
@@ -119,4 +133,4 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt") -> ca.Func
     raise ValueError(f"solver must be one of {VARIANTS}, got {variant!r}")
 
 
-__all__ = ["VARIANTS", "WARM_IPOPT", "build_solver", "converged", "ipopt_options"]
+__all__ = ["VARIANTS", "WARM_IPOPT", "WARM_TOL", "build_solver", "converged", "ipopt_options"]

@@ -35,7 +35,7 @@ from .options import SolverOptions
 from .planner import Job, Planner
 from .problem import BoundaryState, Problem
 from .replan_check import MeshCheck
-from .replan_solvers import build_cold_solver, build_solver, converged
+from .replan_solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from .transcription import Collocation
 from .verify import verify
 
@@ -218,12 +218,20 @@ class Replanner:
         Added to the problem's friction margin in the NLP (default 0.005): the traction limit is
         imposed at the collocation points only and was measured up to 0.6 % over between them
         (the full planner's back-off step, which the loop does not run); the check's 1.005 then holds.
+    tol : float
+        IPOPT's tolerance (its scaled NLP error) of the warm updates, default
+        :data:`planner.replan_solvers.WARM_TOL` (1e-4): the plans are about 0.1 % longer than at
+        1e-6 (measured on Table III) for half the iterations or fewer; their rows (defects, boundary
+        states, limits) are met to 1e-6 either way, and the check is the same. The first (cold)
+        solve and the fallbacks use ``options.tol``.
     """
 
     def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
                  options: SolverOptions | None = None, solver: str = "ipopt", check: bool = True,
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
-                 traction_margin: float = 0.005):
+                 traction_margin: float = 0.005, tol: float = WARM_TOL):
+        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
+            raise ValueError(f"tol must be a positive number, got {tol!r}")
         if problem.start is None or problem.goal is None:
             raise ValueError(f"{problem.name}: a re-planner needs a start and a goal")
         problem = held_problem(problem)
@@ -240,7 +248,8 @@ class Replanner:
         job = Job(self.planner, problem)
         self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
-        self._warm = build_solver(self.nlp, self.options, solver)
+        self.tol = float(tol)
+        self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol)
         self._cold = build_cold_solver(self.nlp, self.options, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)

@@ -159,9 +159,10 @@ def test_replan_bench_cli_scheme(capsys):
 def test_assembled_derivatives_variant_gives_the_default_plans(table3):
     """The ``ipopt-assembled`` variant (derivatives assembled from one interval's, nothing expanded)
     against the default (the NLP expanded to SX): the same first duration and, over three moved
-    goals, the same verified plans to 1e-6 s."""
-    default = Replanner(table3, intervals=40)
-    assembled = Replanner(table3, intervals=40, solver="ipopt-assembled")
+    goals, the same verified plans to 1e-6 s (both solved to IPOPT's tolerance 1e-6: at the default
+    warm tolerance, 1e-4, they agree to about 2e-6 s)."""
+    default = Replanner(table3, intervals=40, tol=1e-6)
+    assembled = Replanner(table3, intervals=40, solver="ipopt-assembled", tol=1e-6)
     assert abs(default.first_duration_s - assembled.first_duration_s) < 1e-6
     for dx, dphi in ((0.1, 0.05), (-0.15, 0.1), (0.05, -0.2)):
         goal = {**GOAL, "x": GOAL["x"] + dx, "phi": GOAL["phi"] + dphi}
@@ -184,3 +185,25 @@ def test_default_mesh_is_hermite_simpson_from_60_intervals(rp, table3):
     q = _problem_of(table3, START, GOAL)
     cold = held_planner(q).solve(held_problem(q), method=fine.method, refine=False)
     assert plan.duration_s == pytest.approx(cold.duration_s, rel=0.01)
+
+
+def test_the_warm_tolerance_costs_little_duration_and_the_plans_still_arrive(table3):
+    """Warm updates at the default tolerance (``WARM_TOL``, 1e-4) against 1e-6, on the same moved goals
+    from the same first solve: both verified, each re-simulated independently (scipy's DOP853) to the
+    goal within 2 mm, and the durations within 0.5 % of each other (measured: 0.08-0.11 % longer at
+    1e-4 on 100 intervals). A tolerance that is not a positive number is refused."""
+    from planner.replan_solvers import WARM_TOL
+
+    loose, tight = Replanner(table3, intervals=40), Replanner(table3, intervals=40, tol=1e-6)
+    assert (loose.tol, tight.tol) == (WARM_TOL, 1e-6)
+    x0 = np.array([START[k] for k in ("x", "y", "phi", "vx", "vy", "omega")])  # phi 0: body frame
+    for dx, dy, dphi in ((0.2, -0.1, 0.1), (-0.1, 0.25, -0.2), (0.3, 0.1, 0.0)):
+        goal = {**GOAL, "x": GOAL["x"] + dx, "y": GOAL["y"] + dy, "phi": GOAL["phi"] + dphi}
+        a, b = loose.update(start=START, goal=goal), tight.update(start=START, goal=goal)
+        assert a.verified and b.verified
+        assert abs(a.duration_s / b.duration_s - 1.0) < 5e-3
+        end = resimulate_voltages(table3.robot, x0, a.times_s, a.voltages_V, 11, "scipy").states[-1]
+        assert np.hypot(*(end[POSITION] - [goal["x"], goal["y"]])) < 2e-3
+    for bad in (0.0, -1e-4, float("nan"), "1e-4"):
+        with pytest.raises(ValueError, match="tol"):
+            Replanner(table3, intervals=20, tol=bad)
