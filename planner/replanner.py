@@ -210,7 +210,7 @@ class Replanner:
     check_factor : int
         Check grid of ``check_factor * (degree + 1) + 1`` points per interval (default 2).
     check_backend : str
-        ``"rk4"`` (default: 2 fixed steps per grid spacing, ~1e-7 m from scipy DOP853 on Table III)
+        ``"rk4"`` (default: 4 fixed steps per grid spacing, within 7e-8 of CVODES at 1e-10 on Table III)
         or ``"cvodes"`` (rtol = atol = 1e-10, about 10x slower).
     fallback : bool
         Try once from the cubic guess when the warm solve fails.
