@@ -49,11 +49,13 @@ VARIANTS = ("ipopt", "ipopt-assembled", "ipopt-mx", "sqp-qrqp", "sqp-osqp", "rti
 #: start that far inside their bounds, so that the first steps after a moved goal are not cut to a few
 #: percent of Newton's; 400 updates each, the same plans to 1.5e-4: median iterations 19 -> 17 and
 #: p99 91 -> 75 ms with the goal moved, 16 -> 15 iterations model-predictive (README).
-#: ``constr_viol_tol`` 1e-6: the plan's rows (defects, boundary states, limits) are met to 1e-6 whatever the
-#: optimality tolerance (:data:`WARM_TOL`).
+#: ``constr_viol_tol`` and ``acceptable_constr_viol_tol`` 1e-6: the plan's rows (defects, boundary states,
+#: limits) are met to 1e-6 whatever the optimality tolerance (:data:`WARM_TOL`), also when IPOPT stops at
+#: its acceptable level.
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound_push": 1e-8,
               "warm_start_mult_bound_push": 1e-8, "warm_start_slack_bound_push": 1e-3,
-              "warm_start_slack_bound_frac": 1e-3, "fast_step_computation": "yes", "constr_viol_tol": 1e-6}
+              "warm_start_slack_bound_frac": 1e-3, "fast_step_computation": "yes", "constr_viol_tol": 1e-6,
+              "acceptable_constr_viol_tol": 1e-6}
 
 #: IPOPT's ``tol`` (its scaled NLP error) of the warm solves: 1e-4 (was the cold solve's 1e-6). IPOPT then
 #: stops at the restart's barrier (``mu_init`` 1e-5 = ``tol / 10``) instead of lowering it to 1e-7, which
