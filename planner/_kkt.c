@@ -9,8 +9,8 @@
  *   analysis   (ma27ad_): minimum-degree ordering of the symmetric pattern (exact degrees on the
  *              elimination graph; rows denser than 10 sqrt(n) ordered last) and the symbolic
  *              factorization in that order (elimination tree, L's pattern by columns and by rows;
- *              both in planner/_kkt_order.c),
- *              both kept per pattern so that re-solving one NLP skips the ordering and every
+ *              the code of both is in planner/_kkt_order.c), kept per pattern so that
+ *              re-solving one NLP skips the ordering and every
  *              factorization skips the symbolic work (IKEEP names the kept one; a factorization
  *              whose slot has been refilled since builds its own).
  *   factorize  (ma27bd_): up-looking LDL^T with 1x1 pivots in that order, no pivot search; the
@@ -44,7 +44,7 @@
 
 #include "_kkt.h"
 
-/* ------------------------------------------------------------------ ordering cache */
+/* ------------------------------------------------------------------ cache: orderings, symbolic factorizations */
 
 #define CACHE_SLOTS 16
 

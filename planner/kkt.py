@@ -8,7 +8,8 @@ it spent 55 of an update's 90 ms in the linear solver (IPOPT's own timing statis
 ``planner/_kkt.c`` is a small sparse LDLᵀ for these systems, compiled at install time
 (``setup.py``): a minimum-degree ordering and the symbolic factorization in it, both kept per
 sparsity pattern (a compiled NLP's pattern does not change from solve to solve; keeping the
-symbolic part made a 40-interval Radau factorization 1.04 -> 0.75 ms, the same numbers), an
+symbolic part made a 40-interval Radau factorization 1.04 -> 0.75 ms, the same numbers; 0.59 ms with
+the row maxima found without libm's ``fmax``), an
 up-looking factorization with 1x1 pivots and no pivot search,
 the inertia from the signs of D, and static pivoting (as PARDISO does): a pivot below
 ``ma27_pivtol`` (1e-8) times the largest entry of its row (a constraint row ordered before its

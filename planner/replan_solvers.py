@@ -61,8 +61,9 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound
 #: stops at the restart's barrier (``mu_init`` 1e-5 = ``tol / 10``) instead of lowering it to 1e-7, which
 #: cost 6-8 iterations of short steps. Measured on Table III, 100 Hermite-Simpson intervals, 300 updates
 #: each: median iterations 18 -> 8 (goal moved) and 15 -> 4 (model-predictive), p50 27.2 -> 17.7 ms and
-#: 23.5 -> 11.6 ms; the plans 0.08-0.11 % longer than at 1e-6 (100 moved goals), their ratio to the cold
-#: multi-start 1.0035 / 1.0018 (median) against 1.0031 / 1.0010, 100 % verified either way (README).
+#: 23.5 -> 11.6 ms; the plans 0.08-0.11 % longer than at 1e-6 (100 moved goals, paired); their ratio to
+#: the cold multi-start (median of every 50th update) 1.0038 / 1.0023 over 1000 updates, against 1.0031 /
+#: 1.0010 at 1e-6; 100 % verified either way (README).
 WARM_TOL = 1e-4
 
 

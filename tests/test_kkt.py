@@ -174,7 +174,7 @@ def test_the_ordering_is_computed_once_per_pattern():
 
 
 def _check_against_numpy(solver, K, rng):
-    """The factorization in ``solver`` has K's inertia and solves with it as NumPy does."""
+    """The factorization in ``solver`` solves with K as NumPy does."""
     b = rng.normal(size=len(K))
     exact = np.linalg.solve(K, b)
     assert np.allclose(solver.solve(b), exact, rtol=1e-8, atol=1e-8 * np.abs(exact).max())
