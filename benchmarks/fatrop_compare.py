@@ -41,7 +41,7 @@ import casadi as ca
 import numpy as np
 
 from planner import Replanner, load_problem
-from planner.replan_solvers import WARM_IPOPT
+from planner.replan.solvers import WARM_IPOPT
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "problems" / "table3.yaml"
@@ -60,7 +60,7 @@ def stage_nlp(problem, N: int) -> dict:
     """
     robot = problem.robot
     f, trac, n = robot.dynamics, robot.traction_function, robot.wheel_count
-    limit = (1.0 - problem.planner.margins.friction - TRACTION_MARGIN)
+    limit = (1.0 - problem.settings.margins.friction - TRACTION_MARGIN)
     P = ca.MX.sym("p", 12)
     S = [ca.MX.sym(f"s{k}", 7) for k in range(N + 1)]
     U = [ca.MX.sym(f"u{k}", n + 12) for k in range(N)]

@@ -9,7 +9,7 @@ circular obstacles. Planned
 * quick: ``solve(problem, starts=1, refine=False)`` on the problem's own first mesh
   (``planner.intervals``);
 
-each repeat a ``solve()`` call, i.e. a fresh :class:`~planner.planner.Planner` that transcribes its
+each repeat a ``solve()`` call, i.e. a fresh :class:`~planner.solve.compiled.Planner` that transcribes its
 NLPs again. The first call of the process also pays the one-time costs (loading IPOPT, importing
 shapely ...): it is reported separately from the median of the calls after it. Also, as the
 reference measured in the same run (so that ratios hold on any machine): a plain IPOPT solve of
@@ -54,7 +54,7 @@ def timed_solves(problem, repeat: int, **kwargs) -> dict:
     repeat : int
         Number of calls (>= 1).
     **kwargs
-        Passed to :func:`planner.solve.solve` (``method``, ``starts``, ``refine``).
+        Passed to :func:`planner.solve.api.solve` (``method``, ``starts``, ``refine``).
 
     Returns
     -------
@@ -65,7 +65,7 @@ def timed_solves(problem, repeat: int, **kwargs) -> dict:
         ``phase_intervals``, ``starts_converged``, ``starts_tried``, ``iterations``,
         ``mesh_change``, ``mesh_history``, ``waypoint_times_s``, ``solve_time_s``.
     """
-    from planner.solve import solve
+    from planner.solve.api import solve
 
     walls, result = [], None
     for _ in range(repeat):
@@ -106,16 +106,16 @@ def run(repeat: int) -> dict:
         ``field_quick``, ``reference_table3`` (each from :func:`timed_solves`), ``cubic`` and
         ``cones`` (durations [s]) and ``ratios`` (wall times over the reference's median).
     """
-    from planner.pipeline import cubic_at_limits
-    from planner.problem import load_problem
-    from planner.transcription import Collocation
+    from planner.field.problem_baseline import cubic_at_limits
+    from planner.ocp.transcription import Collocation
+    from planner.problem.frozen import load_problem
 
     field = load_problem(FIELD)
     reference = load_problem(REFERENCE)
     layout = field.field_layout
     rep = {"machine": machine(),
            "problem": {"name": field.name, "file": str(FIELD.relative_to(ROOT)), "waypoints": len(layout.waypoints),
-                       "obstacles": len(layout.obstacles), "first_mesh_intervals": field.planner.intervals,
+                       "obstacles": len(layout.obstacles), "first_mesh_intervals": field.settings.intervals,
                        "robot": field.robot.name, "wheels": int(field.robot.wheel_count)},
            "repeat": repeat}
     # the field's default pipeline first: its first call is the first solve of the process
@@ -126,7 +126,7 @@ def run(repeat: int) -> dict:
     cubic = cubic_at_limits(field)
     rep["cubic"] = {"duration_s": float(cubic.duration_s),
                     "segment_durations_s": [float(d) for d in getattr(cubic, "phase_durations_s", ())]}
-    cones = timed_solves(field.with_planner(constraints="cones"), 1)
+    cones = timed_solves(field.with_settings(constraints="cones"), 1)
     rep["cones"] = {k: cones[k] for k in ("duration_s", "status", "verified", "min_clearance_m", "intervals",
                                           "starts_converged", "starts_tried", "wall_first_s")}
     ref_s = rep["reference_table3"]["wall_median_s"]

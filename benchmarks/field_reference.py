@@ -2,7 +2,7 @@
 
 For each field problem (the shipped ``problems/field_*.yaml`` and ``--random K`` seeded layouts
 that are not in the repository, over three robots), the default ``solve(problem)`` is compared
-with :mod:`planner.field_reference` (direct multiple shooting, RK4, limits at every RK4 step,
+with :mod:`planner.runs.field_reference` (direct multiple shooting, RK4, limits at every RK4 step,
 polygons through separating lines), warm-started from the planner's plan (same way around) on
 ``--meshes`` intervals per segment and extrapolated to the mesh limit, with the planner's own
 obstacle margin; and once cold from straight lines through the waypoints (another way around may
@@ -28,8 +28,8 @@ import yaml
 
 from planner import SolverOptions, load_problem
 from planner.errors import InfeasibleProblem, ProblemFileError
-from planner.field_reference import reference_extrapolated, reference_solve
-from planner.solve import solve
+from planner.runs.field_reference import reference_extrapolated, reference_solve
+from planner.solve.api import solve
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ("ssl_4wheel", "ou_phase6", "uneven_3wheel")

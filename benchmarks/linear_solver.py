@@ -27,7 +27,7 @@ SOLVERS = ("mumps", "ldl")
 
 
 def _table3(problem, options) -> dict:
-    from planner.solve import solve
+    from planner.solve.api import solve
 
     t = time.perf_counter()
     r = solve(problem, options=options)
@@ -36,7 +36,7 @@ def _table3(problem, options) -> dict:
 
 def _cold(problems, options) -> dict:
     from planner import Planner
-    from planner.transcription import Collocation
+    from planner.ocp.transcription import Collocation
 
     wall, durations, verified, fallbacks = 0.0, [], 0, 0
     for p in problems:
@@ -53,19 +53,19 @@ def _cold(problems, options) -> dict:
 
 def _feasible(problem) -> bool:
     """Whether the problem passes the planner's up-front boundary checks (the ``hard_*`` problems need not)."""
-    from planner.boundary_check import check_boundaries
-    from planner.constraints import constraint_set
     from planner.errors import InfeasibleProblem
+    from planner.ocp.models import constraint_set
+    from planner.solve.preflight import check_boundaries
 
     try:
-        check_boundaries(problem, constraint_set(problem.planner.constraints))
+        check_boundaries(problem, constraint_set(problem.settings.constraints))
     except InfeasibleProblem:
         return False
     return True
 
 
 def _replan(problem, options, count: int) -> dict:
-    from planner.replan_bench import run_benchmark
+    from planner.runs.replan_bench import run_benchmark
 
     rep = run_benchmark(problem, count=count, scenario="goal_moves", intervals=100, reference_every=0,
                         options=options)
@@ -76,8 +76,8 @@ def _replan(problem, options, count: int) -> dict:
 def measure(repeat: int, count: int) -> dict:
     """Every figure for each solver, ``repeat`` times: ``{solver: [row, ...]}``."""
     from planner import load_problem
-    from planner.options import SolverOptions
-    from planner.replanner import replanner_options
+    from planner.replan.replanner import replanner_options
+    from planner.solve.options import SolverOptions
 
     table3 = load_problem(ROOT / "problems" / "table3.yaml")
     shipped = [load_problem(p) for p in sorted((ROOT / "problems").glob("*.yaml"))]

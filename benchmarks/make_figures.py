@@ -9,7 +9,7 @@ Writes five PNG files:
 * ``ssl4_cross_path.png`` -- the four-wheel robot's ``ssl4_cross`` problem, cubic and optimal.
 
 The Table III figures show the paper's cubic, the cubic at the cones' own limits and, when
-``planner.solve`` is importable and its solve succeeds, the time-optimal motion.
+``planner.solve.api`` is importable and its solve succeeds, the time-optimal motion.
 
 Usage::
 
@@ -27,21 +27,21 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from planner import plotting  # noqa: E402
-from planner.cones import velocity_cone  # noqa: E402
-from planner.pipeline import baseline_motion, cubic_at_limits  # noqa: E402
-from planner.problem import load_problem, load_robot  # noqa: E402
+from planner import plots as plotting  # noqa: E402
+from planner.cones.cones import velocity_cone  # noqa: E402
+from planner.field.problem_baseline import baseline_motion, cubic_at_limits  # noqa: E402
+from planner.problem.frozen import load_problem, load_robot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def optimal_motion(problem):
     """The time-optimal motion of ``problem``, or ``None`` when the planner is missing or fails."""
-    if importlib.util.find_spec("planner.solve") is None:
-        print("planner.solve is not available: figures without the optimal motion", file=sys.stderr)
+    if importlib.util.find_spec("planner.solve.api") is None:
+        print("planner.solve.api is not available: figures without the optimal motion", file=sys.stderr)
         return None
     try:
-        from planner.solve import solve
+        from planner.solve.api import solve
 
         result = solve(problem)
     except Exception as exc:  # a figure script: report and go on without it

@@ -1,7 +1,7 @@
 """Re-planning latency per solver variant and scenario, measured (not asserted): a Markdown table.
 
-For each solver variant (:data:`planner.replan_solvers.VARIANTS`) and each scenario
-(``goal_moves``, ``mpc``; :mod:`planner.replan_bench`) it runs ``--count`` updates of Table III on
+For each solver variant (:data:`planner.replan.solvers.VARIANTS`) and each scenario
+(``goal_moves``, ``mpc``; :mod:`planner.runs.replan_bench`) it runs ``--count`` updates of Table III on
 ``--intervals`` intervals and prints median / p99 latency, median iterations, the verified fraction,
 the duration against cold multi-start solves and the median time split. A plain cold IPOPT solve
 (one start, no refinement, the default options) of the problem on the same mesh is timed in the
@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def cold_reference_s(problem, intervals: int) -> float:
     """Wall time [s] of one plain cold IPOPT solve (default options, held voltages, one start, no refinement),
     the NLP already compiled (its first solve is discarded)."""
-    from planner.replanner import held_planner, held_problem
-    from planner.transcription import Collocation
+    from planner.ocp.transcription import Collocation
+    from planner.replan.replanner import held_planner, held_problem
 
     problem = held_problem(problem)
     planner = held_planner(problem)
@@ -56,8 +56,8 @@ def table(rows: list, cold_s: float) -> str:
 
 
 def main(argv=None) -> int:
-    from planner.problem import load_problem
-    from planner.replan_bench import run_benchmark
+    from planner.problem.frozen import load_problem
+    from planner.runs.replan_bench import run_benchmark
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", default=str(ROOT / "problems" / "table3.yaml"))

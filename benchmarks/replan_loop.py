@@ -1,11 +1,11 @@
 """One-shot against closed-loop re-planned execution of a problem's time-optimal motion: a Markdown table.
 
-Both runs use the default simulator (:class:`~planner.sim_settings.SimulationSettings`: 1 kHz,
+Both runs use the default simulator (:class:`~planner.sim.settings.SimulationSettings`: 1 kHz,
 ideal pose measurement, slip on) and the robot file's controller gains (voltage feed-forward
 off unless ``--feedforward`` says otherwise):
 
 * one-shot: ``simulate_problem(problem, "optimal")`` -- the planner's plan, tracked by the PI loop;
-* re-planned: :func:`planner.sim_replan.simulate_replanning` at ``--hz`` on ``--intervals``
+* re-planned: :func:`planner.sim.replan.simulate_replanning` at ``--hz`` on ``--intervals``
   mesh intervals (from the measured state, to the goal; see that module for the semantics).
 
 Columns (the same computation on both runs):
@@ -73,7 +73,7 @@ def goal_arrival_s(result, goal, tol_m: float = ARRIVAL_TOL_M) -> float:
 
 def row(name: str, result, goal, planned_s: float, wall_s: float, run=None) -> dict:
     """The figures of one run (JSON-ready; None for what does not apply)."""
-    from planner.sim_result import wrap_angle
+    from planner.sim.result import wrap_angle
 
     arrival = goal_arrival_s(result, goal)
     rep = run.summary() if run is not None else {}
@@ -112,10 +112,10 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = ap.parse_args(argv)
 
-    from planner.problem import load_problem
-    from planner.sim_cli import simulate_problem
-    from planner.sim_gains import ControllerGains
-    from planner.sim_replan import simulate_replanning
+    from planner.problem.frozen import load_problem
+    from planner.sim.gains import ControllerGains
+    from planner.sim.problems import simulate_problem
+    from planner.sim.replan import simulate_replanning
 
     problem = load_problem(args.problem)
     gains = ControllerGains.for_problem(problem)

@@ -4,7 +4,7 @@ Draws ``--count`` seeded random boundary-condition problems for the shipped robo
 them deliberately hard (boundary speeds up to 1.1x the Velocity Cone's D', so some lie outside
 it; rotations up to 2.5 turns; moves up to 8 m), solves each with the ``full`` constraint set on
 one coarse mesh (30 Radau intervals of degree 3, one start, no refinement) and sorts the outcome
-(:mod:`planner.robustness`):
+(:mod:`planner.runs.robustness`):
 
 * verified -- the plan passed the independent re-simulation check;
 * infeasible with a reason -- ``InfeasibleProblem`` with a message, or a returned plan that is
@@ -30,11 +30,11 @@ import sys
 from pathlib import Path
 
 from planner.errors import PlannerError
-from planner.executors import SchedulerError, parse_scheduler
-from planner.jsonio import jsonable
-from planner.problem import load_robot
-from planner.robustness import MESH, classify, random_problems, report_run_info, run_report
-from planner.streaming import stream_from_args
+from planner.io.jsonable import jsonable
+from planner.problem.frozen import load_robot
+from planner.runs.executors import SchedulerError, parse_scheduler
+from planner.runs.robustness import MESH, classify, random_problems, report_run_info, run_report
+from planner.runs.streaming import stream_from_args
 
 __all__ = ["MESH", "classify", "main", "random_problems"]
 

@@ -28,11 +28,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def measure(control: str) -> dict:
     """One default solve of Table III with ``control`` and the CSV figures of its plan."""
-    from planner.output import trajectory_columns, write_solution
-    from planner.problem import load_problem
-    from planner.solve import solve
+    from planner.io.output import write_solution
+    from planner.io.rows import trajectory_columns
+    from planner.problem.frozen import load_problem
+    from planner.solve.api import solve
 
-    p = load_problem(ROOT / "problems" / "table3.yaml").with_planner(control=control)
+    p = load_problem(ROOT / "problems" / "table3.yaml").with_settings(control=control)
     t0 = time.perf_counter()
     r = solve(p)
     wall = time.perf_counter() - t0

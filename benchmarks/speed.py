@@ -28,9 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 COLD = """
 import time, json
 t0 = time.perf_counter()
-from planner.problem import load_problem
-from planner.solve import solve
-from planner.transcription import Collocation
+from planner.problem.frozen import load_problem
+from planner.solve.api import solve
+from planner.ocp.transcription import Collocation
 p = load_problem({path!r})
 r = solve(p, method=Collocation(100, {degree}, {scheme!r}), starts=1, refine=False)
 print(json.dumps({{"wall_s": time.perf_counter() - t0, "solve_time_s": r.solve_time_s,
@@ -53,9 +53,9 @@ def cold(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
 def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
     import numpy as np
 
-    from planner.problem import BoundaryState, load_problem
-    from planner.solve import SolverOptions, solve
-    from planner.transcription import Collocation
+    from planner.ocp.transcription import Collocation
+    from planner.problem.frozen import BoundaryState, load_problem
+    from planner.solve.api import SolverOptions, solve
 
     REFERENCE_MESH = Collocation(100, degree, scheme)
 
@@ -84,8 +84,8 @@ def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
 
 
 def user_run() -> dict:
-    from planner.problem import load_problem
-    from planner.solve import solve
+    from planner.problem.frozen import load_problem
+    from planner.solve.api import solve
 
     t = time.perf_counter()
     r = solve(load_problem(ROOT / "problems" / "table3.yaml"))

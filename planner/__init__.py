@@ -5,20 +5,19 @@ Dynamic Constraints on Omni-Directional Mobile Robots", generalised to any numbe
 any angles, and a direct-collocation planner under the coupled motor model.
 
 Build once, solve many: :class:`Planner` owns the compiled NLPs of one robot and constraint set;
-:func:`planner.solve.solve` (``from planner.solve import solve``) is a thin wrapper for scripts
+:func:`planner.solve.api.solve` (``from planner.solve.api import solve``) is a thin wrapper for scripts
 (the module keeps its name, so it is not re-exported here under the same name).
 """
 
 __version__ = "0.2.0"
 
-from .baselines import CubicTrajectory, Limits, Samples, TrapezoidTrajectory, minimum_time_cubic
-from .check import ConeVerdict, MotionCheck, check_motion
-from .cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
-from .constraints import CONES, FULL, NO_SLIP_OFF, ConstraintSet, RampModel, constraint_set
-from .errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
-from .field import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
-from .integrate import ZOHIntegrator, ZOHRun, zoh_simulate
-from .limits import (
+from planner.check.resimulate import Tolerances
+from planner.cones.cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
+from planner.errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
+from planner.field.problem_baseline import baseline_motion, cubic_at_limits
+from planner.motion.baselines import CubicTrajectory, Limits, Samples, TrapezoidTrajectory, minimum_time_cubic
+from planner.motion.membership import ConeVerdict, MotionCheck, check_motion
+from planner.ocp.limits import (
     Constraint,
     FieldLimit,
     GoalState,
@@ -29,17 +28,18 @@ from .limits import (
     WheelSpeedLimit,
     Where,
 )
-from .model import STATE_NAMES, Robot, Wheel, rotation, to_body, to_world
-from .options import SolverOptions
-from .pipeline import baseline_motion, cubic_at_limits
-from .planner import Planner
-from .problem import BoundaryState, Margins, Problem, load_problem, load_robot
-from .replanner import Replanner, ReplanResult, ReplanStatus
-from .result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
-from .simulation import ControllerGains, SimulationResult, SimulationSettings, simulate, simulate_problem
-from .solve import relaxation_lower_bound
-from .transcription import Collocation
-from .verify import Tolerances
+from planner.ocp.models import CONES, FULL, NO_SLIP_OFF, ConstraintSet, RampModel, constraint_set
+from planner.ocp.transcription import Collocation
+from planner.problem.frozen import BoundaryState, Margins, Problem, load_problem, load_robot
+from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
+from planner.replan.replanner import Replanner, ReplanResult, ReplanStatus
+from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
+from planner.robot.integrate import ZOHIntegrator, ZOHRun, zoh_simulate
+from planner.robot.model import STATE_NAMES, Robot, Wheel, rotation, to_body, to_world
+from planner.sim import ControllerGains, SimulationResult, SimulationSettings, simulate, simulate_problem
+from planner.solve.api import relaxation_lower_bound
+from planner.solve.compiled import Planner
+from planner.solve.options import SolverOptions
 
 __all__ = [
     "Replanner", "ReplanResult", "ReplanStatus", "FieldLayout", "Waypoint", "CircleObstacle", "PolygonObstacle",

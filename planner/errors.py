@@ -3,7 +3,7 @@
 Every failure the library reports is one of these; nothing returns ``None`` or a
 status string in place of a result.
 
-Exit codes used by the CLI (:mod:`planner.cli`):
+Exit codes used by the CLI (:mod:`planner.cli.main`):
 
 * 0 -- success
 * 1 -- internal error (a bug: please report it)

@@ -19,8 +19,8 @@ import enum
 
 import numpy as np
 
-from .baselines import PeakMixin, Samples
-from .model import HEADING, POSE, TWIST, to_world
+from planner.motion.baselines import PeakMixin, Samples
+from planner.robot.model import HEADING, POSE, TWIST, to_world
 
 
 class Status(str, enum.Enum):
@@ -187,12 +187,12 @@ class SolverStats:
         Intervals of each segment's phase on the final mesh (``(intervals,)`` with one segment).
     duration_error_estimate_s : float
         Richardson's estimate of the final duration's discretisation error from the last two
-        meshes (:func:`planner.strategy.duration_error_estimate`) [s]; ``nan`` after one mesh.
+        meshes (:func:`planner.solve.strategy.duration_error_estimate`) [s]; ``nan`` after one mesh.
     linear_solver : str
-        IPOPT's linear solver (``"ldl"``, omniplan's LDLᵀ, or ``"mumps"``; :mod:`planner.kkt`).
+        IPOPT's linear solver (``"ldl"``, omniplan's LDLᵀ, or ``"mumps"``; :mod:`planner.linsolve.kkt`).
     linear_solver_fallbacks : int
         IPOPT solves of this plan that did not converge with the LDLᵀ and were solved again with
-        MUMPS (:class:`planner.kkt.FallbackSolver`).
+        MUMPS (:class:`planner.linsolve.kkt.FallbackSolver`).
     """
 
     solve_time_s: float

@@ -3,8 +3,8 @@ shipped one, and a 'plan' of held voltages for open-loop runs."""
 
 import numpy as np
 
-from planner.baselines import Samples
-from planner.model import Wheel
+from planner.motion.baselines import Samples
+from planner.robot.model import Wheel
 
 
 def _four(robot):

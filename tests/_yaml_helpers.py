@@ -2,11 +2,10 @@
 
 import pytest
 
-from planner.cli import main
+from planner.cli.main import main
 from planner.errors import ProblemFileError
-from planner.problem import load_problem
-
-from .conftest import ROOT
+from planner.problem.frozen import load_problem
+from tests.conftest import ROOT
 
 PROBLEMS_DIR = ROOT / "problems"
 

@@ -14,7 +14,7 @@ settings.register_profile("ci", derandomize=True, database=None)
 if os.environ.get("CI") or os.environ.get("OMNIPLAN_CI"):
     settings.load_profile("ci")
 
-from planner.problem import load_problem, load_robot, problem_paths  # noqa: E402
+from planner.problem.frozen import load_problem, load_robot, problem_paths  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "models" / "ou_phase6.yaml"

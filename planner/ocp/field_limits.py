@@ -1,0 +1,354 @@
+"""Constraint objects of a real field: obstacles, keep-in region, waypoints and segment limits.
+
+Each is a small :class:`~planner.ocp.limits.Constraint` (an expression plus where it applies); the
+transcription walks them like the robot's own limits. Positions are in metres, the footprint is
+the robot's circle of radius ``R`` (:attr:`~planner.robot.model.Robot.body_radius_m`).
+
+Obstacle clearance is imposed at every constraint point (state-only rows, so not repeated at an
+interval's start):
+
+* a circle of radius ``r`` at ``c``: ``|p - c|^2 / (r + R + s)^2 >= 1`` (smooth);
+* a convex polygon: for every edge ``[a, b]``, the squared distance from ``p`` to the segment,
+  ``|p - a - t* (b - a)|^2 / (R + s)^2 >= 1`` with ``t* = clip((p - a).(b - a) / |b - a|^2, 0, 1)``.
+  Outside a convex polygon the smallest of these is the squared distance to the polygon; each
+  row is continuously differentiable (its Hessian jumps where ``t*`` clips, which IPOPT handles).
+  The rows keep the footprint off every edge; a point deep inside a large polygon would satisfy
+  them too, so the guess goes around the obstacles and the check measures the exact signed
+  clearance between points (:mod:`planner.check.field`).
+
+``s`` is a small safety distance (:attr:`planner.solve.options.SolverOptions.obstacle_margin_m`, 3 mm by
+default; the check accepts -1 mm between points).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from planner.ocp.limits import Constraint, Where
+from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
+from planner.robot.model import HEADING, POSITION, TWIST
+
+__all__ = ["CircleClearance", "KeepInLimit", "PointAtLimit", "PolygonClearance", "SpeedLimit", "TurnRateLimit",
+           "WaypointLimit", "field_constraints"]
+
+
+def _tuple2(points) -> tuple:
+    return tuple((float(x), float(y)) for x, y in np.asarray(points, float).reshape(-1, 2))
+
+
+def _ccw(vertices) -> np.ndarray:
+    """Vertices (m, 2) in counter-clockwise order."""
+    v = np.asarray(vertices, float)
+    area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+    return v if area > 0 else v[::-1]
+
+
+class _StateRows(Constraint):
+    """A state-only row constraint ``g(x) >= 1`` (or ``<= hi``) at every constraint point."""
+
+    uses_control = False
+    two_sided = False
+
+    def bounds(self, boundary, m):
+        return np.ones(m), np.full(m, np.inf)
+
+
+class CircleClearance(_StateRows):
+    """The footprint stays out of a disc: ``|p - c|^2 / (r + R)^2 >= 1``.
+
+    Parameters
+    ----------
+    center : tuple of 2 float
+        Centre [m].
+    radius_m : float
+        Obstacle radius [m].
+    footprint_radius_m : float
+        The robot's footprint radius ``R`` plus any safety distance [m].
+    """
+
+    name = "obstacle_circle"
+
+    def __init__(self, center, radius_m: float, footprint_radius_m: float):
+        self.center = (float(center[0]), float(center[1]))
+        self.radius_m = float(radius_m)
+        self.footprint_radius_m = float(footprint_radius_m)
+
+    def expression(self, model, x, u):
+        r = self.radius_m + self.footprint_radius_m
+        d = x[POSITION] - ca.DM(self.center)
+        return ca.sumsqr(d) / r**2
+
+
+class PolygonClearance(_StateRows):
+    """The footprint stays off every edge of a convex polygon: one row per edge (module docstring).
+
+    Parameters
+    ----------
+    vertices : sequence of (x, y)
+        The polygon [m], in order.
+    footprint_radius_m : float
+        ``R`` plus any safety distance [m].
+    """
+
+    name = "obstacle_polygon"
+
+    def __init__(self, vertices, footprint_radius_m: float):
+        self.vertices = _tuple2(_ccw(vertices))
+        self.footprint_radius_m = float(footprint_radius_m)
+
+    def expression(self, model, x, u):
+        v = np.asarray(self.vertices)
+        p = x[POSITION]
+        rows = []
+        for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+            e = b - a
+            t = ca.fmin(ca.fmax(ca.dot(p - ca.DM(a), ca.DM(e)) / float(e @ e), 0.0), 1.0)
+            rows.append(ca.sumsqr(p - ca.DM(a) - t * ca.DM(e)))
+        return ca.vertcat(*rows) / self.footprint_radius_m**2
+
+
+class KeepInLimit(_StateRows):
+    """The footprint stays inside a convex polygon: ``n_i . p <= b_i - R`` for every edge.
+
+    Rows are the signed distances (unit outward normals ``n_i``) [m]. An axis-aligned rectangle
+    needs no rows: it becomes bounds on the positions of every mesh and collocation point
+    (:meth:`narrow`), the same constraint at the same points, which IPOPT handles without slacks
+    or Jacobian rows.
+
+    Parameters
+    ----------
+    vertices : sequence of (x, y)
+        The keep-in polygon [m], in order.
+    footprint_radius_m : float
+        ``R`` [m].
+    """
+
+    name = "keep_in"
+
+    def __init__(self, vertices, footprint_radius_m: float):
+        self.vertices = _tuple2(_ccw(vertices))
+        self.footprint_radius_m = float(footprint_radius_m)
+
+    @property
+    def rectangle(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """``((x_min, x_max), (y_min, y_max))`` [m] of the polygon when it is an axis-aligned
+        rectangle (every edge horizontal or vertical), else ``None``."""
+        v = np.asarray(self.vertices)
+        e = np.roll(v, -1, axis=0) - v
+        if len(v) != 4 or not np.all((e[:, 0] == 0) ^ (e[:, 1] == 0)):
+            return None
+        return (float(v[:, 0].min()), float(v[:, 0].max())), (float(v[:, 1].min()), float(v[:, 1].max()))
+
+    def halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(n (m, 2), b (m,))``: unit outward normals and offsets, inside is ``n p <= b``."""
+        v = np.asarray(self.vertices)
+        e = np.roll(v, -1, axis=0) - v
+        n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        return n, np.einsum("ij,ij->i", n, v)
+
+    def expression(self, model, x, u):
+        if self.rectangle is not None:
+            return None
+        n, _ = self.halfplanes()
+        return ca.mtimes(ca.DM(n), x[POSITION])
+
+    def bounds(self, boundary, m):
+        _, b = self.halfplanes()
+        return np.full(m, -np.inf), b - self.footprint_radius_m
+
+    def narrow(self, model, box, boundary):
+        rect, R = self.rectangle, self.footprint_radius_m
+        if rect is None:
+            return
+        for i, (lo, hi) in zip(range(POSITION.start, POSITION.stop), rect, strict=True):
+            box.states(i, lo + R, hi - R)
+
+
+#: fraction of a segment's speed or turn-rate limit the optimizer plans to, so that the motion
+#: between its points (checked densely, 0.5 % accepted) keeps the limit; where it does not, the
+#: local back-off tightens the intervals that cross it. 0.995 (was 0.975, which cost field_lane
+#: 1.4 %: 5.8350 -> 5.7550 s, both verified; 1.0035 of the independent reference's limit, was 1.0175)
+SEGMENT_LIMIT_SHARE = 0.995
+
+
+class SpeedLimit(_StateRows):
+    """``|v|^2 / (0.995 v_max)^2 <= 1`` on one segment (the body speed equals the world speed).
+
+    Parameters
+    ----------
+    phase : int
+        The segment.
+    max_speed_m_s : float
+        [m/s].
+    """
+
+    name = "segment_speed"
+
+    def __init__(self, phase: int, max_speed_m_s: float):
+        self.phase = int(phase)
+        self.max_speed_m_s = float(max_speed_m_s)
+
+    def expression(self, model, x, u):
+        return ca.sumsqr(model.world_velocity_expr(x)[:2]) / (SEGMENT_LIMIT_SHARE * self.max_speed_m_s)**2
+
+    def bounds(self, boundary, m):
+        return np.full(m, -np.inf), np.ones(m)
+
+
+class TurnRateLimit(Constraint):
+    """``|omega| <= 0.995 omega_max`` on one segment: bounds on the turn rate at its points.
+
+    Parameters
+    ----------
+    phase : int
+    max_omega_rad_s : float
+        [rad/s].
+    """
+
+    name = "segment_omega"
+
+    def __init__(self, phase: int, max_omega_rad_s: float):
+        self.phase = int(phase)
+        self.max_omega_rad_s = float(max_omega_rad_s)
+
+    def narrow(self, model, box, boundary):
+        w = SEGMENT_LIMIT_SHARE * self.max_omega_rad_s
+        factor = (getattr(boundary, "interval_scale", None) or {}).get(self.name)   # the local back-off
+        box.phase_states(TWIST.stop - 1, -w, w, self.phase, factor)
+
+
+class PointAtLimit(_StateRows):
+    """The body x axis within ``tol`` of the direction to a point, on one segment.
+
+    With ``(c, s) = (cos phi, sin phi)`` and ``d = target - p``: ``dot = c d_x + s d_y``,
+    ``cross = c d_y - s d_x``; the rows ``cross - tan(tol) dot <= 0`` and
+    ``-cross - tan(tol) dot <= 0`` say the angle is at most ``tol`` (and the point is ahead).
+
+    Parameters
+    ----------
+    phase : int
+    target : tuple of 2 float
+        [m].
+    tolerance_rad : float
+        In ``(0, pi/2)``.
+    """
+
+    name = "point_at"
+
+    def __init__(self, phase: int, target, tolerance_rad: float):
+        self.phase = int(phase)
+        self.target = (float(target[0]), float(target[1]))
+        self.tolerance_rad = float(tolerance_rad)
+
+    def expression(self, model, x, u):
+        c, s = ca.cos(x[HEADING]), ca.sin(x[HEADING])
+        d = ca.DM(self.target) - x[POSITION]
+        dot = c * d[0] + s * d[1]
+        cross = c * d[1] - s * d[0]
+        k = math.tan(self.tolerance_rad)
+        return ca.vertcat(cross - k * dot, -cross - k * dot)
+
+    def bounds(self, boundary, m):
+        return np.full(m, -np.inf), np.zeros(m)
+
+
+class WaypointLimit(Constraint):
+    """Reach a waypoint at the boundary where phase ``waypoint`` starts.
+
+    Bounds fix what is exact: the position (without a tolerance), the heading when given, the
+    body velocity and turn rate when ``stop``, the body velocity when the world velocity and the
+    heading are both given. Rows carry the rest: ``|p - w|^2 <= tol^2`` for a tolerance, and the
+    world velocity ``R(phi) v_body`` when it is given but the heading is free.
+
+    Parameters
+    ----------
+    waypoint : int
+        The phase boundary (1 = the first waypoint).
+    point : Waypoint
+    """
+
+    name = "waypoint"
+    where = Where.WAYPOINT
+
+    def __init__(self, waypoint: int, point: Waypoint):
+        self.waypoint = int(waypoint)
+        self.point = point
+
+    def _velocity_rows(self, model) -> bool:
+        p = self.point
+        return (not p.stop and p.velocity_world is not None and p.phi_rad is None
+                and not model.world_velocity_in_state)
+
+    def expression(self, model, x, u):
+        rows = []
+        if self.point.tolerance_m > 0:
+            rows.append(ca.sumsqr(x[POSITION] - ca.DM(self.point.position)))
+        if self._velocity_rows(model):
+            rows.append(model.world_velocity_expr(x)[:2])
+        return ca.vertcat(*rows) if rows else None
+
+    def bounds(self, boundary, m):
+        lo, hi = [], []
+        if self.point.tolerance_m > 0:
+            lo.append(-np.inf)
+            hi.append(self.point.tolerance_m**2)
+        if m > len(lo):
+            v = np.asarray(self.point.velocity_world, float)
+            lo += list(v)
+            hi += list(v)
+        return np.array(lo), np.array(hi)
+
+    def narrow(self, model, box, boundary):
+        p, k = self.point, box.node(self.waypoint)
+        if p.tolerance_m == 0:
+            box.fix(POSITION, np.array(p.position), k)
+        if p.phi_rad is not None:
+            box.fix(HEADING, p.phi_rad, k)
+        if p.stop:
+            box.fix(TWIST, np.zeros(3), k)
+        elif p.velocity_world is not None and not self._velocity_rows(model):
+            v = np.array([*p.velocity_world, 0.0])
+            b = model.boundary_state(np.array([0.0, 0.0, p.phi_rad or 0.0]), v)
+            box.fix(slice(TWIST.start, TWIST.stop - 1), b[TWIST][:2], k)
+
+
+def field_constraints(layout: FieldLayout, footprint_radius_m: float, safety_m: float = 0.0) -> tuple:
+    """The constraint objects of a field layout.
+
+    Parameters
+    ----------
+    layout : FieldLayout
+    footprint_radius_m : float
+        The robot's ``R`` [m].
+    safety_m : float
+        Extra distance kept from obstacles and the keep-in edge [m].
+
+    Returns
+    -------
+    tuple of Constraint
+        Obstacles, keep-in, waypoints (``WaypointLimit(k, ...)`` for k = 1..), segment limits.
+    """
+    R = float(footprint_radius_m)
+    out = []
+    for ob in layout.obstacles:
+        if isinstance(ob, CircleObstacle):
+            out.append(CircleClearance(ob.center, ob.radius_m, R + safety_m))
+        elif isinstance(ob, PolygonObstacle):
+            out.append(PolygonClearance(ob.vertices, R + safety_m))
+        else:
+            raise TypeError(f"unknown obstacle {ob!r}")
+    if isinstance(layout.keep_in, KeepIn):
+        out.append(KeepInLimit(layout.keep_in.vertices, R + safety_m))
+    out += [WaypointLimit(k + 1, w) for k, w in enumerate(layout.waypoints)]
+    for seg in layout.segments:
+        if seg.max_speed_m_s is not None:
+            out.append(SpeedLimit(seg.index, seg.max_speed_m_s))
+        if seg.max_omega_rad_s is not None:
+            out.append(TurnRateLimit(seg.index, seg.max_omega_rad_s))
+        if seg.point_at is not None:
+            pa = seg.point_at
+            out.append(PointAtLimit(seg.index, (pa.x_m, pa.y_m), pa.tolerance_rad))
+    return tuple(out)

@@ -1,0 +1,344 @@
+"""Constraint objects: each limit is a small class that says what it bounds and where.
+
+A constraint reduces to one of two canonical forms, which the transcription
+(:class:`planner.ocp.transcription.NLP`) walks without knowing what the limit is:
+
+* **rows** -- ``lo <= g(x, u) <= hi`` with ``g`` a CasADi expression of one state and the
+  control in force (:meth:`Constraint.expression`, :meth:`Constraint.bounds`), imposed
+  ``where`` the constraint says (:class:`Where`): at every constraint point of every interval,
+  once per interval on the control, at the start or at the goal. Rows are normalised so that
+  the physical limit is ``|g| <= 1``; a planning margin ``m`` keeps ``|g| <= 1 - m``.
+* **box** -- bounds on the decision variables themselves (:meth:`Constraint.narrow`): a
+  voltage limit, the field, the boundary states.
+
+The expressions depend only on the robot and the constraint's structure; the numbers that
+change between solves (margins, boundary values, field bounds) enter through the bounds, so an
+NLP built once is solved many times.
+
+A new limit is a new small class here; nothing in the transcription changes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+import casadi as ca
+import numpy as np
+
+from planner.robot.model import HEADING, POSE, POSITION, TWIST
+
+
+class Where(str, enum.Enum):
+    """Where a row constraint applies."""
+
+    POINTS = "points"        #: every constraint point of every interval, under that interval's control
+    INTERVAL = "interval"    #: once per interval, on the held control alone
+    START = "start"          #: the first mesh point
+    GOAL = "goal"            #: the last mesh point (under the last interval's control)
+    WAYPOINT = "waypoint"    #: the mesh point where phase ``waypoint`` starts (under the arriving control)
+
+
+@dataclasses.dataclass
+class Box:
+    """Bounds on the scaled decision variables, narrowed by the box constraints.
+
+    Arrays are in physical units here (the NLP scales them): ``X`` (nx, N+1) mesh points,
+    ``Xc`` (nx, d N) collocation points, ``U`` (nu, N) controls; each has ``lo`` and ``hi``.
+    """
+
+    X_lo: np.ndarray
+    X_hi: np.ndarray
+    Xc_lo: np.ndarray
+    Xc_hi: np.ndarray
+    U_lo: np.ndarray
+    U_hi: np.ndarray
+    phase_starts: np.ndarray | None = None
+
+    def phase_nodes(self, phase: int) -> tuple[slice, slice]:
+        """Mesh points (both ends included) and collocation columns of ``phase``."""
+        N = self.X_lo.shape[1] - 1
+        starts = np.array([0, N]) if self.phase_starts is None else np.asarray(self.phase_starts)
+        d = self.Xc_lo.shape[1] // N
+        a, b = int(starts[phase]), int(starts[phase + 1])
+        return slice(a, b + 1), slice(a * d, b * d)
+
+    def node(self, waypoint: int) -> int:
+        """The mesh point of phase boundary ``waypoint`` (where phase ``waypoint`` starts)."""
+        return int(self.phase_starts[waypoint])
+
+    def phase_states(self, index, lo, hi, phase: int, interval_factor=None) -> None:
+        """Intersect the bounds of state components ``index`` with ``[lo, hi]`` on one phase.
+
+        ``interval_factor`` (N,), optional: ``lo`` and ``hi`` times the factor of each interval at
+        its collocation points, and times the smaller of the two adjacent intervals' at a mesh point.
+        """
+        nodes, cols = self.phase_nodes(phase)
+        f_nodes = f_cols = 1.0
+        if interval_factor is not None:
+            f = np.asarray(interval_factor, float)[nodes.start:nodes.stop - 1]
+            f_cols = np.repeat(f, (cols.stop - cols.start) // max(len(f), 1))
+            f_nodes = np.minimum(np.append(f, f[-1]), np.insert(f, 0, f[0]))
+        for X_lo, X_hi, sl, fac in ((self.X_lo, self.X_hi, nodes, f_nodes), (self.Xc_lo, self.Xc_hi, cols, f_cols)):
+            X_lo[index, sl] = np.maximum(X_lo[index, sl], lo * fac)
+            X_hi[index, sl] = np.minimum(X_hi[index, sl], hi * fac)
+
+    def states(self, index, lo, hi, nodes=slice(None), collocation: bool = True) -> None:
+        """Intersect the bounds of state components ``index`` with ``[lo, hi]`` at mesh ``nodes``."""
+        self.X_lo[index, nodes] = np.maximum(self.X_lo[index, nodes], lo)
+        self.X_hi[index, nodes] = np.minimum(self.X_hi[index, nodes], hi)
+        if collocation:
+            self.Xc_lo[index] = np.maximum(self.Xc_lo[index], lo)
+            self.Xc_hi[index] = np.minimum(self.Xc_hi[index], hi)
+
+    def fix(self, index, value, node: int) -> None:
+        """Fix state components ``index`` at mesh ``node`` to ``value``."""
+        self.X_lo[index, node] = value
+        self.X_hi[index, node] = value
+
+    def controls(self, lo, hi) -> None:
+        """Intersect every control's bounds with ``[lo, hi]`` (arrays of shape (nu,))."""
+        self.U_lo = np.maximum(self.U_lo, np.asarray(lo, float)[:, None])
+        self.U_hi = np.minimum(self.U_hi, np.asarray(hi, float)[:, None])
+
+
+@dataclasses.dataclass(frozen=True)
+class Boundary:
+    """The numbers of one solve that constraints read when their bounds are set.
+
+    Attributes
+    ----------
+    x_start, x_goal : ndarray, shape (nx,)
+        Model states at the start and the goal (the goal's heading ignored when free).
+    goal_velocity_world : ndarray, shape (3,)
+        Goal world velocity ``(xdot, ydot, phidot)`` [m/s, m/s, rad/s].
+    margins : planner.problem.Margins
+        Fractions of the limits kept in reserve.
+    field : tuple ((x_min, x_max), (y_min, y_max)) or None
+        Field bounds [m].
+    interval_scale : dict or None
+        ``{limit name: ndarray (N,)}``: factors (<= 1) on that limit's row bounds in each mesh
+        interval, on top of the margin (the local back-off of :func:`planner.solve.backoff.back_off`).
+    """
+
+    x_start: np.ndarray
+    x_goal: np.ndarray
+    goal_velocity_world: np.ndarray
+    margins: object
+    field: tuple | None = None
+    interval_scale: dict | None = None
+
+
+class Constraint:
+    """Base class: a limit with a name, the margin that shrinks it and where it applies.
+
+    Subclasses override :meth:`expression` (row constraints) and/or :meth:`narrow` (box
+    constraints). Instances must be immutable and hashable: the NLP is cached by them.
+    """
+
+    name = "constraint"
+    where = Where.POINTS
+    #: attribute of :class:`~planner.problem.frozen.Margins` that shrinks this limit ("" for none)
+    margin = ""
+    #: ``-hi <= g <= hi`` when True, else ``g <= hi``
+    two_sided = True
+    #: whether the rows depend on the control; a state-only row is not repeated at an interval's start,
+    #: which is the previous interval's end (and, for the first interval, the given start state)
+    uses_control = True
+    #: the phase (segment) a :attr:`Where.POINTS` / :attr:`Where.INTERVAL` row applies on; None: all
+    phase = None
+    #: the phase boundary a :attr:`Where.WAYPOINT` constraint applies at (1 = the first waypoint)
+    waypoint = None
+
+    def expression(self, model, x, u):
+        """Rows ``g`` (CasADi, shape (m,)) at one state ``x`` under control ``u``; ``None``: no rows."""
+        return None
+
+    def bounds(self, boundary: Boundary, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` of the ``m`` rows: ``1 - margin`` on each side (or one side)."""
+        keep = 1.0 - (getattr(boundary.margins, self.margin) if self.margin else 0.0)
+        hi = np.full(m, keep)
+        return (-hi if self.two_sided else np.full(m, -np.inf)), hi
+
+    def narrow(self, model, box: Box, boundary: Boundary) -> None:
+        """Narrow the variable bounds (box constraints); rows-only constraints do nothing."""
+
+    def __eq__(self, other):
+        return type(self) is type(other) and vars(self) == vars(other)
+
+    def __hash__(self):
+        return hash((type(self).__name__, tuple(sorted(vars(self).items()))))
+
+    def __repr__(self):
+        args = ", ".join(f"{k}={v!r}" for k, v in sorted(vars(self).items()))
+        return f"{type(self).__name__}({args})"
+
+
+# ------------------------------------------------------------------ the physical limits
+
+
+class VoltageLimit(Constraint):
+    """``|E_i| <= e (1 - margin)``: bounds on the voltage controls."""
+
+    name = "voltage"
+    margin = "voltage"
+
+    def narrow(self, model, box, boundary):
+        e = model.robot.voltage_max_V * (1.0 - boundary.margins.voltage)
+        model.bound_voltages(box, e)
+
+
+class TractionLimit(Constraint):
+    """``|T_i| <= mu m g / N``: no wheel slips; ``T`` from the EOM at the state and voltages.
+
+    Parameters
+    ----------
+    on_state : bool
+        The voltages are part of the state (:class:`~planner.ocp.models.RampModel`): the rows
+        are state-only (not repeated at an interval's start).
+    """
+
+    name = "traction"
+    margin = "friction"
+
+    def __init__(self, on_state: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+
+    def expression(self, model, x, u):
+        robot = model.robot
+        return robot.traction_function(*model.robot_inputs(x, u)) / robot.traction_limit_N
+
+
+class SlewLimit(Constraint):
+    """``|dE_i/dt| <= slew`` [V/s]: bounds on the voltage slew rates (the controls of the ramp model).
+
+    Parameters
+    ----------
+    slew_V_s : float
+        Largest voltage rate of change [V/s].
+    """
+
+    name = "slew"
+
+    def __init__(self, slew_V_s: float):
+        self.slew_V_s = float(slew_V_s)
+
+    def narrow(self, model, box, boundary):
+        box.controls(np.full(model.nu, -self.slew_V_s), np.full(model.nu, self.slew_V_s))
+
+
+class WheelSpeedLimit(Constraint):
+    """``|w_i| <= u`` with ``w = J v_body / r``: the Velocity Cone on the body velocity."""
+
+    name = "wheel_speed"
+    margin = "wheel_speed"
+    uses_control = False
+
+    def expression(self, model, x, u):
+        robot = model.robot
+        return ca.mtimes(ca.DM(robot.body_to_wheel / robot.wheel_speed_limit_rad_s), x[TWIST])
+
+
+class PolygonLimit(Constraint):
+    """``A z / b <= 1`` for a polygon ``(A, b)`` on the state's world velocity or on the control.
+
+    Parameters
+    ----------
+    name : str
+    A : tuple of tuples, shape (m, 3)
+    b : tuple, shape (m,)
+    on : str
+        ``"velocity"`` (the world velocity in the state; :attr:`Where.POINTS`) or ``"control"``
+        (:attr:`Where.INTERVAL`).
+    margin : str
+        The :class:`~planner.problem.frozen.Margins` attribute that shrinks it.
+    """
+
+    two_sided = False
+
+    def __init__(self, name: str, A, b, on: str, margin: str):
+        self.name = name
+        self.A = tuple(map(tuple, np.asarray(A, float).tolist()))
+        self.b = tuple(np.asarray(b, float).tolist())
+        self.on = on
+        self.margin = margin
+        self.where = Where.POINTS if on == "velocity" else Where.INTERVAL
+        self.uses_control = on != "velocity"
+
+    def expression(self, model, x, u):
+        rows = ca.DM(np.asarray(self.A) / np.asarray(self.b)[:, None])
+        return ca.mtimes(rows, model.world_velocity_expr(x) if self.on == "velocity" else u)
+
+
+class ControlBox(Constraint):
+    """``|u_i| <= scale_i``: a plain box on the controls (the cone model's accelerations)."""
+
+    name = "control_box"
+
+    def narrow(self, model, box, boundary):
+        box.controls(-model.u_scale, model.u_scale)
+
+
+# -------------------------------------------------------------- boundary conditions
+
+
+class StartState(Constraint):
+    """The start state is fixed."""
+
+    name = "start"
+
+    def narrow(self, model, box, boundary):
+        box.fix(slice(0, len(boundary.x_start)), boundary.x_start, 0)   # a ramp model's voltages stay free
+
+
+class GoalState(Constraint):
+    """The goal: position always; heading unless free; velocity.
+
+    With a fixed heading (or a model whose state holds the world velocity) every goal component
+    is a bound. With a free heading and the body velocity in the state, the goal's world velocity
+    ``R(phi) v_body`` is a row constraint at the goal (an equality).
+
+    Parameters
+    ----------
+    heading_free : bool
+        The goal heading is left to the optimizer.
+    """
+
+    name = "goal"
+    where = Where.GOAL
+
+    def __init__(self, heading_free: bool = False):
+        self.heading_free = bool(heading_free)
+
+    def _velocity_rows(self, model) -> bool:
+        return self.heading_free and not model.world_velocity_in_state
+
+    def expression(self, model, x, u):
+        return model.world_velocity_expr(x) if self._velocity_rows(model) else None
+
+    def bounds(self, boundary, m):
+        v = np.asarray(boundary.goal_velocity_world, float)
+        return v, v
+
+    def narrow(self, model, box, boundary):
+        N = box.X_lo.shape[1] - 1
+        goal = np.asarray(boundary.x_goal, float)
+        box.fix(POSITION, goal[POSITION], N)
+        if not self.heading_free:
+            box.fix(HEADING, goal[HEADING], N)
+        if not self._velocity_rows(model):
+            box.fix(TWIST, goal[TWIST], N)
+
+
+class FieldLimit(Constraint):
+    """The position stays inside the field ``x_min <= x <= x_max``, ``y_min <= y <= y_max``
+    (bounds at every mesh and collocation point; the values come from :attr:`Boundary.field`)."""
+
+    name = "field"
+
+    def narrow(self, model, box, boundary):
+        if boundary.field is None:
+            return
+        for i, (lo, hi) in zip(range(POSE.start, POSITION.stop), boundary.field, strict=True):
+            box.states(i, lo, hi)

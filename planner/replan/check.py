@@ -1,0 +1,122 @@
+"""The re-planner's check: one compiled CVODES sweep over the whole mesh.
+
+:func:`planner.check.resimulate.resimulate_voltages` calls CVODES once per interval from Python (about
+0.45 ms each: 45 ms for 100 intervals whatever the grid). :class:`MeshCheck` compiles, for one
+mesh size, the interval step (CVODES over a normalised interval, the control and the interval
+length as parameters) rolled over the ``K`` intervals with ``mapaccum``: one call, the same
+integrator and tolerances (``rtol = atol = 1e-10``), the same grid layout (each interval sampled
+at both ends under its own control), the same verdict (:func:`planner.check.resimulate.verify`).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from planner.check.resimulate import Resimulation
+from planner.robot.model import HEADING, TWIST, to_world
+
+#: What re-simulates a re-planned motion (for reports).
+DESCRIPTION = "CasADi CVODES (BDF), rtol=atol=1e-10, one compiled sweep"
+
+
+class MeshCheck:
+    """Dense re-simulation of ``K`` held voltages through the EOM in one CasADi call.
+
+    Parameters
+    ----------
+    robot : Robot
+    intervals : int
+        Number of held controls ``K`` (the mesh size).
+    points_per_interval : int
+        Grid points per interval, both ends included (>= 2).
+    rtol, atol : float
+        CVODES tolerances.
+    backend : str
+        ``"cvodes"`` (BDF, variable step) or ``"rk4"`` (classical Runge-Kutta, ``rk_steps`` fixed steps
+        between grid points).
+    rk_steps : int
+        RK4 steps per grid spacing (default 4: on a 100-interval Table III plan, 5 points per interval,
+        the states within 6.6e-8 of CVODES at rtol = atol = 1e-10 and the traction within 5.4e-8 N,
+        1.5 ms per check; 8 steps: 9.1e-9, 2.3 ms; 2 steps: 1.1e-6, 1.1 ms).
+    """
+
+    def __init__(self, robot, intervals: int, points_per_interval: int, rtol: float = 1e-10, atol: float = 1e-10,
+                 backend: str = "cvodes", rk_steps: int = 4):
+        if points_per_interval < 2:
+            raise ValueError("points_per_interval must be >= 2")
+        self.robot = robot
+        self.intervals = int(intervals)
+        self.ppi = int(points_per_interval)
+        f = robot.dynamics
+        nx, nu = f.size1_in(0), f.size1_in(1)
+        self.nx, self.nu = nx, nu
+        x = ca.SX.sym("x", nx)
+        p = ca.SX.sym("p", nu + 1)
+        taus = np.linspace(0.0, 1.0, self.ppi)[1:].tolist()
+        if backend == "cvodes":
+            cv = ca.integrator("replan_check", "cvodes", {"x": x, "p": p, "ode": p[nu] * f(x, p[:nu])}, 0.0, taus,
+                               {"abstol": float(atol), "reltol": float(rtol)})
+            xm, pm = ca.MX.sym("x", nx), ca.MX.sym("p", nu + 1)
+            X = ca.horzcat(xm, cv(x0=xm, p=pm)["xf"])
+            args = (xm, pm)
+        elif backend == "rk4":
+            X = _rk4_grid(f, x, p, self.ppi - 1, int(rk_steps))
+            args = (x, p)
+        else:
+            raise ValueError(f"backend must be 'cvodes' or 'rk4', got {backend!r}")
+        u = ca.repmat(args[1][:nu], 1, self.ppi)
+        step = ca.Function("step", list(args), [X[:, -1], X, f.map(self.ppi)(X, u),
+                                                 robot.traction_function.map(self.ppi)(X, u)])
+        self.backend = backend
+        self.description = (DESCRIPTION if backend == "cvodes" else
+                            f"RK4, {int(rk_steps)} fixed steps per grid spacing, one compiled sweep")
+        self._sweep = step.mapaccum("sweep", self.intervals)
+
+    def run(self, x0, times_s, voltages_V) -> Resimulation:
+        """Re-simulate from ``x0``.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (6,)
+            Start state (pose, body velocity).
+        times_s : array_like, shape (K+1,)
+            Switching times [s].
+        voltages_V : array_like, shape (K, N)
+            Held voltages [V].
+
+        Returns
+        -------
+        Resimulation
+            On ``K * points_per_interval`` points.
+        """
+        times_s = np.asarray(times_s, float)
+        U = np.asarray(voltages_V, float).reshape(self.intervals, self.nu)
+        P = np.vstack([U.T, np.diff(times_s)[None]])
+        _, X, xdot, T = (np.asarray(r).T for r in self._sweep(np.asarray(x0, float), P))
+        tau = np.linspace(0.0, 1.0, self.ppi)
+        t = (times_s[:-1, None] + tau[None] * np.diff(times_s)[:, None]).ravel()
+        Ug = np.repeat(U, self.ppi, axis=0)
+        robot = self.robot
+        a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
+        return Resimulation(t_s=t, states=X, controls=Ug, accelerations=to_world(X[:, HEADING], a_body),
+                            wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=Ug)
+
+
+def _rk4_grid(f, x, p, spacings: int, steps: int):
+    """States (nx, spacings+1) on one interval's grid, start included: classical RK4 in SX."""
+    nu = p.shape[0] - 1
+    u, dt = p[:nu], p[nu] / (spacings * steps)
+    xs, xk = [x], x
+    for _ in range(spacings):
+        for _ in range(steps):
+            k1 = f(xk, u)
+            k2 = f(xk + dt / 2 * k1, u)
+            k3 = f(xk + dt / 2 * k2, u)
+            k4 = f(xk + dt * k3, u)
+            xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xs.append(xk)
+    return ca.horzcat(*xs)
+
+
+__all__ = ["DESCRIPTION", "MeshCheck"]

@@ -1,0 +1,184 @@
+"""Benchmark of :class:`~planner.replan.replanner.Replanner`: update latency, verification and optimality.
+
+Two scenarios, seeded:
+
+``goal_moves``
+    The start stays the problem's; between updates the goal takes a uniform random step of up to
+    0.3 m in x and y and 0.3 rad in heading, kept within 0.6 m / 0.6 rad of the problem's goal.
+``mpc``
+    Model-predictive use: the next start is the previous plan's state 20 ms later plus noise
+    (2 mm, 0.01 rad, 1 cm/s, 0.01 rad/s; scaled back into the Velocity Cone when the noise pushes
+    it out); the goal stays. When less than 0.3 s of motion
+    remain (or an update fails) the start resets to the problem's and the re-planner to its first
+    solution.
+
+Every ``reference_every``-th update (and the first) is compared with a cold multi-start
+:meth:`Planner.solve <planner.planner.Planner.solve>` of the same boundary conditions on the same
+mesh, refinement off (cold solves take seconds, hence the subsample): ``duration_ratio_*``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from planner.linsolve.kkt import resolved
+from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner, held_problem
+from planner.robot.model import to_body
+from planner.solve.compiled import Planner
+
+SCENARIOS = ("goal_moves", "mpc")
+#: The MPC period [s] and the remaining duration below which an episode restarts [s].
+MPC_DT_S, MPC_MIN_REMAINING_S = 0.02, 0.3
+#: Noise of the measured start: position [m], heading [rad], velocity [m/s], angular velocity [rad/s].
+MPC_NOISE = (2e-3, 1e-2, 1e-2, 1e-2)
+
+
+def _state_dict(b) -> dict:
+    return dict(zip(STATE_KEYS, tuple(b.pose) + tuple(b.velocity), strict=True))
+
+
+def _inside_cone(problem, state: dict) -> dict:
+    """``state`` with its velocity scaled into the Velocity Cone (with the wheel-speed margin) if outside."""
+    robot = problem.robot
+    v = np.array([state["vx"], state["vy"], state["omega"]])
+    ratio = float(np.abs(robot.wheel_speeds(to_body(state["phi"], v))).max() / robot.wheel_speed_limit_rad_s)
+    allowed = 0.999 * (1.0 - problem.settings.margins.wheel_speed)
+    if ratio <= allowed:
+        return state
+    v *= allowed / ratio
+    return {**state, "vx": float(v[0]), "vy": float(v[1]), "omega": float(v[2])}
+
+
+class _GoalMoves:
+    """Goals of the ``goal_moves`` scenario (random walk kept near the problem's goal)."""
+
+    def __init__(self, problem, rng):
+        self.home = np.array(problem.goal.pose, float)
+        self.goal = self.home.copy()
+        self.rng = rng
+        self.free = problem.goal.phi_free
+
+    def next(self, plan):
+        step = self.rng.uniform(-0.3, 0.3, 3)
+        self.goal = np.clip(self.goal + step, self.home - 0.6, self.home + 0.6)
+        goal = {"x": float(self.goal[0]), "y": float(self.goal[1])}
+        if not self.free:
+            goal["phi"] = float(self.goal[2])
+        return None, goal, None, False
+
+
+class _Mpc:
+    """Starts of the ``mpc`` scenario (the previous plan 20 ms later, plus noise)."""
+
+    def __init__(self, problem, rng):
+        self.problem = problem
+        self.rng = rng
+
+    def next(self, plan):
+        ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
+        if not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
+            return None, None, None, plan is not None
+        s = plan.sample(MPC_DT_S)
+        p, v = s.pose[0], s.velocity[0]
+        dp, dphi, dv, dom = MPC_NOISE
+        n = self.rng.normal(size=6)
+        state = {"x": p[0] + dp * n[0], "y": p[1] + dp * n[1], "phi": p[2] + dphi * n[2],
+                 "vx": v[0] + dv * n[3], "vy": v[1] + dv * n[4], "omega": v[2] + dom * n[5]}
+        return _inside_cone(self.problem, {k: float(x) for k, x in state.items()}), None, MPC_DT_S, False
+
+
+def _reference_ratio(reference: Planner, problem, method, start, goal, plan) -> float:
+    """``plan.duration_s`` over a cold multi-start solve's (refinement off) on ``method``."""
+    q = held_problem(problem).replace(start=boundary_state(start, problem.start, "start"),
+                        goal=boundary_state(goal, problem.goal, "goal"))
+    cold = reference.solve(q, method=method, refine=False)
+    return plan.duration_s / cold.duration_s if cold.duration_s > 0 else float("nan")
+
+
+def _percentiles(ms) -> dict:
+    a = np.asarray(ms, float)
+    return {"p50_ms": float(np.percentile(a, 50)), "p90_ms": float(np.percentile(a, 90)),
+            "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max()), "mean_ms": float(a.mean())}
+
+
+def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", intervals: int = 100,
+                  solver: str = "ipopt", seed: int = 0, reference_every: int = 50, check: bool = True,
+                  shift: bool = False, **replanner_kw) -> dict:
+    """Run ``count`` updates of one scenario and summarise them.
+
+    Parameters
+    ----------
+    problem : Problem
+    count : int
+        Updates timed.
+    scenario : str
+        ``"goal_moves"`` or ``"mpc"``.
+    intervals : int
+        Mesh intervals (of the re-planner's scheme, ``replanner_kw``; by default Hermite-Simpson from
+        60 intervals on, degree-3 Radau below).
+    solver : str
+        A :data:`planner.replan.solvers.VARIANTS` name.
+    seed : int
+    reference_every : int
+        Compare every this-many-th update with a cold solve (0: never).
+    check : bool
+        The re-planner's check on/off.
+    shift : bool
+        ``mpc``: shift the warm point by 20 ms (default off: measured no fewer iterations, same latency).
+    **replanner_kw
+        More :class:`Replanner` arguments (``check_backend``, ``check_factor``, ``fallback`` ...).
+
+    Returns
+    -------
+    dict
+        ``count``, ``p50_ms``, ``p90_ms``, ``p99_ms``, ``max_ms``, ``verified_fraction``,
+        ``duration_ratio_median`` (and min, max, ``duration_ratio_samples``), ``solver``,
+        ``iterations_median``, ``status_counts``, ``time_split_ms_median`` ...
+    """
+    if scenario not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {SCENARIOS}, got {scenario!r}")
+    t0 = time.perf_counter()
+    rp = Replanner(problem, intervals=intervals, solver=solver, check=check, **replanner_kw)
+    build_s = time.perf_counter() - t0
+    rng = np.random.default_rng(seed)
+    gen = _GoalMoves(problem, rng) if scenario == "goal_moves" else _Mpc(problem, rng)
+    reference, method = held_planner(problem), rp.method   # the reference solves on the same mesh
+    ms, its, statuses, ratios, split, plan, fallbacks = [], [], [], [], [], None, 0
+    for i in range(count):
+        start, goal, dt, reset = gen.next(plan)
+        if reset:
+            rp.reset()
+        plan = rp.update(start=start, goal=goal, shift_s=dt if shift else None)
+        ms.append(1e3 * plan.solve_time_s)
+        its.append(plan.iterations)
+        statuses.append(plan.status.value)
+        fallbacks += plan.fallback
+        split.append([1e3 * plan.timings_s.get(k, 0.0) for k in ("bounds", "solve", "check")])
+        solved = plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+        if reference_every and i % reference_every == 0 and solved:
+            ratios.append(_reference_ratio(reference, problem, method, start, goal, plan))
+    verified = sum(s == ReplanStatus.OK.value for s in statuses) if check else 0
+    med_split = np.median(np.asarray(split), axis=0)
+    return {"problem": problem.name, "scenario": scenario, "count": int(count), **_percentiles(ms),
+            "verified_fraction": verified / count, "check": check,
+            "check_integrator": rp.checker.description if check else None,
+            "duration_ratio_median": float(np.median(ratios)) if ratios else None,
+            "duration_ratio_min": float(np.min(ratios)) if ratios else None,
+            "duration_ratio_max": float(np.max(ratios)) if ratios else None,
+            "duration_ratio_samples": {"count": len(ratios), "every": int(reference_every),
+                                       "reference": "cold Planner.solve, default multi-start, refine=False, "
+                                                    "same mesh, held voltages, tol 1e-8"},
+            "solver": solver, "linear_solver": resolved(rp.options.linear_solver), "tol": rp.tol,
+            "intervals": int(intervals), "scheme": rp.method.scheme, "degree": rp.method.degree,
+            "iterations_median": float(np.median(its)),
+            "iterations_p99": float(np.percentile(its, 99)),
+            "status_counts": {s: statuses.count(s) for s in sorted(set(statuses))},
+            "fallbacks": int(fallbacks), "time_split_ms_median": dict(zip(("bounds", "solve", "check"),
+                                                                map(float, med_split), strict=True)),
+            "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
+            "wall_s": time.perf_counter() - t0}
+
+
+__all__ = ["MPC_DT_S", "MPC_MIN_REMAINING_S", "MPC_NOISE", "SCENARIOS", "run_benchmark"]

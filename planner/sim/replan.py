@@ -1,0 +1,309 @@
+"""Closed-loop re-planning: the PI loop of :mod:`planner.sim.loop` following a plan that a
+:class:`~planner.replan.replanner.Replanner` renews from the measured state (``omniplan simulate --replan-hz``).
+
+Semantics of :func:`simulate_replanning`
+----------------------------------------
+* At ``t = 0`` the reference is the re-planner's first plan, from the problem's start to its goal.
+* Every ``rate_hz / replan_hz`` control periods (a whole number) the loop re-plans from the
+  *measured* state to the problem's goal: the pose the controller sees (delayed and noisy per
+  :class:`~planner.sim.settings.SimulationSettings`) and the velocity of the wheel encoders
+  (:meth:`Robot.body_velocity <planner.model.Robot.body_velocity>`, least squares for N > 3,
+  turned into the world frame at the measured heading). A plan rides the Velocity Cone's
+  boundary and the feedback overshoots it by up to ~0.1 %, which the re-planner rejects as an
+  infeasible start: such a velocity is scaled back to 0.999 of the allowed wheel speed (as the
+  ``mpc`` scenario of :mod:`planner.runs.replan_bench` does; counted in ``projected_starts``).
+* The solve takes no simulated time: an accepted plan is the reference from that control instant
+  on, sampled from its ``t = 0`` (and continued past its end at its final velocity, as any
+  reference). The controller's integrators carry over each switch.
+* A plan is accepted when its status is OK or UNVERIFIED (:data:`ACCEPTED`; UNVERIFIED: converged,
+  but the open-loop re-simulation check found a small violation, which the feedback absorbs)
+  *and* it arrives at most ``max_delay_s`` (default one re-plan period) after the followed plan.
+  Without that guard a failed warm start near the end falls back to a worse local optimum (table3
+  with voltage feed-forward: +0.8 s), and without feed-forward the PI loop's lag makes each plan
+  from the measured state a little later: the robot never settles (table3: 0.3 rad off after 8 s).
+* Re-planning stops once the followed plan has less than two re-plan periods left; the PI loop
+  finishes it. The run lasts the first plan's duration plus ``settle_s``, longer if the planned
+  arrival (start of the last accepted plan plus its duration) is later -- by at most ``max_overrun_s``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus
+from planner.robot.model import to_world
+from planner.sim.gains import ControllerGains
+from planner.sim.loop import _run, prepare_run, run_length
+from planner.sim.reference import feedforward_voltages, reference_duration_s, reference_on_grid
+from planner.sim.result import SimulationResult
+from planner.sim.settings import SimulationError, SimulationSettings
+
+#: Statuses whose plan may replace the reference.
+ACCEPTED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
+#: What became of a re-plan: it replaced the reference, it arrived too late, its status was not accepted.
+OUTCOMES = ("accepted", "later", "failed")
+
+
+def replan_period(settings: SimulationSettings, replan_hz: float) -> int:
+    """Control periods between two re-plans, ``rate_hz / replan_hz``.
+
+    Raises
+    ------
+    SimulationError
+        When ``replan_hz`` is not a finite number > 0, exceeds the control rate, or does not divide
+        it into a whole number of control periods.
+    """
+    try:
+        hz = float(replan_hz)
+    except (TypeError, ValueError):
+        hz = math.nan
+    if not (math.isfinite(hz) and hz > 0):
+        raise SimulationError(f"the re-plan rate must be a finite number > 0 Hz, got {replan_hz!r}")
+    ratio = settings.rate_hz / hz
+    period = round(ratio)
+    if period < 1 or abs(ratio - period) > 1e-9 * ratio:
+        raise SimulationError(f"the re-plan rate {hz:g} Hz must divide the control rate {settings.rate_hz:g} Hz "
+                              f"into a whole number of control periods (rate_hz / replan_hz = {ratio:g})")
+    return int(period)
+
+
+class ReplanHook:
+    """The hook of :func:`planner.sim.loop._run` that re-plans (one instance per run).
+
+    Parameters
+    ----------
+    robot : Robot
+    replanner : Replanner or alike
+        Anything with ``update(start=dict, shift_s=float) -> ReplanResult``.
+    period : int
+        Control periods between re-plans.
+    dt_s : float
+        Control period [s].
+    first_duration_s : float
+        Duration of the plan followed from ``t = 0`` [s].
+    feedforward : float
+        ``gains.voltage_feedforward``: the weight of an accepted plan's voltages fed forward.
+    accept : tuple of ReplanStatus
+    speed_allowed : float
+        Largest wheel-speed use ``max |w_i| / u`` of a start velocity (larger ones are scaled down).
+    max_delay_s : float
+        How much later than the followed plan a new plan may arrive [s].
+    """
+
+    def __init__(self, robot, replanner, period: int, dt_s: float, first_duration_s: float, *,
+                 feedforward: float = 0.0, accept=ACCEPTED, speed_allowed: float = 1.0,
+                 max_delay_s: float = math.inf):
+        self.robot, self.replanner = robot, replanner
+        self.period, self.dt, self.ff, self.accept = int(period), float(dt_s), float(feedforward), tuple(accept)
+        self.speed_allowed, self.max_delay_s = float(speed_allowed), float(max_delay_s)
+        self.arrival_s = float(first_duration_s)   # end of the followed plan [s]
+        self.accepted_s = 0.0                      # start of the followed plan [s]
+        self.converged_s = 0.0                     # start of the re-planner's kept solution [s]
+        self.projected = 0                         # start velocities scaled into the cone
+        self.log = []                              # (t [s], ReplanResult, outcome) per re-plan
+
+    def due(self, k: int) -> bool:
+        """Re-plan at instant ``k``: a multiple of the period, with two periods of plan left."""
+        return k > 0 and k % self.period == 0 and self.arrival_s - k * self.dt >= 2 * self.period * self.dt
+
+    def measured_state(self, pose, wheel_speeds) -> dict:
+        """A start dict of :data:`~planner.replan.replanner.STATE_KEYS` (world frame) from the measured
+        pose [m, m, rad] and the encoders' wheel speeds [rad/s], inside the Velocity Cone."""
+        v_body = self.robot.body_velocity(np.array(wheel_speeds, float))
+        use = float(np.abs(self.robot.wheel_speeds(v_body)).max() / self.robot.wheel_speed_limit_rad_s)
+        if use > self.speed_allowed:
+            v_body, self.projected = v_body * (self.speed_allowed / use), self.projected + 1
+        v = to_world(pose[2], v_body)
+        return dict(zip(STATE_KEYS, [float(x) for x in (*pose, *v)], strict=True))
+
+    def update(self, k, pose, wheel_speeds, ref_pose, ref_velocity, E_ff) -> None:
+        """Re-plan from the measured state; an accepted plan rewrites the rows ``k:`` in place."""
+        t = k * self.dt
+        res = self.replanner.update(start=self.measured_state(pose, wheel_speeds), shift_s=t - self.converged_s)
+        solved = res.status in ACCEPTED and math.isfinite(res.duration_s) and res.duration_s > 0
+        if solved:   # the re-planner keeps every converged solution as its next warm start
+            self.converged_s = t
+        if not (solved and res.status in self.accept):
+            outcome = "failed"
+        elif t + res.duration_s > self.arrival_s + self.max_delay_s:
+            outcome = "later"
+        else:
+            outcome = "accepted"
+        self.log.append((t, res, outcome))
+        if outcome != "accepted":
+            return
+        grid = reference_on_grid(res, np.arange(len(ref_pose) - k) * self.dt)
+        ref_pose[k:] = grid.pose.tolist()
+        ref_velocity[k:] = grid.velocity.tolist()
+        if self.ff > 0:
+            E_ff[k:] = self.ff * feedforward_voltages(self.robot, res, grid)
+        self.accepted_s, self.arrival_s = t, t + float(res.duration_s)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ReplannedRun:
+    """A closed-loop run with re-planning and its re-planning figures (built by keyword).
+
+    Attributes
+    ----------
+    result : SimulationResult
+        The run; its reference is the plans as followed, ``reference_duration_s`` the planned arrival.
+    rate_hz : float
+        Re-plan rate [Hz].
+    intervals : int or None
+        Mesh intervals of the re-planner (None: a re-planner without ``method.intervals``).
+    first_duration_s : float
+        Duration of the first plan [s].
+    update_times_s, solve_times_s : tuple of float
+        Time of each re-plan in the run [s] and its wall time [s] (the first plan excluded).
+    statuses : tuple of str
+        ``ReplanStatus`` value of each re-plan.
+    verified : tuple of bool
+        Whether each re-plan passed the re-planner's check.
+    outcomes : tuple of str
+        What became of each re-plan (:data:`OUTCOMES`).
+    projected_starts : int
+        Re-plans whose measured velocity was scaled into the Velocity Cone.
+    last_accept_s : float
+        Time of the last accepted re-plan [s] (0: none, the first plan ran to its end).
+    planned_arrival_s : float
+        End of the followed plan [s] (its start time plus its duration).
+    """
+
+    result: SimulationResult
+    rate_hz: float
+    intervals: int | None
+    first_duration_s: float
+    update_times_s: tuple
+    solve_times_s: tuple
+    statuses: tuple
+    verified: tuple
+    outcomes: tuple
+    projected_starts: int
+    last_accept_s: float
+    planned_arrival_s: float
+
+    @property
+    def updates(self) -> int:
+        """Number of re-plans (the first plan excluded)."""
+        return len(self.statuses)
+
+    @property
+    def status_counts(self) -> dict:
+        """Re-plans per :class:`ReplanStatus` value (every status, zeros included)."""
+        return {s.value: self.statuses.count(s.value) for s in ReplanStatus}
+
+    def solve_ms(self, q: float) -> float | None:
+        """Percentile ``q`` (0-100) of the re-plans' wall times [ms]; None without re-plans."""
+        return float(np.percentile(self.solve_times_s, q) * 1e3) if self.solve_times_s else None
+
+    @property
+    def verified_fraction(self) -> float | None:
+        """Share of re-plans that passed the check; None without re-plans."""
+        return float(np.mean(self.verified)) if self.verified else None
+
+    def summary(self) -> dict:
+        """JSON-ready figures (the ``"replan"`` object of ``omniplan simulate --replan-hz --json``)."""
+        return {"rate_hz": self.rate_hz, "intervals": self.intervals, "updates": self.updates,
+                "p50_ms": self.solve_ms(50), "p99_ms": self.solve_ms(99), "max_ms": self.solve_ms(100),
+                "statuses": self.status_counts, "outcomes": {o: self.outcomes.count(o) for o in OUTCOMES},
+                "verified_fraction": self.verified_fraction, "projected_starts": self.projected_starts,
+                "first_duration_s": self.first_duration_s, "last_accept_s": self.last_accept_s,
+                "planned_arrival_s": self.planned_arrival_s}
+
+    def describe(self) -> str:
+        """A few human-readable lines (after :meth:`SimulationResult.describe`)."""
+        s = self.summary()
+
+        def ms(v):
+            return "-" if v is None else f"{v:.1f}"
+
+        vf = "-" if s["verified_fraction"] is None else f"{100 * s['verified_fraction']:.0f} %"
+        return "\n".join([
+            self.result.describe(),
+            f"  re-planning at {self.rate_hz:g} Hz ({self.intervals} intervals): {self.updates} updates ("
+            + ", ".join(f"{v} {k}" for k, v in s["outcomes"].items()) + "); statuses "
+            + ", ".join(f"{k} {v}" for k, v in s["statuses"].items()),
+            f"  solve time p50 {ms(s['p50_ms'])} ms, p99 {ms(s['p99_ms'])} ms, max {ms(s['max_ms'])} ms; "
+            f"verified {vf}; {self.projected_starts} starts scaled into the Velocity Cone",
+            f"  first plan {self.first_duration_s:.3f} s; last accepted plan at {self.last_accept_s:.3f} s; "
+            f"planned arrival {self.planned_arrival_s:.3f} s",
+        ])
+
+
+def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
+                        settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
+                        max_delay_s: float | None = None, max_overrun_s: float = 1.0) -> ReplannedRun:
+    """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
+
+    See the module docstring for the semantics.
+
+    Parameters
+    ----------
+    problem : planner.problem.Problem
+        With a start and a goal; constraint set ``full`` or ``no_slip_off`` (the re-planner's).
+    replan_hz : float
+        Re-plan rate [Hz]; ``settings.rate_hz / replan_hz`` must be a whole number.
+    intervals : int
+        Mesh intervals of the :class:`~planner.replan.replanner.Replanner` built when ``replanner`` is None.
+    gains : ControllerGains, optional
+        Default: :meth:`ControllerGains.for_problem`. With ``voltage_feedforward > 0`` each accepted
+        plan's own held voltages are fed forward (:func:`~planner.sim.reference.feedforward_voltages`).
+    settings : SimulationSettings, optional
+    replanner : Replanner or alike, optional
+        Used instead of building one; its first ``update()`` gives the first plan.
+    accept : tuple of ReplanStatus
+        Statuses whose plan may replace the reference (default :data:`ACCEPTED`: OK and UNVERIFIED).
+        The first plan is used if OK or UNVERIFIED whatever ``accept`` says.
+    max_delay_s : float, optional
+        How much later than the followed plan a new plan may arrive [s]; default one re-plan
+        period, ``math.inf``: no guard.
+    max_overrun_s : float
+        Longest extension of the run past the first plan's duration plus ``settle_s`` [s].
+
+    Returns
+    -------
+    ReplannedRun
+
+    Raises
+    ------
+    SimulationError
+        A bad re-plan rate (before anything is solved), a first plan that failed, or a diverging run.
+    InfeasibleProblem, ValueError
+        From the :class:`~planner.replan.replanner.Replanner` (no start or goal, first solve failed).
+    """
+    settings = SimulationSettings() if settings is None else settings
+    period = replan_period(settings, replan_hz)
+    gains = ControllerGains.for_problem(problem) if gains is None else gains
+    replanner = Replanner(problem, intervals=intervals) if replanner is None else replanner
+    first = replanner.update()
+    if first.status not in ACCEPTED or not first.duration_s > 0:
+        raise SimulationError(f"{problem.name}: the first plan failed ({first.status.value}: {first.reason})")
+    robot, T1 = problem.robot, reference_duration_s(first)
+    n_max = run_length(T1 + max(float(max_overrun_s), 0.0), settings)
+    ref, E_ff, plant, ctrl, z0 = prepare_run(robot, first, gains, settings, n_max)
+    hook = ReplanHook(robot, replanner, period, settings.dt_s, T1, feedforward=gains.voltage_feedforward,
+                      accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
+                      max_delay_s=period * settings.dt_s if max_delay_s is None else max_delay_s)
+    hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
+    n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
+    result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
+                              dt_s=settings.dt_s, reference_duration_s=hook.arrival_s, gains=gains,
+                              settings=settings, voltage_max_V=robot.voltage_max_V,
+                              traction_limit_N=robot.traction_limit_N,
+                              label=f"{problem.name}: optimal, re-planned at {float(replan_hz):g} Hz")
+    log = hook.log
+    return ReplannedRun(result=result, rate_hz=float(replan_hz),
+                        intervals=getattr(getattr(replanner, "method", None), "intervals", None),
+                        first_duration_s=T1, update_times_s=tuple(t for t, _, _ in log),
+                        solve_times_s=tuple(float(r.solve_time_s) for _, r, _ in log),
+                        statuses=tuple(r.status.value for _, r, _ in log),
+                        verified=tuple(bool(r.verified) for _, r, _ in log),
+                        outcomes=tuple(o for _, _, o in log), projected_starts=hook.projected,
+                        last_accept_s=hook.accepted_s, planned_arrival_s=hook.arrival_s)
+
+
+__all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "replan_period", "simulate_replanning"]

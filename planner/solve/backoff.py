@@ -1,0 +1,222 @@
+"""The local back-off: limits found crossed between the collocation points, tightened where they
+were crossed (see :mod:`planner.solve.strategy`, "Back-off").
+
+:func:`back_off` re-solves an attempt with the limits the check found exceeded between points
+tightened in the intervals where they were (:func:`tightened_scales`; through the margins for a
+limit without per-interval rows, :func:`tightened_margins`) and the obstacle rows pushed out where
+the footprint clipped an obstacle (:func:`tightened_clearance`); a plan still unverified gets one
+re-solve on a twice finer mesh, backed off in its turn.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from planner.ocp.transcription import Collocation
+from planner.problem.layout import CircleObstacle, PolygonObstacle
+from planner.robot.model import HEADING, TWIST, to_world
+
+__all__ = ["back_off", "tightened_clearance", "tightened_margins", "tightened_scales"]
+
+
+def _finer_for_goal(job, att, method: Collocation):
+    """One re-solve on a twice finer mesh when the re-simulation missed the goal or a waypoint, or
+    crossed a segment limit, an obstacle, the traction or the wheel-speed limit between the
+    collocation points (what bulges between points shrinks with the interval); that mesh is backed
+    off in its turn (once: it goes no finer)."""
+    c = att.check
+    between = ("goal", "waypoint", "segment", "the footprint", "traction ratio", "wheel_speed ratio")
+    if not any(r.startswith(between) for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
+        return att
+    finer = att.nlp.method.scaled(2)
+    nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins,
+                      dense=att.dense)
+    job.log.note(f"unverified after the back-off ({'; '.join(c.reasons)}): re-solved on {finer.intervals} intervals")
+    if nxt.success and not nxt.check.verified:
+        nxt = back_off(job, nxt, method, finer=False)
+    return nxt if nxt.success and nxt.check.verified else att
+
+
+#: The limits the check can find exceeded between points, and their margin field.
+_BETWEEN_LIMITS = (("traction", "friction"), ("wheel_speed", "wheel_speed"))
+
+
+#: Segment limits the local back-off tightens: constraint name, attribute of the limit, and the
+#: power of the ratio in its rows (the speed row is squared).
+_SEGMENT_LIMITS = {"segment_speed": ("max_speed_m_s", 2), "segment_omega": ("max_omega_rad_s", 1)}
+
+
+def _segment_ratios(job, att) -> dict:
+    """``{name: per-interval ratio (N,)}`` of the segment speed and turn-rate limits on the check grid
+    (0 outside a limit's segment)."""
+    sim, N = att.sim, att.intervals
+    v = to_world(sim.states[:, HEADING], sim.states[:, TWIST])
+    peaks = {"segment_speed": np.hypot(v[:, 0], v[:, 1]).reshape(N, -1).max(axis=1),
+             "segment_omega": np.abs(v[:, 2]).reshape(N, -1).max(axis=1)}
+    starts = att.nlp.method.phase_starts
+    out = {}
+    for c in job.constraints:
+        if c.name in _SEGMENT_LIMITS:
+            a, b = int(starts[c.phase]), int(starts[c.phase + 1])
+            r = out.setdefault(c.name, np.zeros(N))
+            r[a:b] = peaks[c.name][a:b] / getattr(c, _SEGMENT_LIMITS[c.name][0])
+    return out
+
+
+def _exceeded(job, att) -> dict:
+    """``{limit: (per-interval check ratio (N,), kept fraction, power)}`` of each checked limit found
+    above the problem's own reserve (a segment limit: above itself) by more than the ratio tolerance
+    somewhere; ``power``: of the ratio in the limit's rows."""
+    sim, N, robot = att.sim, att.intervals, job.robot
+    tol = job.options.tolerances.ratio
+    user = job.problem.settings.margins
+    ratios = {"traction": np.abs(sim.traction_N).max(axis=1) / robot.traction_limit_N,
+              "wheel_speed": np.abs(sim.wheel_speeds_rad_s).max(axis=1) / robot.wheel_speed_limit_rad_s}
+    out = {}
+    for name, field in _BETWEEN_LIMITS:
+        kept = 1.0 - getattr(user, field)
+        r = ratios[name].reshape(N, -1).max(axis=1)
+        if name in job.cset.checked_limits and r.max() > tol * kept:
+            out[name] = (r, kept, 1)
+    for name, r in _segment_ratios(job, att).items():
+        if r.max() > tol:
+            out[name] = (r, 1.0, _SEGMENT_LIMITS[name][1])
+    return out
+
+
+def _rows_per_interval(nlp) -> set:
+    """Names of the limits a local back-off can tighten in ``nlp``: those with rows per mesh interval,
+    and the segment turn rate (a bound that reads the factors itself)."""
+    return {b.constraint.name for b in nlp.blocks if b.intervals is not None} | {"segment_omega"}
+
+
+def tightened_margins(job, att, limits=None):
+    """Margins with each limit found exceeded between points tightened by its excess (+0.1 %); or None.
+
+    A limit counts as exceeded when the check finds it above the problem's own reserve by more
+    than the ratio tolerance (``(1 - margin) * 1.005``), so that the user's margins hold between
+    the collocation points too. ``limits``: the names to consider (default: all).
+    """
+    c, m = att.check, att.margins
+    tol = job.options.tolerances.ratio
+    over = {"traction": c.max_traction_ratio, "wheel_speed": c.max_wheel_speed_ratio}
+    user = job.problem.settings.margins
+    kept = {"traction": 1.0 - user.friction, "wheel_speed": 1.0 - user.wheel_speed}
+    names = [k for k in over if k in job.cset.checked_limits and (limits is None or k in limits)]
+    if not any(over[k] > tol * kept[k] for k in names):
+        return None
+    new = m
+    for name, field in _BETWEEN_LIMITS:
+        if name in names and over[name] > tol * kept[name]:
+            allowed = 1.0 - getattr(m, field)
+            new = dataclasses.replace(new, **{field: 1.0 - allowed / (over[name] / kept[name]) + 0.001})
+    return new
+
+
+def _with_neighbours(f: np.ndarray, tighter) -> None:
+    """Give each interval's neighbours its factor where that is ``tighter`` (``np.minimum`` for
+    upper bounds, ``np.maximum`` for lower ones), in place: the interval before ends at its start."""
+    f[:-1] = tighter(f[:-1], f[1:])
+    f[1:] = tighter(f[1:], f[:-1].copy())
+
+
+def tightened_scales(job, att, exceeded: dict | None = None):
+    """Per-interval factors on the limits found exceeded between points, or None.
+
+    In each interval where the check finds a limit above the problem's own reserve ``kept`` by more
+    than the ratio tolerance, that interval's factor ``s_k`` and its neighbours' (the interval
+    before ends at its start) are multiplied by ``kept / r_k - 0.001`` (``r_k`` the interval's largest
+    ratio on the check grid): the limit is tightened where the plan bulges between the collocation
+    points, not along the whole plan. Limits whose rows the NLP
+    does not hold per interval (the ``cones`` set) are left to :func:`tightened_margins`.
+    ``exceeded``: :func:`_exceeded` of ``att`` when already computed.
+    """
+    N = att.intervals
+    old = att.interval_scale or {}
+    local = _rows_per_interval(att.nlp)
+    new, changed = dict(old), False
+    for name, (r, kept, power) in (_exceeded(job, att) if exceeded is None else exceeded).items():
+        if name not in local:
+            continue
+        over = r > job.options.tolerances.ratio * kept
+        f = np.where(over, (kept / np.maximum(r, 1e-12)) ** power - 0.001, 1.0)
+        _with_neighbours(f, np.minimum)
+        new[name], changed = np.array(old.get(name, np.ones(N)), float) * f, True
+    return new if changed else None
+
+
+#: The obstacle rows a local back-off can push out, and the obstacles they keep out.
+_CLEARANCE_ROWS = (("obstacle_circle", CircleObstacle), ("obstacle_polygon", PolygonObstacle))
+
+
+def tightened_clearance(job, att) -> dict:
+    """Per-interval factors (>= 1) on the lower bounds of the obstacle rows where the footprint
+    clips an obstacle between the collocation points; ``{}`` when it nowhere does.
+
+    The rows keep the footprint ``obstacle_margin_m`` (``m``) off each obstacle at the collocation
+    points; where the check finds the clearance ``c_k < 0`` inside interval ``k``, the plan dips by
+    ``m - c_k`` between them. That interval's and its neighbours' rows are pushed out by the dip:
+    a row ``d^2 / rho^2 >= 1`` (``rho``: the nearest obstacle's radius plus the footprint and
+    ``m``; a polygon's edge rows ``rho = R + m``) gets the lower bound ``(1 + (m - c_k) / rho)^2``,
+    so that the margin holds between the points too. All obstacles of a kind share one factor per
+    interval (the others are far away where one is clipped). Multiplies the attempt's own factors.
+    """
+    from planner.field.geometry import _obstacle_distances  # field problems only (shapely)
+
+    obstacles = job.layout.obstacles
+    if not obstacles:
+        return {}
+    N, R, m = att.intervals, job.robot.footprint_radius_m, job.options.obstacle_margin_m
+    xy = att.sim.states[:, :2]
+    old = att.interval_scale or {}
+    out = {}
+    for name, kind in _CLEARANCE_ROWS:
+        obs = [o for o in obstacles if isinstance(o, kind)]
+        if not obs:
+            continue
+        c = (_obstacle_distances(xy, obs) - R).reshape(N, -1, len(obs)).min(axis=1)   # (N, n_obs)
+        nearest = c.argmin(axis=1)
+        ck = c[np.arange(N), nearest]
+        if not (ck < 0).any():
+            continue
+        rho = np.array([(o.radius_m if kind is CircleObstacle else 0.0) + R + m for o in obs])[nearest]
+        f = np.where(ck < 0, (1.0 + (m - ck) / rho) ** 2, 1.0)
+        _with_neighbours(f, np.maximum)
+        out[name] = np.array(old.get(name, np.ones(N)), float) * f
+    return out
+
+
+def back_off(job, att, method: Collocation, finer: bool = True):
+    """Re-solve with the limits the check found exceeded between grid points tightened (<= 3 rounds).
+
+    Tightened in the intervals where they were exceeded (:func:`tightened_scales`), else (a limit
+    without per-interval rows) through its margin (:func:`tightened_margins`). Also when the plan
+    is verified but eats into the problem's own margins between points; a verified plan is never
+    traded for an unverified one. A plan still unverified then gets one re-solve on a twice finer
+    mesh, itself backed off (``finer``; :func:`_finer_for_goal`).
+    """
+    for _ in range(3):
+        if not att.success:
+            return att
+        exceeded = _exceeded(job, att)
+        scale = tightened_scales(job, att, exceeded)
+        clear = tightened_clearance(job, att)
+        if clear:
+            scale = {**(scale if scale is not None else (att.interval_scale or {})), **clear}
+        new = tightened_margins(job, att, limits=set(exceeded) - _rows_per_interval(att.nlp))
+        if scale is None and new is None:  # nothing crossed between points, or the mesh is too coarse
+            return att if att.check.verified or not finer else _finer_for_goal(job, att, method)
+        c = att.check
+        tight = ", ".join(f"{k} in {int((v != 1).sum())} intervals ({'up' if k in clear else 'down'} to "
+                          f"{(v.max() if k in clear else v.min()):.4f})" for k, v in (scale or {}).items()
+                          if k in clear or k in exceeded)
+        job.log.note(f"back-off: re-solved {att.intervals} intervals with " + (tight or f"margins {new}")
+                     + f" (check found traction {c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
+        nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new or att.margins,
+                          dense=att.dense, interval_scale=scale if scale is not None else att.interval_scale)
+        if not nxt.success or (att.check.verified and not nxt.check.verified):
+            return att
+        att = nxt
+    return att if att.check.verified or not finer else _finer_for_goal(job, att, method)

@@ -1,0 +1,199 @@
+"""Closed-loop re-planning (planner.sim_replan, ``omniplan simulate --replan-hz``).
+
+The re-planned runs use a 20-interval re-planner mesh (about 15 s for table3 at 50 Hz on two
+cores); every figure asserted is deterministic (no wall-clock figure is asserted).
+"""
+
+import argparse
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from planner.cli.simulate import register_cli
+from planner.replan.replanner import STATE_KEYS, Replanner, ReplanResult, ReplanStatus
+from planner.sim.gains import ControllerGains
+from planner.sim.loop import simulate
+from planner.sim.problems import simulate_problem
+from planner.sim.replan import OUTCOMES, ReplanHook, replan_period, simulate_replanning
+from planner.sim.result import wrap_angle
+from planner.sim.settings import SimulationError, SimulationSettings
+from tests._sim_helpers import _four
+from tests.conftest import ROOT
+
+INTERVALS = 20
+
+
+@pytest.fixture(scope="module")
+def replanned(table3):
+    return simulate_replanning(table3, 50.0, intervals=INTERVALS)
+
+
+@pytest.fixture(scope="module")
+def one_shot(table3):
+    return simulate_problem(table3, "optimal")
+
+
+def _goal_moved_on(problem, t_s: float, arrival_s: float) -> np.ndarray:
+    """Where the goal is at ``t_s`` if reached at ``arrival_s`` and moved on at its velocity [m]."""
+    g = problem.goal
+    return np.asarray(g.pose[:2]) + (t_s - arrival_s) * np.asarray(g.velocity[:2])
+
+
+def test_replanned_table3_reaches_the_goal(table3, replanned, one_shot):
+    run, r = replanned, replanned.result
+    assert run.updates > 100 and run.outcomes.count("accepted") > 50        # it did re-plan, all along
+    # the planned arrival: the reference was planned to reach the goal there, and the robot did
+    T = run.planned_arrival_s
+    assert T <= run.first_duration_s + 0.1 and r.t_s[-1] >= T + 0.5 - 1e-9   # and the settling time was run
+    k = int(round(T / r.dt_s))
+    assert np.hypot(*(r.pose[k, :2] - np.asarray(table3.goal.pose[:2]))) < 5e-3
+    # end of the run: on the goal (moved on at the goal's 0.3 m/s since the arrival), at its heading
+    # and velocity. 1 mm is a fifth of the 5 mm arrival tolerance of benchmarks/replan_loop.py, and
+    # the one-shot plan misses it by over 10 cm with these (default, feed-forward off) gains.
+    end_err = np.hypot(*(r.pose[-1, :2] - _goal_moved_on(table3, r.t_s[-1], T)))
+    assert end_err < 1e-3   # and the reference ends there too (the last plan's re-simulated end, ~1e-7 m off)
+    assert math.isclose(end_err, r.final_position_error_m, abs_tol=1e-5)
+    assert abs(wrap_angle(r.pose[-1, 2] - table3.goal.pose[2])) < 0.01
+    assert np.abs(r.velocity[-1] - np.asarray(table3.goal.velocity)).max() < 0.01
+    # not worse than the one-shot execution of the planner's plan (plus 1 mm)
+    assert r.final_position_error_m <= one_shot.final_position_error_m + 1e-3
+
+
+def test_accepted_plans_start_at_the_measured_state(replanned):
+    """Each accepted plan is the reference from its instant on, starting where the robot was
+    measured (ideal measurement here); no re-plan in the last two periods of the followed plan."""
+    run, r = replanned, replanned.result
+    ks = np.rint(np.array(run.update_times_s) / r.dt_s).astype(int)
+    assert np.all(ks % 20 == 0) and ks.min() == 20                        # every 20 ms from the first period
+    acc = ks[np.array(run.outcomes) == "accepted"]
+    assert np.abs(r.reference_pose[acc] - r.pose[acc]).max() < 1e-9
+    assert np.abs(r.reference_velocity[acc] - r.velocity[acc]).max() < 0.02   # encoders, slip aside
+    assert max(run.update_times_s) <= run.planned_arrival_s - 0.04 + 1e-9
+    assert run.last_accept_s == max(np.array(run.update_times_s)[np.array(run.outcomes) == "accepted"])
+    counts = run.status_counts
+    assert sum(counts.values()) == run.updates and set(counts) == {s.value for s in ReplanStatus}
+    rep = run.summary()
+    assert sum(rep["outcomes"].values()) == run.updates and set(rep["outcomes"]) == set(OUTCOMES)
+    assert 0.0 < rep["p50_ms"] <= rep["p99_ms"] <= rep["max_ms"]
+    assert 0.0 <= rep["verified_fraction"] <= 1.0
+
+
+class _FailingReplanner:
+    """A re-planner whose first update gives ``first`` and every later one fails (INFEASIBLE)."""
+
+    def __init__(self, first):
+        self.first, self.starts = first, []
+
+    def update(self, start=None, goal=None, shift_s=None):
+        if start is None:
+            return self.first
+        self.starts.append(start)
+        return ReplanResult(status=ReplanStatus.INFEASIBLE, reason="stub")
+
+
+@pytest.fixture(scope="module")
+def first_plan(table3):
+    return Replanner(table3, intervals=INTERVALS).update()
+
+
+def test_failing_updates_leave_the_plain_simulation_unchanged(table3, first_plan):
+    """Every re-plan fails: the run is bit for bit the plain simulation of the first plan
+    (here with feed-forward, pose delay and noise, so that each input of the loop is exercised)."""
+    gains = dataclasses.replace(ControllerGains.for_problem(table3), voltage_feedforward=0.5)
+    settings = SimulationSettings(pose_delay_s=0.003, pose_noise_std=(1e-3, 1e-3, 2e-3), seed=7)
+    stub = _FailingReplanner(first_plan)
+    run = simulate_replanning(table3, 50.0, gains=gains, settings=settings, replanner=stub)
+    plain = simulate(table3.robot, first_plan, gains, settings)
+    assert len(stub.starts) == run.updates > 100 and set(run.outcomes) == {"failed"}
+    assert all(tuple(s) == STATE_KEYS and all(math.isfinite(v) for v in s.values()) for s in stub.starts)
+    assert run.planned_arrival_s == first_plan.duration_s and run.last_accept_s == 0.0
+    r = run.result
+    assert r.reference_duration_s == plain.reference_duration_s and len(r.t_s) == len(plain.t_s)
+    for f in dataclasses.fields(plain):
+        a, b = getattr(r, f.name), getattr(plain, f.name)
+        if isinstance(b, np.ndarray):
+            assert np.array_equal(a, b), f.name
+
+
+def test_measured_state_least_squares_and_cone(robot):
+    four = _four(robot)
+    hook = ReplanHook(four, None, 20, 1e-3, 1.0, speed_allowed=0.9)
+    v_body = np.array([0.3, -0.2, 1.0])
+    phi = 0.7
+    st = hook.measured_state([0.1, 0.2, phi], four.wheel_speeds(v_body))   # N = 4: least squares
+    c, s = math.cos(phi), math.sin(phi)
+    expected = [0.1, 0.2, phi, c * 0.3 + s * 0.2, s * 0.3 - c * 0.2, 1.0]
+    assert np.allclose([st[k] for k in STATE_KEYS], expected, atol=1e-12) and hook.projected == 0
+    fast = v_body * 1.05 * four.wheel_speed_limit_rad_s / np.abs(four.wheel_speeds(v_body)).max()
+    st = hook.measured_state([0.0, 0.0, 0.0], four.wheel_speeds(fast))     # outside the cone: scaled
+    w = four.wheel_speeds(np.array([st["vx"], st["vy"], st["omega"]]))
+    assert math.isclose(np.abs(w).max() / four.wheel_speed_limit_rad_s, 0.9) and hook.projected == 1
+    assert np.allclose(np.array([st["vx"], st["vy"], st["omega"]]) / fast, 0.9 / 1.05)
+
+
+@pytest.mark.parametrize("hz, words", [(0.0, "> 0"), (-50.0, "> 0"), (math.nan, "> 0"), (math.inf, "> 0"),
+                                       (33.0, "whole number"), (2000.0, "whole number"), (300.0, "whole number")])
+def test_bad_rate_is_refused_before_any_solve(table3, hz, words):
+    class _Untouchable:
+        def update(self, *a, **k):
+            raise AssertionError("the re-planner must not be asked")
+
+    with pytest.raises(SimulationError, match="re-plan rate") as exc:
+        simulate_replanning(table3, hz, replanner=_Untouchable())
+    assert words in str(exc.value)
+
+
+def test_replan_period():
+    assert replan_period(SimulationSettings(), 50) == 20
+    assert replan_period(SimulationSettings(), 1000.0) == 1
+    assert replan_period(SimulationSettings(rate_hz=500.0), 250) == 2
+    with pytest.raises(SimulationError, match="whole number"):
+        replan_period(SimulationSettings(rate_hz=500.0), 300)
+
+
+def _cli(argv):
+    p = argparse.ArgumentParser()
+    register_cli(p.add_subparsers())
+    args = p.parse_args(argv)
+    return args.func(args)
+
+
+def test_cli_json_and_text(capsys, monkeypatch, replanned):
+    """The CLI passes its options on and reports the run (the module fixture's, not re-run)."""
+    import planner.sim.replan as sim_replan
+
+    calls = []
+
+    def fake(problem, replan_hz, intervals):
+        calls.append((problem.name, replan_hz, intervals))
+        return replanned
+
+    monkeypatch.setattr(sim_replan, "simulate_replanning", fake)
+    path = str(ROOT / "problems" / "table3.yaml")
+    assert _cli(["simulate", path, "--replan-hz", "50", "--replan-intervals", "20", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert calls == [("table3", 50.0, 20)]
+    assert rep["problem"] == "table3" and rep["plan"] == "optimal"
+    for key in ("tracking_error_rms_m", "tracking_error_max_m", "final_position_error_m", "max_traction_ratio"):
+        assert isinstance(rep[key], float)
+    rp = rep["replan"]
+    for key in ("rate_hz", "intervals", "updates", "p50_ms", "p99_ms", "max_ms", "statuses",
+                "verified_fraction", "planned_arrival_s"):
+        assert key in rp
+    assert rp["rate_hz"] == 50.0 and rp["intervals"] == INTERVALS and rp["updates"] == replanned.updates
+    assert rp["statuses"] == replanned.status_counts and rp["planned_arrival_s"] == replanned.planned_arrival_s
+    assert _cli(["simulate", path, "--replan-hz", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "re-planned at 50 Hz" in out and "re-planning at 50 Hz" in out and "planned arrival" in out
+    assert calls[-1] == ("table3", 50.0, 30)                              # the default mesh
+
+
+def test_cli_refuses_what_it_cannot_replan():
+    path = str(ROOT / "problems" / "table3.yaml")
+    with pytest.raises(SimulationError, match="--plan cubic"):
+        _cli(["simulate", path, "--replan-hz", "50", "--plan", "cubic"])
+    with pytest.raises(SimulationError, match="whole number"):
+        _cli(["simulate", path, "--replan-hz", "33"])
