@@ -11,7 +11,8 @@ Build once, solve many: :class:`Planner` owns the compiled NLPs of one robot and
 
 __version__ = "0.2.0"
 
-from planner.check.resimulate import Tolerances
+from planner.check.verdict import Tolerances
+from planner.check.verification import Verification
 from planner.cones.cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
 from planner.errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
 from planner.field.problem_baseline import baseline_motion, cubic_at_limits
@@ -33,7 +34,7 @@ from planner.ocp.transcription import Collocation
 from planner.problem.frozen import BoundaryState, Margins, Problem, load_problem, load_robot
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
 from planner.replan.replanner import Replanner, ReplanResult, ReplanStatus
-from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
+from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory
 from planner.robot.integrate import ZOHIntegrator, ZOHRun, zoh_simulate
 from planner.robot.model import STATE_NAMES, Robot, Wheel, rotation, to_body, to_world
 from planner.sim import ControllerGains, SimulationResult, SimulationSettings, simulate, simulate_problem

@@ -4,7 +4,8 @@ A :class:`PlanResult` holds
 
 * ``trajectory`` -- :class:`Trajectory`, the dense re-simulated motion on the check grid;
 * ``controls`` -- :class:`ControlPlan`, the plan's own held controls and switching times;
-* ``check`` -- :class:`Verification`, the independent re-simulation check;
+* ``check`` -- :class:`~planner.check.verification.Verification`, the independent re-simulation check
+  (its record lives with the check);
 * ``solver`` -- :class:`SolverStats`, what the optimizer did;
 * ``provenance`` -- :class:`Provenance`, which problem, robot and constraint set, and notes.
 
@@ -19,6 +20,8 @@ import enum
 
 import numpy as np
 
+from planner.check.field import segment_masks
+from planner.check.verification import Verification
 from planner.motion.baselines import PeakMixin, Samples
 from planner.robot.model import HEADING, POSE, TWIST, to_world
 
@@ -30,63 +33,6 @@ class Status(str, enum.Enum):
     UNVERIFIED = "unverified"      #: solved, but the re-simulation check failed
     SOLVER_FAILED = "solver_failed"  #: IPOPT did not converge from any start
     INFEASIBLE = "infeasible"      #: the boundary conditions cannot be met (detected up front)
-
-
-@dataclasses.dataclass(frozen=True, kw_only=True)
-class Verification:
-    """Figures of the independent check of a plan (dense re-simulation through the EOM).
-
-    Attributes
-    ----------
-    verified : bool
-        All ratios <= the ratio tolerance and all goal errors within their tolerances.
-    max_voltage_ratio, max_traction_ratio, max_wheel_speed_ratio : float
-        Largest ``|E_i|/e``, ``|T_i|/(mu m g/N)``, ``|w_i|/u`` on the check grid (limits
-        before planning margins).
-    goal_position_error_m, goal_phi_error_rad, goal_velocity_error_m_s, goal_omega_error_rad_s : float
-        Distance of the re-simulated final state from the goal.
-    grid_points : int
-        Number of samples of the check grid.
-    integrator : str
-        What re-simulated the plan.
-    checked_limits : tuple of str
-        The limits the constraint set promises (``"voltage"``, ``"traction"``, ``"wheel_speed"``).
-    reasons : tuple of str
-        Why ``verified`` is false (empty when true).
-    field_violation_m : float
-        Largest excursion outside the problem's field bounds [m] (0 inside or without bounds).
-    min_clearance_m : float
-        Smallest clearance of the footprint from the obstacles and the keep-in region's edge on the
-        check grid [m] (negative: overlap); ``inf`` when the problem has neither.
-    waypoint_errors_m : tuple of float
-        Distance [m] of the re-simulated position from each waypoint at the time it is reached
-        (beyond its tolerance; 0 when within).
-    """
-
-    verified: bool
-    max_voltage_ratio: float
-    max_traction_ratio: float
-    max_wheel_speed_ratio: float
-    goal_position_error_m: float
-    goal_phi_error_rad: float
-    goal_velocity_error_m_s: float
-    goal_omega_error_rad_s: float
-    grid_points: int
-    integrator: str
-    checked_limits: tuple = ("voltage", "traction", "wheel_speed")
-    reasons: tuple = ()
-    field_violation_m: float = 0.0
-    min_clearance_m: float = float("inf")
-    waypoint_errors_m: tuple = ()
-
-    def to_dict(self) -> dict:
-        """JSON-ready dict."""
-        d = dataclasses.asdict(self)
-        d["checked_limits"] = list(self.checked_limits)
-        d["reasons"] = list(self.reasons)
-        d["waypoint_errors_m"] = list(self.waypoint_errors_m)
-        d["min_clearance_m"] = self.min_clearance_m if np.isfinite(self.min_clearance_m) else None
-        return d
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -259,6 +205,25 @@ class SegmentSummary:
     def to_dict(self) -> dict:
         """JSON form."""
         return dataclasses.asdict(self)
+
+
+def segment_summaries(sim, phase_times_s) -> tuple:
+    """One :class:`SegmentSummary` per segment of a re-simulated plan.
+
+    Parameters
+    ----------
+    sim : Resimulation or Trajectory
+        Dense states on the check grid.
+    phase_times_s : array_like, shape (K+1,)
+        Segment start times and the duration [s].
+    """
+    v = np.hypot(*to_world(sim.states[:, HEADING], sim.states[:, TWIST])[:, :2].T)
+    out = []
+    for k, mask in enumerate(segment_masks(sim.t_s, phase_times_s)):
+        out.append(SegmentSummary(index=k, start_s=float(phase_times_s[k]),
+                                  duration_s=float(phase_times_s[k + 1] - phase_times_s[k]),
+                                  peak_speed_m_s=float(v[mask].max()) if mask.any() else 0.0))
+    return tuple(out)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

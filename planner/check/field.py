@@ -3,8 +3,9 @@
 Run on the dense re-simulation of a plan's controls (:mod:`planner.check.resimulate`), never on the
 optimizer's own points: the footprint's exact signed clearance from every obstacle and the
 keep-in region's edge (:func:`planner.field.geometry.clearance_m`) at every grid point, the
-re-simulated state at each waypoint's time against the waypoint, and each segment's speed,
-turn-rate and point-at limits on the grid points of that segment.
+re-simulated state at each waypoint's time against the waypoint, and each segment's point-at
+limit on the grid points of that segment. A segment's speed and turn-rate limits are limits like
+the robot's own: they measure themselves (:mod:`planner.ocp.field_limits`) in the verdict.
 """
 
 from __future__ import annotations
@@ -14,40 +15,21 @@ import math
 
 import numpy as np
 
-from planner.result import SegmentSummary, Verification
+from planner.check.verification import Verification
 from planner.robot.model import HEADING, POSITION, TWIST, to_world
 
-__all__ = ["check_field", "segment_summaries"]
+__all__ = ["check_field", "segment_masks"]
 
 
 def _wrap(a):
     return (np.asarray(a, float) + np.pi) % (2 * np.pi) - np.pi
 
 
-def _segment_masks(t_s, phase_times_s) -> list:
+def segment_masks(t_s, phase_times_s) -> list:
     """Boolean masks of the grid points of each segment (both ends included)."""
     t = np.asarray(t_s, float)
     eps = 1e-12 * max(1.0, float(phase_times_s[-1]))
     return [(t >= a - eps) & (t <= b + eps) for a, b in zip(phase_times_s[:-1], phase_times_s[1:], strict=True)]
-
-
-def segment_summaries(sim, phase_times_s) -> tuple:
-    """One :class:`~planner.result.SegmentSummary` per segment of a re-simulated plan.
-
-    Parameters
-    ----------
-    sim : Resimulation or Trajectory
-        Dense states on the check grid.
-    phase_times_s : array_like, shape (K+1,)
-        Segment start times and the duration [s].
-    """
-    v = np.hypot(*to_world(sim.states[:, HEADING], sim.states[:, TWIST])[:, :2].T)
-    out = []
-    for k, mask in enumerate(_segment_masks(sim.t_s, phase_times_s)):
-        out.append(SegmentSummary(index=k, start_s=float(phase_times_s[k]),
-                                  duration_s=float(phase_times_s[k + 1] - phase_times_s[k]),
-                                  peak_speed_m_s=float(v[mask].max()) if mask.any() else 0.0))
-    return tuple(out)
 
 
 def _state_at(sim, t: float) -> np.ndarray:
@@ -78,21 +60,12 @@ def _waypoint_reasons(layout, sim, phase_times_s, tol) -> tuple[list, list]:
 
 def _segment_reasons(layout, sim, phase_times_s, tol) -> list:
     reasons = []
-    masks = _segment_masks(sim.t_s, phase_times_s)
+    masks = segment_masks(sim.t_s, phase_times_s)
     X = sim.states
-    v = to_world(X[:, HEADING], X[:, TWIST])
     for seg in layout.segments:
         m = masks[seg.index]
         if not m.any():
             continue
-        if seg.max_speed_m_s is not None:
-            peak = float(np.hypot(v[m, 0], v[m, 1]).max())
-            if peak > seg.max_speed_m_s * tol.ratio:
-                reasons.append(f"segment {seg.index} speed {peak:.4g} m/s > {seg.max_speed_m_s:g} m/s")
-        if seg.max_omega_rad_s is not None:
-            peak = float(np.abs(v[m, 2]).max())
-            if peak > seg.max_omega_rad_s * tol.ratio:
-                reasons.append(f"segment {seg.index} turn rate {peak:.4g} rad/s > {seg.max_omega_rad_s:g} rad/s")
         if seg.point_at is not None:
             pa = seg.point_at
             d = np.array([pa.x_m, pa.y_m]) - X[m][:, POSITION]

@@ -2,9 +2,9 @@
 
 Nothing the planner returns is called feasible before this check. For a dynamic plan
 (``full``, ``no_slip_off``) the held voltages are integrated from the start state through
-the EOM with the one ZOH integrator (:mod:`planner.robot.integrate`: scipy DOP853 or CVODES, rtol = atol = 1e-10), interval by
-interval, on a grid at least 10x finer than the collocation points, each interval sampled
-at both of its ends under its own control. For a ``cones`` plan the held accelerations are
+the EOM with the one ZOH integrator (:mod:`planner.robot.integrate`: scipy DOP853 or CVODES,
+rtol = atol = 1e-10), interval by interval, on a grid at least 10x finer than the collocation
+points, each interval sampled at both of its ends under its own control. For a ``cones`` plan the held accelerations are
 integrated exactly (they are piecewise constant). On that grid the check evaluates the
 voltage, traction and wheel-speed ratios to the robot's limits (before planning margins)
 and the final state's distance from the goal.
@@ -18,36 +18,10 @@ import numpy as np
 
 from planner.motion.baselines import Samples
 from planner.motion.membership import body_quantities
-from planner.result import Trajectory, Verification
 from planner.robot.integrate import INTEGRATORS, ZOHIntegrator
-from planner.robot.model import HEADING, POSE, POSITION, TWIST, Robot, to_world
+from planner.robot.model import HEADING, POSE, TWIST, Robot, to_world
 
-__all__ = ["INTEGRATORS", "Resimulation", "Tolerances", "resimulate_accelerations", "resimulate_ramps",
-           "resimulate_voltages", "verify"]
-
-
-@dataclasses.dataclass(frozen=True)
-class Tolerances:
-    """Acceptance thresholds of the verification.
-
-    Attributes
-    ----------
-    ratio : float
-        Largest accepted limit use (1.005: 0.5 % over a limit between grid points).
-    position_m, phi_rad, velocity_m_s, omega_rad_s : float
-        Largest accepted goal errors of the re-simulated final state (and waypoint errors beyond
-        a waypoint's own tolerance; ``phi_rad`` also bounds a point-at excess).
-    clearance_m : float
-        Largest accepted overlap of the footprint with an obstacle or the keep-in region's edge
-        between grid points [m].
-    """
-
-    ratio: float = 1.005
-    clearance_m: float = 1e-3
-    position_m: float = 2e-3
-    phi_rad: float = 5e-3
-    velocity_m_s: float = 5e-3
-    omega_rad_s: float = 5e-2
+__all__ = ["INTEGRATORS", "Resimulation", "resimulate_accelerations", "resimulate_ramps", "resimulate_voltages"]
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -73,12 +47,6 @@ class Resimulation:
     wheel_speeds_rad_s: np.ndarray
     traction_N: np.ndarray
     voltages_V: np.ndarray
-
-    def trajectory(self) -> Trajectory:
-        """As the :class:`~planner.result.Trajectory` of a result."""
-        return Trajectory(t_s=self.t_s, states=self.states, accelerations=self.accelerations,
-                          wheel_speeds_rad_s=self.wheel_speeds_rad_s, traction_N=self.traction_N,
-                          voltages_V=self.voltages_V)
 
 
 def resimulate_voltages(robot: Robot, x0, times_s, voltages_V, points_per_interval: int,
@@ -155,55 +123,3 @@ def resimulate_accelerations(robot: Robot, x0, times_s, accel, points_per_interv
     return Resimulation(t_s=samples.t, states=np.column_stack([samples.pose, v_body]),
                         controls=samples.acceleration, accelerations=samples.acceleration,
                         wheel_speeds_rad_s=robot.wheel_speeds(v_body), traction_N=T, voltages_V=E)
-
-
-def verify(robot: Robot, sim: Resimulation, goal_pose, goal_velocity, phi_free: bool,
-           checked_limits: tuple, tol: Tolerances = Tolerances(), integrator: str = "",
-           field=None) -> Verification:
-    """The verdict on a re-simulated plan.
-
-    Parameters
-    ----------
-    robot : Robot
-    sim : Resimulation
-    goal_pose : array_like, shape (3,)
-        Goal ``(x, y, phi)``; ``phi`` ignored when ``phi_free``.
-    goal_velocity : array_like, shape (3,)
-        Goal world velocity.
-    checked_limits : tuple of str
-        Limits that must hold (``voltage``, ``traction``, ``wheel_speed``); all are reported.
-    field : tuple ((x_min, x_max), (y_min, y_max)), optional
-        Field bounds [m]; the largest excursion outside must stay within ``tol.position_m``.
-    """
-    rv = float(np.abs(sim.voltages_V).max() / robot.voltage_max_V) if len(sim.t_s) else 0.0
-    rt = float(np.abs(sim.traction_N).max() / robot.traction_limit_N) if len(sim.t_s) else 0.0
-    rw = float(np.abs(sim.wheel_speeds_rad_s).max() / robot.wheel_speed_limit_rad_s) if len(sim.t_s) else 0.0
-    xf = sim.states[-1]
-    v_end = to_world(xf[HEADING], xf[TWIST])
-    gp = np.asarray(goal_pose, float)
-    gv = np.asarray(goal_velocity, float)
-    e_pos = float(np.hypot(*(xf[POSITION] - gp[POSITION])))
-    e_phi = 0.0 if phi_free else float(abs(xf[HEADING] - gp[HEADING]))
-    e_vel = float(np.hypot(*(v_end[:2] - gv[:2])))       # translational part of the world velocity
-    e_om = float(abs(v_end[2] - gv[2]))
-    field_violation = 0.0
-    if field is not None and len(sim.t_s):
-        for i, (lo, hi) in zip(range(POSITION.start, POSITION.stop), field, strict=True):
-            field_violation = max(field_violation, float(np.max(lo - sim.states[:, i])),
-                                  float(np.max(sim.states[:, i] - hi)))
-    reasons = []
-    if field_violation > tol.position_m:
-        reasons.append(f"leaves the field by {field_violation:.3g} m")
-    for name, r in (("voltage", rv), ("traction", rt), ("wheel_speed", rw)):
-        if name in checked_limits and r > tol.ratio:
-            reasons.append(f"{name} ratio {r:.4f} > {tol.ratio}")
-    for name, e, lim, unit in (("position", e_pos, tol.position_m, "m"), ("heading", e_phi, tol.phi_rad, "rad"),
-                               ("velocity", e_vel, tol.velocity_m_s, "m/s"),
-                               ("angular velocity", e_om, tol.omega_rad_s, "rad/s")):
-        if not e <= lim:
-            reasons.append(f"goal {name} error {e:.3g} {unit} > {lim:g} {unit}")
-    return Verification(verified=not reasons, max_voltage_ratio=rv, max_traction_ratio=rt, max_wheel_speed_ratio=rw,
-                        goal_position_error_m=e_pos, goal_phi_error_rad=e_phi, goal_velocity_error_m_s=e_vel,
-                        goal_omega_error_rad_s=e_om, grid_points=len(sim.t_s), integrator=integrator,
-                        checked_limits=tuple(checked_limits), reasons=tuple(reasons),
-                        field_violation_m=max(field_violation, 0.0))

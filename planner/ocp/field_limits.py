@@ -29,7 +29,7 @@ import numpy as np
 
 from planner.ocp.limits import Constraint, Where
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
-from planner.robot.model import HEADING, POSITION, TWIST
+from planner.robot.model import HEADING, POSITION, TWIST, to_world
 
 __all__ = ["CircleClearance", "KeepInLimit", "PointAtLimit", "PolygonClearance", "SpeedLimit", "TurnRateLimit",
            "WaypointLimit", "field_constraints"]
@@ -186,10 +186,21 @@ class SpeedLimit(_StateRows):
     """
 
     name = "segment_speed"
+    ratio_power = 2   # the rows bound the squared speed
 
     def __init__(self, phase: int, max_speed_m_s: float):
         self.phase = int(phase)
         self.max_speed_m_s = float(max_speed_m_s)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        """The world speed over ``max_speed_m_s`` on this segment's grid points (0 elsewhere)."""
+        X = sim.states
+        v = to_world(X[:, HEADING], X[:, TWIST])
+        return np.where(self.in_phase(sim.t_s, phase_times_s), np.hypot(v[:, 0], v[:, 1]) / self.max_speed_m_s, 0.0)
+
+    def excess_reason(self, ratio, worst_t_s, tol):
+        return (f"segment {self.phase} speed {ratio * self.max_speed_m_s:.4g} m/s > {self.max_speed_m_s:g} m/s "
+                f"at t = {worst_t_s:.3f} s")
 
     def expression(self, model, x, u):
         return ca.sumsqr(model.world_velocity_expr(x)[:2]) / (SEGMENT_LIMIT_SHARE * self.max_speed_m_s)**2
@@ -209,10 +220,20 @@ class TurnRateLimit(Constraint):
     """
 
     name = "segment_omega"
+    reads_interval_scale = True
 
     def __init__(self, phase: int, max_omega_rad_s: float):
         self.phase = int(phase)
         self.max_omega_rad_s = float(max_omega_rad_s)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        """The turn rate over ``max_omega_rad_s`` on this segment's grid points (0 elsewhere)."""
+        om = np.abs(np.asarray(sim.states, float)[:, TWIST.stop - 1])
+        return np.where(self.in_phase(sim.t_s, phase_times_s), om / self.max_omega_rad_s, 0.0)
+
+    def excess_reason(self, ratio, worst_t_s, tol):
+        return (f"segment {self.phase} turn rate {ratio * self.max_omega_rad_s:.4g} rad/s > "
+                f"{self.max_omega_rad_s:g} rad/s at t = {worst_t_s:.3f} s")
 
     def narrow(self, model, box, boundary):
         w = SEGMENT_LIMIT_SHARE * self.max_omega_rad_s

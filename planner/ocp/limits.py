@@ -15,7 +15,13 @@ The expressions depend only on the robot and the constraint's structure; the num
 change between solves (margins, boundary values, field bounds) enter through the bounds, so an
 NLP built once is solved many times.
 
-A new limit is a new small class here; nothing in the transcription changes.
+A limit also carries its own check (:meth:`Constraint.ratios`): how much of it a re-simulated
+plan uses at each grid point, as a fraction of the limit (1 = at the limit, before margins). The
+verdict (:func:`planner.check.verdict.verify`) and the back-off (:mod:`planner.solve.backoff`)
+loop over the constraint list and ask each limit; neither names a limit. A new limit is one new
+small class -- its rows or bounds, its measure, the power of the ratio in its rows -- given to
+``solve(..., extra_limits=...)``, a :class:`~planner.solve.compiled.Planner` or a
+:class:`~planner.replan.replanner.Replanner`; nothing else changes.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import enum
 import casadi as ca
 import numpy as np
 
+from planner.check.measures import PHYSICAL, traction_ratios, voltage_ratios, wheel_speed_ratios
 from planner.robot.model import HEADING, POSE, POSITION, TWIST
 
 
@@ -149,6 +156,55 @@ class Constraint:
     phase = None
     #: the phase boundary a :attr:`Where.WAYPOINT` constraint applies at (1 = the first waypoint)
     waypoint = None
+    #: the power of the measured ratio in the rows (a row on a squared speed: 2): the back-off
+    #: multiplies a row's bounds by ``(kept / ratio) ** ratio_power`` where the check found it exceeded
+    ratio_power = 1
+    #: the limit holds exactly between the collocation points when it holds at them (a bound on a
+    #: held or linearly ramped control): a finer mesh cannot help it
+    exact_between_points = False
+    #: a box limit that reads its per-interval back-off factors from :attr:`Boundary.interval_scale`
+    #: itself (a row limit's factors are applied to its rows by the transcription)
+    reads_interval_scale = False
+
+    @property
+    def label(self) -> str:
+        """The limit's key in :attr:`planner.check.verification.Verification.limits`: its name, with the
+        segment (phase) it applies on when it applies on one (``segment_speed[1]``)."""
+        return self.name if self.phase is None else f"{self.name}[{self.phase}]"
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        """The use of this limit at each point of a re-simulation, as a fraction of the limit.
+
+        Parameters
+        ----------
+        robot : Robot
+        sim : planner.check.resimulate.Resimulation
+            The dense re-simulation (``t_s`` (n,), ``states`` (n, 6), ``controls``, ``voltages_V``,
+            ``traction_N``, ``wheel_speeds_rad_s``, ``accelerations``).
+        phase_times_s : ndarray, shape (K+1,), optional
+            Segment start times and the duration [s] (for a limit on one segment).
+
+        Returns
+        -------
+        ndarray, shape (n,), or None
+            ``1`` at the limit itself (before planning margins); 0 where it does not apply.
+            ``None``: not a limit the check measures (boundary conditions; the field's geometry,
+            which :mod:`planner.check.field` measures as distances).
+        """
+        return None
+
+    def excess_reason(self, ratio: float, worst_t_s: float, tol: float) -> str:
+        """Why a plan that uses ``ratio`` of this limit (> ``tol``) at ``worst_t_s`` is rejected."""
+        return f"{self.label} ratio {ratio:.4f} > {tol}"
+
+    def in_phase(self, t_s, phase_times_s) -> np.ndarray:
+        """Mask (n,) of the grid times ``t_s`` on this limit's segment (both ends; all without one)."""
+        t = np.asarray(t_s, float)
+        if self.phase is None or phase_times_s is None:
+            return np.ones(t.shape, bool)
+        a, b = float(phase_times_s[self.phase]), float(phase_times_s[self.phase + 1])
+        eps = 1e-12 * max(1.0, float(phase_times_s[-1]))
+        return (t >= a - eps) & (t <= b + eps)
 
     def expression(self, model, x, u):
         """Rows ``g`` (CasADi, shape (m,)) at one state ``x`` under control ``u``; ``None``: no rows."""
@@ -182,6 +238,10 @@ class VoltageLimit(Constraint):
 
     name = "voltage"
     margin = "voltage"
+    exact_between_points = True
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        return voltage_ratios(robot, sim)
 
     def narrow(self, model, box, boundary):
         e = model.robot.voltage_max_V * (1.0 - boundary.margins.voltage)
@@ -209,6 +269,9 @@ class TractionLimit(Constraint):
         robot = model.robot
         return robot.traction_function(*model.robot_inputs(x, u)) / robot.traction_limit_N
 
+    def ratios(self, robot, sim, phase_times_s=None):
+        return traction_ratios(robot, sim)
+
 
 class SlewLimit(Constraint):
     """``|dE_i/dt| <= slew`` [V/s]: bounds on the voltage slew rates (the controls of the ramp model).
@@ -220,9 +283,15 @@ class SlewLimit(Constraint):
     """
 
     name = "slew"
+    exact_between_points = True
 
     def __init__(self, slew_V_s: float):
         self.slew_V_s = float(slew_V_s)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        """``max_i |dE_i/dt| / slew`` on the grid: the ramp model's controls are the slew rates."""
+        rates = np.asarray(sim.controls, float)
+        return np.abs(rates).max(axis=1) / self.slew_V_s if rates.size else np.zeros(len(rates))
 
     def narrow(self, model, box, boundary):
         box.controls(np.full(model.nu, -self.slew_V_s), np.full(model.nu, self.slew_V_s))
@@ -238,6 +307,9 @@ class WheelSpeedLimit(Constraint):
     def expression(self, model, x, u):
         robot = model.robot
         return ca.mtimes(ca.DM(robot.body_to_wheel / robot.wheel_speed_limit_rad_s), x[TWIST])
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        return wheel_speed_ratios(robot, sim)
 
 
 class PolygonLimit(Constraint):
@@ -269,6 +341,12 @@ class PolygonLimit(Constraint):
     def expression(self, model, x, u):
         rows = ca.DM(np.asarray(self.A) / np.asarray(self.b)[:, None])
         return ca.mtimes(rows, model.world_velocity_expr(x) if self.on == "velocity" else u)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        """A polygon named for a physical limit (the cones' ``traction`` and ``wheel_speed``) is
+        checked on that limit itself, not on the polygon that stands in for it in the plan."""
+        measure = PHYSICAL.get(self.name)
+        return None if measure is None else measure(robot, sim)
 
 
 class ControlBox(Constraint):

@@ -11,8 +11,8 @@ naming the file, the key path and the reason.
 from __future__ import annotations
 
 import dataclasses
-import warnings
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np

@@ -5,7 +5,7 @@
 mesh size, the interval step (CVODES over a normalised interval, the control and the interval
 length as parameters) rolled over the ``K`` intervals with ``mapaccum``: one call, the same
 integrator and tolerances (``rtol = atol = 1e-10``), the same grid layout (each interval sampled
-at both ends under its own control), the same verdict (:func:`planner.check.resimulate.verify`).
+at both ends under its own control), the same verdict (:func:`planner.check.verdict.verify`).
 """
 
 from __future__ import annotations

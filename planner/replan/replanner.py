@@ -26,7 +26,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from planner.check.resimulate import verify
+from planner.check.verdict import verify
 from planner.errors import InfeasibleProblem
 from planner.motion.baselines import Samples
 from planner.ocp.transcription import Collocation
@@ -35,6 +35,7 @@ from planner.replan.check import MeshCheck
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.robot.model import HEADING, POSE, TWIST, to_world
 from planner.solve.attempt import guess_from_motion
+from planner.solve.backoff import tightened_scales
 from planner.solve.compiled import Job, Planner
 from planner.solve.options import SolverOptions
 from planner.solve.preflight import check_boundaries
@@ -163,7 +164,7 @@ def replanner_options(options: SolverOptions) -> SolverOptions:
     return dataclasses.replace(options, expand=True, tol=1e-6)
 
 
-def held_planner(problem: Problem, options: SolverOptions | None = None) -> Planner:
+def held_planner(problem: Problem, options: SolverOptions | None = None, extra_limits: tuple = ()) -> Planner:
     """The :class:`Planner` of ``problem`` with the voltages held per interval (the re-planner's model).
 
     Raises
@@ -173,13 +174,25 @@ def held_planner(problem: Problem, options: SolverOptions | None = None) -> Plan
     """
     ps = problem.settings
     try:
-        planner = Planner(problem.robot, ps.constraints, options, ps.facets, control="hold")
+        planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits, control="hold")
     except TypeError:   # a Planner without a choice of voltage control holds them
-        planner = Planner(problem.robot, ps.constraints, options, ps.facets)
+        planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits)
     model = planner.model
     if not planner.cset.dynamic or model.nx != 6 or model.nu != problem.robot.wheel_count:
         raise ValueError("the re-planner needs held voltages on the EOM: constraint set 'full' or 'no_slip_off'")
     return planner
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Checked:
+    """What the back-off reads of one checked solve (:func:`planner.solve.backoff.tightened_scales`)."""
+
+    nlp: object
+    intervals: int
+    sim: object
+    check: object
+    phase_times_s: np.ndarray
+    interval_scale: dict | None = None
 
 
 #: The re-planner's default mesh is Hermite-Simpson from this many intervals on (degree-3 Radau below).
@@ -224,12 +237,20 @@ class Replanner:
         1e-6 (measured on Table III) for half the iterations or fewer; their rows (defects, boundary
         states, limits) are met to 1e-6 either way, and the check is the same. The first (cold)
         solve and the fallbacks use ``options.tol``.
+    extra_limits : tuple of Constraint
+        Limits of your own (:mod:`planner.ocp.limits`), planned and checked like the robot's (each
+        appears in ``check.limits``).
+    backoff : bool
+        When the check finds a limit exceeded between the collocation points, re-solve once (warm,
+        on the same NLP) with that limit tightened in the intervals where it was
+        (:func:`planner.solve.backoff.tightened_scales`); the backed-off plan is kept when verified.
     """
 
     def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
                  options: SolverOptions | None = None, solver: str = "ipopt", check: bool = True,
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
-                 traction_margin: float = 0.005, tol: float = WARM_TOL):
+                 traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
+                 backoff: bool = True):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if problem.start is None or problem.goal is None:
@@ -239,7 +260,8 @@ class Replanner:
         m = problem.settings.margins
         self.margins = dataclasses.replace(m, friction=m.friction + float(traction_margin))
         self.options = replanner_options(SolverOptions()) if options is None else options
-        self.planner = held_planner(problem, self.options)
+        self.planner = held_planner(problem, self.options, tuple(extra_limits))
+        self.backoff = bool(backoff)
         if scheme is None:
             scheme = "hermite_simpson" if intervals >= HS_FROM_INTERVALS else "radau"
         if degree is None:
@@ -272,8 +294,8 @@ class Replanner:
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
         self._point = self._first_point
 
-    def _bounds(self, job: Job, T_s: float) -> dict:
-        return self.nlp.bounds(job.boundary(self.margins), (1e-3, 50 * T_s + 10))
+    def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:
+        return self.nlp.bounds(job.boundary(self.margins, interval_scale), (1e-3, 50 * T_s + 10))
 
     def _cold_solve(self, job: Job):
         """IPOPT from the cubic guess of ``job``'s boundary conditions: ``(sol, stats)``."""
@@ -373,16 +395,44 @@ class Replanner:
             return ReplanResult(status=ReplanStatus.OK, reason="check off", verified=False, t_s=t, states=X,
                                 accelerations=acc, solve_time_s=timings["total"], timings_s=timings, **common)
         t1 = time.perf_counter()
-        sim = self.checker.run(job.x_start(self.nlp.model), times, v["U"])
-        g = job.problem.goal
-        ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, self.planner.cset.checked_limits,
-                     self.options.tolerances, self.checker.description, job.problem.field)
+        sim, ver = self._checked(job, times, v["U"])
+        if not ver.verified and self.backoff:
+            backed = self._backed_off(job, sol, sim, ver, times)
+            if backed is not None:
+                sol, v, times, sim, ver = backed
+                common.update(duration_s=v["T"], times_s=times, voltages_V=v["U"])
+                self._keep(sol)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
         status = ReplanStatus.OK if ver.verified else ReplanStatus.UNVERIFIED
         return ReplanResult(status=status, reason="; ".join(ver.reasons), verified=ver.verified, t_s=sim.t_s,
                             states=sim.states, accelerations=sim.accelerations, check=ver,
                             solve_time_s=timings["total"], timings_s=timings, **common)
+
+    def _checked(self, job: Job, times, voltages_V):
+        """The dense re-simulation of held voltages and its verdict over the job's constraint list."""
+        sim = self.checker.run(job.x_start(self.nlp.model), times, voltages_V)
+        g = job.problem.goal
+        ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
+                     self.options.tolerances, self.checker.description, job.problem.field)
+        return sim, ver
+
+    def _backed_off(self, job: Job, sol, sim, ver, times):
+        """One warm re-solve with the limits the check found exceeded tightened where they were;
+        ``(sol, values, times, sim, verdict)`` when it converges and verifies, else None."""
+        probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
+                         phase_times_s=np.array([0.0, times[-1]]))
+        scale = tightened_scales(job, probe)
+        if scale is None:
+            return None
+        b = self._bounds(job, float(times[-1]), scale)
+        sol2 = self._warm(x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], **b)
+        if not converged(self._warm.stats()):
+            return None
+        v = self.nlp.unpack(sol2["x"])
+        times2 = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        sim2, ver2 = self._checked(job, times2, v["U"])
+        return (sol2, v, times2, sim2, ver2) if ver2.verified else None
 
     def _mesh_states(self, v: dict):
         """Mesh and collocation states of a solution, sorted in time, and their world accelerations."""

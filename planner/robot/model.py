@@ -60,20 +60,9 @@ from planner.robot.geometry import (
     to_world,
     wheel_jacobian,
 )
+from planner.robot.state import HEADING, POSE, POSITION, STATE_DIM, STATE_NAMES, TWIST
 from planner.robot.table2 import K2_PATTERN, K4_PATTERN, PaperCoefficients
 
-#: Names of the state components, in order (units: m, m, rad, m/s, m/s, rad/s).
-STATE_NAMES = ("x", "y", "phi", "vx_body", "vy_body", "omega")
-#: Number of state components.
-STATE_DIM = len(STATE_NAMES)
-#: The pose ``(x, y, phi)`` inside a state vector.
-POSE = slice(0, 3)
-#: The position ``(x, y)`` inside a state vector.
-POSITION = slice(0, 2)
-#: Index of the heading ``phi`` inside a state vector.
-HEADING = 2
-#: The body-frame velocity ``(vx_body, vy_body, omega)`` inside a state vector.
-TWIST = slice(3, 6)
 #: Rows per call of the mapped EOM when many states are evaluated at once (the checks' grids).
 EOM_CHUNK = 4096
 

@@ -11,7 +11,8 @@ This module is a facade: the simulator lives in
 * :mod:`planner.sim.plant` -- :class:`SlipPlant` (the stick/slip contact model);
 * :mod:`planner.sim.loop` -- :func:`simulate` (the controller and the loop);
 * :mod:`planner.sim.result` -- :class:`SimulationResult`;
-* :mod:`planner.sim.problems` -- :func:`plan_for`, :func:`simulate_problem`, (``omniplan simulate``: :mod:`planner.cli.simulate`);
+* :mod:`planner.sim.problems` -- :func:`plan_for`, :func:`simulate_problem` (the command
+  ``omniplan simulate`` is :mod:`planner.cli.simulate`);
 * :mod:`planner.plots.sim` -- its figures.
 """
 

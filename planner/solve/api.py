@@ -28,17 +28,21 @@ __all__ = ["SolverOptions", "check_boundaries", "orientation_offsets", "refine_m
 
 def solve(problem: Problem, options: SolverOptions | None = None, method: Collocation | None = None,
           starts: int | None = None, refine: bool | None = None,
-          warm_start: PlanResult | None = None) -> PlanResult:
+          warm_start: PlanResult | None = None, extra_limits: tuple = ()) -> PlanResult:
     """Plan the fastest motion of ``problem`` and verify it independently (see :meth:`Planner.solve`).
 
-    With ``warm_start`` from a planner that accepts ``problem`` and has the same options, that
-    planner (and its compiled NLPs) is reused.
+    ``extra_limits``: limits of your own (:class:`~planner.ocp.limits.Constraint` objects), planned,
+    checked and backed off like the robot's (:class:`~planner.solve.compiled.Planner`). With
+    ``warm_start`` from a planner that accepts ``problem`` and has the same options and limits,
+    that planner (and its compiled NLPs) is reused.
     """
     options = SolverOptions() if options is None else options
+    extra_limits = tuple(extra_limits)
     state = None if warm_start is None else warm_start.solver_state
     planner = getattr(state, "planner", None)
-    if planner is None or not planner.accepts(problem) or planner.options != options:
-        planner = Planner.for_problem(problem, options)
+    if (planner is None or not planner.accepts(problem) or planner.options != options
+            or getattr(planner, "extra_limits", ()) != extra_limits):
+        planner = Planner.for_problem(problem, options, extra_limits)
     return planner.solve(problem, method=method, starts=starts, refine=refine, warm_start=warm_start)
 
 

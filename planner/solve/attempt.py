@@ -14,13 +14,8 @@ import math
 import numpy as np
 
 from planner.check.field import check_field
-from planner.check.resimulate import (
-    Resimulation,
-    resimulate_accelerations,
-    resimulate_ramps,
-    resimulate_voltages,
-    verify,
-)
+from planner.check.resimulate import Resimulation, resimulate_accelerations, resimulate_ramps, resimulate_voltages
+from planner.check.verdict import verify
 from planner.motion.baselines import Samples
 from planner.ocp.models import RampModel
 from planner.ocp.transcription import NLP
@@ -96,7 +91,8 @@ class Attempt:
         self._job = job
         self.ppi = self._grid(job)
         self._sim = self._verdict = None
-        #: ``{factor: Attempt}``: this attempt solved on finer meshes by the race (:func:`planner.solve.strategy.race_leg`)
+        #: ``{factor: Attempt}``: this attempt solved on finer meshes by the race
+        #: (:func:`planner.solve.strategy.race_leg`)
         self.race_legs: dict = {}
 
     def _grid(self, job) -> int:
@@ -112,8 +108,9 @@ class Attempt:
         job = self._job
         self._sim = resimulate(job, self.nlp, self.times, self.values, self.ppi)
         g = job.problem.goal
-        check = verify(job.robot, self._sim, g.pose, g.velocity, g.phi_free, job.cset.checked_limits,
-                       job.options.tolerances, job.integrator_description, job.problem.field)
+        check = verify(job.robot, self._sim, g.pose, g.velocity, g.phi_free, job.constraints,
+                       job.options.tolerances, job.integrator_description, job.problem.field,
+                       phase_times_s=self.phase_times_s)
         self._verdict = check_field(check, self._sim, job.problem, self.phase_times_s, job.options.tolerances)
 
     @property
@@ -126,7 +123,7 @@ class Attempt:
 
     @property
     def check(self):
-        """The verdict of the re-simulation (:class:`planner.check.resimulate.Verification`, with the field's checks)."""
+        """The verdict of the re-simulation (:class:`~planner.check.verification.Verification`, field included)."""
         if self._verdict is None:
             self._check()
         return self._verdict

@@ -16,19 +16,31 @@ import numpy as np
 
 from planner.ocp.transcription import Collocation
 from planner.problem.layout import CircleObstacle, PolygonObstacle
-from planner.robot.model import HEADING, TWIST, to_world
 
 __all__ = ["back_off", "tightened_clearance", "tightened_margins", "tightened_scales"]
 
 
+def _bulged(job, att) -> bool:
+    """Whether the check found something that bulges between the collocation points and shrinks
+    with the interval: the goal or a waypoint missed, the footprint on an obstacle, a point-at
+    limit, or a checked limit that is not exact between points exceeded."""
+    c = att.check
+    tol = job.options.tolerances.ratio
+    if any(r.startswith(("goal", "waypoint", "segment", "the footprint")) for r in c.reasons):
+        return True
+    for k in job.constraints:
+        e = c.limits.get(getattr(k, "label", None))
+        if e is not None and e.checked and e.ratio > tol and not k.exact_between_points:
+            return True
+    return False
+
+
 def _finer_for_goal(job, att, method: Collocation):
     """One re-solve on a twice finer mesh when the re-simulation missed the goal or a waypoint, or
-    crossed a segment limit, an obstacle, the traction or the wheel-speed limit between the
-    collocation points (what bulges between points shrinks with the interval); that mesh is backed
-    off in its turn (once: it goes no finer)."""
+    crossed a limit or an obstacle between the collocation points (what bulges between points
+    shrinks with the interval); that mesh is backed off in its turn (once: it goes no finer)."""
     c = att.check
-    between = ("goal", "waypoint", "segment", "the footprint", "traction ratio", "wheel_speed ratio")
-    if not any(r.startswith(between) for r in c.reasons) or att.intervals * 2 > job.options.max_intervals:
+    if not _bulged(job, att) or att.intervals * 2 > job.options.max_intervals:
         return att
     finer = att.nlp.method.scaled(2)
     nxt = job.attempt(finer, att.T, warm=att, alpha=np.repeat(att.alpha_used / 2, 2), margins=att.margins,
@@ -39,57 +51,40 @@ def _finer_for_goal(job, att, method: Collocation):
     return nxt if nxt.success and nxt.check.verified else att
 
 
-#: The limits the check can find exceeded between points, and their margin field.
-_BETWEEN_LIMITS = (("traction", "friction"), ("wheel_speed", "wheel_speed"))
-
-
-#: Segment limits the local back-off tightens: constraint name, attribute of the limit, and the
-#: power of the ratio in its rows (the speed row is squared).
-_SEGMENT_LIMITS = {"segment_speed": ("max_speed_m_s", 2), "segment_omega": ("max_omega_rad_s", 1)}
-
-
-def _segment_ratios(job, att) -> dict:
-    """``{name: per-interval ratio (N,)}`` of the segment speed and turn-rate limits on the check grid
-    (0 outside a limit's segment)."""
-    sim, N = att.sim, att.intervals
-    v = to_world(sim.states[:, HEADING], sim.states[:, TWIST])
-    peaks = {"segment_speed": np.hypot(v[:, 0], v[:, 1]).reshape(N, -1).max(axis=1),
-             "segment_omega": np.abs(v[:, 2]).reshape(N, -1).max(axis=1)}
-    starts = att.nlp.method.phase_starts
-    out = {}
-    for c in job.constraints:
-        if c.name in _SEGMENT_LIMITS:
-            a, b = int(starts[c.phase]), int(starts[c.phase + 1])
-            r = out.setdefault(c.name, np.zeros(N))
-            r[a:b] = peaks[c.name][a:b] / getattr(c, _SEGMENT_LIMITS[c.name][0])
-    return out
+def _kept(job, limit) -> float:
+    """The fraction of ``limit`` the problem's own margins keep (1 for a limit without a margin)."""
+    return 1.0 - getattr(job.problem.settings.margins, limit.margin) if limit.margin else 1.0
 
 
 def _exceeded(job, att) -> dict:
-    """``{limit: (per-interval check ratio (N,), kept fraction, power)}`` of each checked limit found
-    above the problem's own reserve (a segment limit: above itself) by more than the ratio tolerance
-    somewhere; ``power``: of the ratio in the limit's rows."""
-    sim, N, robot = att.sim, att.intervals, job.robot
+    """``{limit name: (per-interval check ratio (N,), kept fraction, power)}`` of each checked limit
+    found above the problem's own reserve by more than the ratio tolerance somewhere; ``power``: of
+    the ratio in the limit's rows. A limit on one segment counts on that segment's intervals only;
+    limits sharing a name share one row of factors (the larger ratio counts)."""
+    sim, N = att.sim, att.intervals
     tol = job.options.tolerances.ratio
-    user = job.problem.settings.margins
-    ratios = {"traction": np.abs(sim.traction_N).max(axis=1) / robot.traction_limit_N,
-              "wheel_speed": np.abs(sim.wheel_speeds_rad_s).max(axis=1) / robot.wheel_speed_limit_rad_s}
+    starts = att.nlp.method.phase_starts
     out = {}
-    for name, field in _BETWEEN_LIMITS:
-        kept = 1.0 - getattr(user, field)
-        r = ratios[name].reshape(N, -1).max(axis=1)
-        if name in job.cset.checked_limits and r.max() > tol * kept:
-            out[name] = (r, kept, 1)
-    for name, r in _segment_ratios(job, att).items():
-        if r.max() > tol:
-            out[name] = (r, 1.0, _SEGMENT_LIMITS[name][1])
+    for c in job.constraints:
+        e = att.check.limits.get(getattr(c, "label", None))
+        if e is None or not e.checked:
+            continue
+        r = c.ratios(job.robot, sim, att.phase_times_s).reshape(N, -1).max(axis=1)
+        if c.phase is not None:
+            a, b = int(starts[c.phase]), int(starts[c.phase + 1])
+            r = np.where((np.arange(N) >= a) & (np.arange(N) < b), r, 0.0)
+        kept = _kept(job, c)
+        if r.max() > tol * kept:
+            prev = out.get(c.name)
+            out[c.name] = (r if prev is None else np.maximum(prev[0], r), kept, c.ratio_power)
     return out
 
 
 def _rows_per_interval(nlp) -> set:
     """Names of the limits a local back-off can tighten in ``nlp``: those with rows per mesh interval,
-    and the segment turn rate (a bound that reads the factors itself)."""
-    return {b.constraint.name for b in nlp.blocks if b.intervals is not None} | {"segment_omega"}
+    and the box limits that read their per-interval factors themselves (the segment turn rate)."""
+    return ({b.constraint.name for b in nlp.blocks if b.intervals is not None}
+            | {c.name for c in nlp.constraints if c.reads_interval_scale})
 
 
 def tightened_margins(job, att, limits=None):
@@ -97,21 +92,25 @@ def tightened_margins(job, att, limits=None):
 
     A limit counts as exceeded when the check finds it above the problem's own reserve by more
     than the ratio tolerance (``(1 - margin) * 1.005``), so that the user's margins hold between
-    the collocation points too. ``limits``: the names to consider (default: all).
+    the collocation points too. Only limits with a margin (:attr:`Constraint.margin`) are
+    tightened this way. ``limits``: the names to consider (default: all).
     """
     c, m = att.check, att.margins
     tol = job.options.tolerances.ratio
-    over = {"traction": c.max_traction_ratio, "wheel_speed": c.max_wheel_speed_ratio}
-    user = job.problem.settings.margins
-    kept = {"traction": 1.0 - user.friction, "wheel_speed": 1.0 - user.wheel_speed}
-    names = [k for k in over if k in job.cset.checked_limits and (limits is None or k in limits)]
-    if not any(over[k] > tol * kept[k] for k in names):
+    over = {}   # margin field -> (ratio, kept)
+    for k in job.constraints:
+        e = c.limits.get(getattr(k, "label", None))
+        if not k.margin or e is None or not e.checked or (limits is not None and k.name not in limits):
+            continue
+        kept = _kept(job, k)
+        if e.ratio > tol * kept and e.ratio > over.get(k.margin, (0.0,))[0]:   # a shared margin: the worse counts
+            over[k.margin] = (e.ratio, kept)
+    if not over:
         return None
     new = m
-    for name, field in _BETWEEN_LIMITS:
-        if name in names and over[name] > tol * kept[name]:
-            allowed = 1.0 - getattr(m, field)
-            new = dataclasses.replace(new, **{field: 1.0 - allowed / (over[name] / kept[name]) + 0.001})
+    for field, (ratio, kept) in over.items():
+        allowed = 1.0 - getattr(m, field)
+        new = dataclasses.replace(new, **{field: 1.0 - allowed / (ratio / kept) + 0.001})
     return new
 
 
@@ -213,7 +212,7 @@ def back_off(job, att, method: Collocation, finer: bool = True):
                           f"{(v.max() if k in clear else v.min()):.4f})" for k, v in (scale or {}).items()
                           if k in clear or k in exceeded)
         job.log.note(f"back-off: re-solved {att.intervals} intervals with " + (tight or f"margins {new}")
-                     + f" (check found traction {c.max_traction_ratio:.4f}, wheel speed {c.max_wheel_speed_ratio:.4f})")
+                     + f" (check found {', '.join(f'{k} {v.ratio:.4f}' for k, v in c.limits.items() if v.checked)})")
         nxt = job.attempt(att.nlp.method, att.T, warm=att, alpha=att.alpha_used, margins=new or att.margins,
                           dense=att.dense, interval_scale=scale if scale is not None else att.interval_scale)
         if not nxt.success or (att.check.verified and not nxt.check.verified):

@@ -19,7 +19,9 @@ import time
 
 import numpy as np
 
-from planner.check.field import segment_summaries
+from planner.check.measures import PHYSICAL
+from planner.check.verdict import measured_limits
+from planner.check.verification import LimitCheck, Verification
 from planner.errors import InfeasibleProblem
 from planner.linsolve.kkt import resolved
 from planner.motion.baselines import CubicTrajectory
@@ -28,12 +30,18 @@ from planner.ocp.limits import Boundary, FieldLimit, GoalState, StartState
 from planner.ocp.models import constraint_set
 from planner.ocp.transcription import NLP, Collocation
 from planner.problem.frozen import Problem, goal_pose_array
-from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
+from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, segment_summaries
 from planner.robot.model import HEADING, TWIST
 from planner.solve import strategy
 from planner.solve.attempt import Attempt, guess_from_attempt, guess_from_motion, guess_from_result
 from planner.solve.options import SolverOptions
 from planner.solve.preflight import check_boundaries
+
+
+def _trajectory(sim) -> Trajectory:
+    """A re-simulation as the :class:`~planner.result.Trajectory` of a result."""
+    return Trajectory(t_s=sim.t_s, states=sim.states, accelerations=sim.accelerations,
+                      wheel_speeds_rad_s=sim.wheel_speeds_rad_s, traction_N=sim.traction_N, voltages_V=sim.voltages_V)
 
 
 class Planner:
@@ -67,15 +75,17 @@ class Planner:
         self.control = control if self.cset.dynamic else "hold"
         self.slew_V_s = slew_V_s if self.control == "ramp" else None
         self.model = self.cset.model(robot, self.facets, self.control, self.slew_V_s)
-        self.limits = self.model.limits + tuple(extra_limits)
+        self.extra_limits = tuple(extra_limits)
+        self.limits = self.model.limits + self.extra_limits
         self.integrator = self.model.integrator(self.options.check_integrator)
         self._nlps: dict = {}
 
     @classmethod
-    def for_problem(cls, problem: Problem, options: SolverOptions | None = None) -> "Planner":
-        """The planner of a problem's robot, constraint set, facets and voltage control."""
+    def for_problem(cls, problem: Problem, options: SolverOptions | None = None, extra_limits: tuple = ()) -> "Planner":
+        """The planner of a problem's robot, constraint set, facets and voltage control (and ``extra_limits``)."""
         ps = problem.settings
-        return cls(problem.robot, ps.constraints, options, ps.facets, control=ps.control, slew_V_s=ps.smooth_V_s)
+        return cls(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits, control=ps.control,
+                   slew_V_s=ps.smooth_V_s)
 
     def accepts(self, problem: Problem) -> bool:
         """Whether ``problem`` has this planner's robot, constraint set, facets and voltage control."""
@@ -427,7 +437,7 @@ class Job:
             volts = U if self.cset.dynamic else sim.voltages_V[::best.ppi]
             controls = ControlPlan(times_s=best.times, values=U,
                                    kind="voltage" if self.cset.dynamic else "acceleration", voltages_V=volts)
-        return PlanResult(status=status, duration_s=best.T, trajectory=sim.trajectory(), controls=controls,
+        return PlanResult(status=status, duration_s=best.T, trajectory=_trajectory(sim), controls=controls,
                           check=best.check, solver=stats, provenance=self._provenance(),
                           segments=segment_summaries(sim, best.phase_times_s), solver_state=best.solver_state)
 
@@ -439,10 +449,11 @@ class Job:
         """The plan of a problem whose start is its goal, at rest: ``T = 0``."""
         robot, N = self.robot, self.robot.wheel_count
         x = np.concatenate([self.problem.start.pose, np.zeros(3)])
-        check = Verification(verified=True, max_voltage_ratio=0.0, max_traction_ratio=0.0, max_wheel_speed_ratio=0.0,
-                             goal_position_error_m=0.0, goal_phi_error_rad=0.0, goal_velocity_error_m_s=0.0,
-                             goal_omega_error_rad_s=0.0, grid_points=1, integrator="none (no motion)",
-                             checked_limits=self.cset.checked_limits)
+        limits = {name: LimitCheck(ratio=0.0, worst_t_s=0.0, checked=False) for name in PHYSICAL}
+        limits.update({c.label: LimitCheck(ratio=0.0, worst_t_s=0.0) for c in measured_limits(self.constraints)})
+        check = Verification(verified=True, limits=limits, goal_position_error_m=0.0, goal_phi_error_rad=0.0,
+                             goal_velocity_error_m_s=0.0, goal_omega_error_rad_s=0.0, grid_points=1,
+                             integrator="none (no motion)")
         traj = Trajectory(t_s=np.zeros(1), states=x[None], accelerations=np.zeros((1, 3)),
                           wheel_speeds_rad_s=robot.wheel_speeds(x[None, TWIST]), traction_N=np.zeros((1, N)),
                           voltages_V=np.zeros((1, N)))

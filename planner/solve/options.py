@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from planner.check.resimulate import Tolerances
+from planner.check.verdict import Tolerances
 from planner.linsolve.kkt import ipopt_linear_solver, resolved
 
 

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from planner.check.resimulate import resimulate_voltages, verify
+from planner.check.resimulate import resimulate_voltages
+from planner.check.verdict import verify
 from planner.cones.bounds import bang_coast_bang_time, point_mass_lower_bound
 from planner.cones.cones import no_slip_cone, velocity_cone
 from planner.errors import InfeasibleProblem

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-from planner.check.resimulate import Tolerances
+from planner.check.verdict import Tolerances
 from planner.cones.cones import dynamics_cone, no_slip_cone, velocity_cone
 from planner.errors import InfeasibleProblem, ModelError
 from planner.field.problem_baseline import cubic_at_limits

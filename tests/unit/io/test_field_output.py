@@ -14,21 +14,14 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 
 from planner import plots as plotting
+from planner.check.measures import PHYSICAL
+from planner.check.verification import LimitCheck, Verification
 from planner.io.output import write_solution
 from planner.io.rows import trajectory_columns, trajectory_rows
 from planner.motion.baselines import CubicTrajectory
 from planner.plots.field import inflate_convex, shrink_convex
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
-from planner.result import (
-    ControlPlan,
-    PlanResult,
-    Provenance,
-    SegmentSummary,
-    SolverStats,
-    Status,
-    Trajectory,
-    Verification,
-)
+from planner.result import ControlPlan, PlanResult, Provenance, SegmentSummary, SolverStats, Status, Trajectory
 from tests.conftest import ROOT
 
 BODY_R = 0.12  # footprint radius of the test robot [m]
@@ -61,7 +54,7 @@ def hand_plan(robot, passes=PASSES, intervals=12, points=4) -> PlanResult:
                               wheel_speeds_rad_s=robot.wheel_speeds(v_body), traction_N=np.zeros((n, 3)),
                               voltages_V=volts),
         controls=ControlPlan(times_s=edges, values=held, kind="voltage", voltages_V=held),
-        check=Verification(verified=True, max_voltage_ratio=0.5, max_traction_ratio=0.5, max_wheel_speed_ratio=0.5,
+        check=Verification(verified=True, limits={k: LimitCheck(ratio=0.5, worst_t_s=0.0) for k in PHYSICAL},
                            goal_position_error_m=0.0, goal_phi_error_rad=0.0, goal_velocity_error_m_s=0.0,
                            goal_omega_error_rad_s=0.0, grid_points=n, integrator="hand-made", min_clearance_m=0.05,
                            waypoint_errors_m=(0.0,) * len(passes)),
@@ -261,11 +254,11 @@ def test_write_solution_plots_with_a_field(field_problem, plan3, tmp_path):
 
 def test_field_plots_stays_out_of_the_core():
     pkg = ROOT / "planner"
-    for f in pkg.glob("*.py"):
-        if "plot" in f.stem:
+    for f in pkg.rglob("*.py"):
+        if f.relative_to(pkg).parts[0] in ("plots", "cli"):
             continue
         tree = ast.parse(f.read_text())
         mods = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         mods |= {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
         mods |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-        assert not any(m.split(".")[-1] == "field_plots" for m in mods), f"{f.name} imports field_plots"
+        assert not any(m.startswith("planner.plots") for m in mods), f"{f} imports planner.plots"

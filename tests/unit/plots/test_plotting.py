@@ -18,6 +18,8 @@ from matplotlib.collections import PathCollection
 from matplotlib.patches import Circle, Polygon
 
 from planner import plots as plotting
+from planner.check.measures import PHYSICAL
+from planner.check.verification import LimitCheck, Verification
 from planner.cli.main import main
 from planner.cones.cones import dynamics_cone, no_slip_cone, velocity_cone
 from planner.field.problem_baseline import baseline_motion, cubic_at_limits
@@ -25,7 +27,7 @@ from planner.io.output import write_solution
 from planner.io.rows import setpoint_columns, trajectory_columns
 from planner.motion.baselines import CubicTrajectory
 from planner.problem.frozen import load_problem
-from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, Verification
+from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory
 from planner.robot.model import S_MATRIX, Wheel
 from tests.conftest import MODEL, ROOT
 
@@ -84,7 +86,7 @@ def plan_result(robot, t, states, accelerations, wheel_speeds, traction, volts_g
         trajectory=Trajectory(t_s=t, states=states, accelerations=accelerations, wheel_speeds_rad_s=wheel_speeds,
                               traction_N=traction, voltages_V=volts_grid),
         controls=ControlPlan(times_s=times, values=held, kind="voltage", voltages_V=held),
-        check=Verification(verified=True, max_voltage_ratio=0.5, max_traction_ratio=0.5, max_wheel_speed_ratio=0.5,
+        check=Verification(verified=True, limits={k: LimitCheck(ratio=0.5, worst_t_s=0.0) for k in PHYSICAL},
                            goal_position_error_m=0.0, goal_phi_error_rad=0.0, goal_velocity_error_m_s=0.0,
                            goal_omega_error_rad_s=0.0, grid_points=n, integrator="hand-made"),
         solver=SolverStats(solve_time_s=0.0, iterations=0, intervals=K, degree=3, scheme="radau", starts_tried=1,
@@ -798,7 +800,6 @@ def test_setpoints_csv_of_four_wheels(result4, tmp_path):
 
 # ---------------------------------------------------------------------- no pyplot, no GUI
 
-PLOT_MODULES = ("plotting", "plot_common", "cone_plots", "motion_plots", "robot_plots", "bench_plots", "sim_plots")
 
 
 def imported_modules(path, top_level_only=False):
@@ -814,31 +815,32 @@ def imported_modules(path, top_level_only=False):
     return names
 
 
+def _core_modules():
+    """Every module of the package outside ``plots/`` (the figures) and ``cli/`` (which draws them)."""
+    pkg = ROOT / "planner"
+    return [f for f in pkg.rglob("*.py") if f.relative_to(pkg).parts[0] not in ("plots", "cli")]
+
+
 def test_only_plotting_modules_import_matplotlib_and_never_pyplot():
     pkg = ROOT / "planner"
-    for name in ("cone_plots", "motion_plots", "bench_plots"):
-        assert "matplotlib.figure" in imported_modules(pkg / f"{name}.py")
-    for f in pkg.glob("*.py"):
-        mods = imported_modules(f)
-        assert not any("pyplot" in m for m in mods), f"{f.name} imports pyplot"
-        if "plot" not in f.stem:  # the model, cones, planner and checks do not need matplotlib
-            assert not any(m.split(".")[0] == "matplotlib" for m in mods), f"{f.name} imports matplotlib"
-    code = ("import sys, matplotlib; matplotlib.use('Agg'); from planner import plotting, load_robot; "
+    for name in ("cones", "motion", "bench"):
+        assert "matplotlib.figure" in imported_modules(pkg / "plots" / f"{name}.py")
+    for f in pkg.rglob("*.py"):
+        assert not any("pyplot" in m for m in imported_modules(f)), f"{f} imports pyplot"
+    for f in _core_modules():  # the model, cones, planner and checks do not need matplotlib
+        assert not any(m.split(".")[0] == "matplotlib" for m in imported_modules(f)), f"{f} imports matplotlib"
+    code = ("import sys, matplotlib; matplotlib.use('Agg'); from planner import plots, load_robot; "
             "from planner.cones.cones import velocity_cone; "
-            f"r = load_robot({str(MODEL)!r}); plotting.plot_cone_3d(velocity_cone(r), r); "
+            f"r = load_robot({str(MODEL)!r}); plots.plot_cone_3d(velocity_cone(r), r); "
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
 def test_no_core_module_imports_the_figures():
-    # data flows one way: the figure modules use the core, only the CLIs reach back, lazily
-    pkg = ROOT / "planner"
-    for f in pkg.glob("*.py"):
-        if f.stem in PLOT_MODULES or f.stem == "__init__":
-            continue
-        mods = imported_modules(f, top_level_only=f.stem.endswith("cli"))
-        hits = {m for m in mods if m.split(".")[-1] in PLOT_MODULES or m.lstrip(".").split(".")[0] in PLOT_MODULES}
-        assert not hits, f"{f.name} imports {sorted(hits)}"
+    # data flows one way: the figure modules use the core, only the CLI reaches them (lazy imports included)
+    for f in _core_modules():
+        hits = {m for m in imported_modules(f) if m.startswith("planner.plots")}
+        assert not hits, f"{f} imports {sorted(hits)}"
 
 
 def test_the_facade_exports_the_public_names():
@@ -848,7 +850,7 @@ def test_the_facade_exports_the_public_names():
 
     for name in plotting.__all__:
         assert hasattr(plotting, name), name
-    owners = {"plot_bench": planner.bench_plots, "plot_cone_3d": planner.cone_plots,
-              "plot_paths": planner.motion_plots, "write_solution_plots": planner.motion_plots}
+    owners = {"plot_bench": planner.plots.bench, "plot_cone_3d": planner.plots.cones,
+              "plot_paths": planner.plots.motion, "write_solution_plots": planner.plots.motion}
     for name, module in owners.items():
         assert getattr(plotting, name) is getattr(module, name)

@@ -9,7 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from planner.check.resimulate import resimulate_voltages, verify
+from planner.check.resimulate import resimulate_voltages
+from planner.check.verdict import verify
 from planner.cli.main import main
 from planner.ocp.transcription import Collocation
 from planner.problem.frozen import BoundaryState
