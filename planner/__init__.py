@@ -5,14 +5,21 @@ Dynamic Constraints on Omni-Directional Mobile Robots", generalised to any numbe
 any angles, and a direct-collocation planner under the coupled motor model.
 
 Build once, solve many: :class:`Planner` owns the compiled NLPs of one robot and constraint set;
-:func:`planner.solve.api.solve` (``from planner.solve.api import solve``) is a thin wrapper for scripts
-(the module keeps its name, so it is not re-exported here under the same name).
+:func:`planner.solve.solve` (``from planner.solve import solve``) is a thin wrapper for scripts
+(``planner.solve`` is the sub-package, so the function is not re-exported here under its name).
+
+The package is split into sub-packages whose imports run one way (``cli`` -> ``plots`` -> ``runs``
+-> ``io`` -> ``sim`` -> ``replan`` -> ``solve`` -> ``ocp`` -> ``linsolve`` -> ``result`` -> ``check``
+-> ``field`` -> ``problem`` -> ``motion`` -> ``cones`` -> ``robot`` -> ``errors``; checked by
+import-linter). The module paths of the flat layout still import, with a warning, for one release
+(:mod:`planner._moved`).
 """
 
 __version__ = "0.2.0"
 
+from planner import _moved
 from planner.check.verdict import Tolerances
-from planner.check.verification import Verification
+from planner.check.verification import LimitCheck, Verification
 from planner.cones.cones import LinearCone, RotationInvariantCone, dynamics_cone, no_slip_cone, velocity_cone
 from planner.errors import InfeasibleProblem, ModelError, PlannerError, ProblemFileError
 from planner.field.problem_baseline import baseline_motion, cubic_at_limits
@@ -42,7 +49,10 @@ from planner.solve.api import relaxation_lower_bound
 from planner.solve.compiled import Planner
 from planner.solve.options import SolverOptions
 
+_moved.install()
+
 __all__ = [
+    "LimitCheck",
     "Replanner", "ReplanResult", "ReplanStatus", "FieldLayout", "Waypoint", "CircleObstacle", "PolygonObstacle",
     "KeepIn", "Segment", "PointAt", "RampModel",
     "ControllerGains", "SimulationResult", "SimulationSettings", "simulate", "simulate_problem",

@@ -6,6 +6,11 @@ velocity), ``w1..wN``, ``E1..EN``, ``T1..TN`` and ``segment`` (the index of the 
 waypoints each row lies in, :meth:`~planner.result.PlanResult.segment_of`); ``setpoints.csv`` has ``t, vx_body, vy_body,
 omega, w1..wN, E1..EN``.
 
+The voltages ``E1..EN`` [V] of both files are held values: apply each row's until the next row's
+``t`` (``trajectory.csv``) or for one sample period (``setpoints.csv``). With ramped voltages they
+are the ramp's average over that span, so that holding them reproduces the plan without lag
+(:func:`~planner.io.rows.trajectory_rows`, :func:`~planner.io.rows.setpoint_rows`).
+
 With ``rosbag=True`` the folder also holds ``plan_bag/``, the plan as a ROS 2 bag
 (:mod:`planner.io.bag`).
 

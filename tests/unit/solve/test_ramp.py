@@ -6,8 +6,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from planner.check.resimulate import Tolerances, resimulate_voltages, verify
-from planner.io.rows import trajectory_columns, trajectory_rows
+from planner.check.resimulate import resimulate_voltages
+from planner.check.verdict import Tolerances, verify
+from planner.io.rows import trajectory_columns, trajectory_keep, trajectory_rows
 from planner.ocp.models import FULL, RampModel
 from planner.ocp.transcription import Collocation
 from planner.result import ControlPlan
@@ -69,8 +70,8 @@ def ramp_plan(table3):
 
 def test_held_rows_of_a_ramp_pass_the_check(ramp_plan, table3):
     """``trajectory.csv``'s meaning: a row's voltages hold until the next row. Held at the >= 4 kHz
-    rows of the check grid (each the ramp's value at its time), the voltages still pass the check
-    (scipy, from the start)."""
+    rows of the check grid (each the ramp's average over the row's span), the voltages pass the
+    check (scipy, from the start), follow the plan without lag and give its traction within 0.5 %."""
     r = ramp_plan
     assert r.verified and r.controls.kind == "voltage_ramp"
     rows = trajectory_rows(r)
@@ -84,6 +85,14 @@ def test_held_rows_of_a_ramp_pass_the_check(ramp_plan, table3):
     g = table3.goal
     check = verify(table3.robot, sim, g.pose, g.velocity, g.phi_free, FULL.checked_limits, Tolerances())
     assert check.verified, check.reasons
+    # no lag: at every row the held motion is the plan's (the ramp's value at each row's time, held,
+    # lags by half a row: 0.13 mm, 0.4 mm/s)
+    at_rows = np.vstack([sim.states[::3], sim.states[-1:]])
+    plan = r.states[trajectory_keep(r)]
+    assert np.abs(at_rows[:, :2] - plan[:, :2]).max() < 10e-6
+    assert np.abs(at_rows[:, 3:5] - plan[:, 3:5]).max() < 0.05e-3
+    ratio = np.abs(sim.traction_N).max() / table3.robot.traction_limit_N
+    assert abs(ratio / r.check.max_traction_ratio - 1.0) < 0.005
 
 
 def test_voltages_at_interpolates_the_ramp(ramp_plan):
