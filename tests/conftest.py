@@ -17,6 +17,16 @@ if os.environ.get("CI") or os.environ.get("OMNIPLAN_CI"):
 from planner.problem.frozen import load_problem, load_robot, problem_paths  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def pytest_collection_modifyitems(config, items):
+    """The ``long`` property runs only when ``-m`` names them, whatever else ``-m`` says."""
+    if "long" in (config.getoption("-m") or ""):
+        return
+    long = [i for i in items if i.get_closest_marker("long")]
+    if long:
+        config.hook.pytest_deselected(items=long)
+        items[:] = [i for i in items if not i.get_closest_marker("long")]
 MODEL = ROOT / "models" / "ou_phase6.yaml"
 PROBLEMS = problem_paths(ROOT / "problems")
 

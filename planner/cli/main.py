@@ -1,8 +1,10 @@
 """The ``omniplan`` command line.
 
-Exit status: 0 success; 1 internal error; 2 bad input (one line naming file, field, reason);
-3 no feasible motion (``check`` on a motion that leaves a cone; ``solve`` with no verified
-trajectory). With ``--json`` each command prints one JSON object on stdout, errors included.
+Exit status: 0 success; 1 internal error; 2 bad input (one line naming file, field, reason; a robot
+file given where a problem file is expected, :mod:`planner.cli.files`); 3 no feasible motion
+(``check`` on a motion that leaves a cone; ``solve`` with no verified trajectory) or not applicable
+(a tracking problem, which has no start and goal, given to a planning command: the message names
+``omniplan simulate``). With ``--json`` each command prints one JSON object on stdout, errors included.
 """
 
 from __future__ import annotations
@@ -78,12 +80,15 @@ def cones_report(robot) -> dict:
 
 
 def _cmd_cones(args):
-    from planner.problem.frozen import load_robot
+    from planner.cli.files import load_robot_or_problem_robot
 
-    robot = load_robot(args.model)
+    robot, problem = load_robot_or_problem_robot(args.model, "cones")
     rep = cones_report(robot)
     c = rep["coefficients"]
     lines = [f"robot: {robot.name} ({rep['wheels']} wheels)"]
+    if problem is not None:  # a problem file: the cones of its robot
+        rep["from_problem"] = {"problem": problem.name, "file": str(args.model), "robot_file": problem.robot_path}
+        lines[0] += f", the robot of problem {problem.name} ({problem.robot_path})"
     if c is not None:
         lines += ["Table II: k1 = {k1:.4g}, k2 = {k2:.4g}, k3 = {k3:.4g}, k4 = {k4:.4g}".format(**c),
                   "  scaled: k1/(klr kM) = {k1_scaled:.4g}, k2/(klr kM) = {k2_scaled:.4g}, "
@@ -115,11 +120,13 @@ def _cmd_cones(args):
 
 
 def _cmd_check(args):
+    from planner.cli.files import load_problem_file
     from planner.field.problem_baseline import baseline_motion, baseline_summary
     from planner.motion.membership import check_motion
-    from planner.problem.frozen import load_problem
+    from planner.problem.frozen import require_boundaries
 
-    problem = load_problem(args.problem)
+    problem = load_problem_file(args.problem, "check")
+    require_boundaries(problem, "check a baseline motion between")
     motion = baseline_motion(problem)
     t = np.linspace(0.0, motion.duration_s, 4001)
     res = check_motion(problem.robot, motion.sample(t))
@@ -140,14 +147,16 @@ def _cmd_check(args):
 
 
 def _cmd_solve(args):
+    from planner.cli.files import load_problem_file
     from planner.field.problem_baseline import baseline_motion, baseline_summary
-    from planner.problem.frozen import load_problem
+    from planner.problem.frozen import require_boundaries
 
     if args.rosbag and not args.out:
         raise _UsageError("omniplan solve: --rosbag needs --out DIR (the bag is written to DIR/plan_bag)")
     if args.rosbag and args.method == "cubic":
         raise _UsageError("omniplan solve: --rosbag needs an optimal plan (--method optimal or both)")
-    problem = load_problem(args.problem)
+    problem = load_problem_file(args.problem, "solve")
+    require_boundaries(problem)  # a tracking problem: before the cubic's or the preflight's vaguer error
     if args.constraints:
         problem = problem.with_settings(constraints=args.constraints)
     if args.out:
@@ -252,13 +261,18 @@ def _interrupted(stream) -> int:
 def _cmd_bench(args):
     from pathlib import Path
 
+    from planner.cli.files import robot_file_path
     from planner.runs.bench import bench_run_info, run_bench
     from planner.runs.streaming import stream_from_args
 
     # defaults: the project folder's problems/ and models/ (the current folder's, else the checkout's)
     root = Path.cwd() if (Path.cwd() / "problems").is_dir() else Path(__file__).resolve().parents[1]
     paths = args.problems or sorted((root / "problems").glob("*.yaml"))
-    robot = args.robot or (root / "models" / "ou_phase6.yaml")
+    robot = robot_file_path(args.robot) if args.robot else (root / "models" / "ou_phase6.yaml")
+    left_out = _bench_left_out(args.problems)
+    if args.problems and len(left_out) == len(args.problems) and args.random <= 0:
+        raise InfeasibleProblem("nothing to bench: " + "; ".join(d["reason"] for d in left_out),
+                                {"left_out": left_out})
     stream = stream_from_args(args, bench_run_info(args.seed, robot))
     try:
         rep = run_bench(paths, args.random, args.seed, robot, progress=not args.no_progress,
@@ -278,10 +292,29 @@ def _cmd_bench(args):
         if stream is not None:
             stream.close()
     lines = _bench_lines(rep)
+    if left_out:
+        rep["left_out"] = left_out
+        lines += [f"left out {d['file']}: {d['reason']}" for d in left_out]
     if stream is not None:
         lines.append(f"wrote {args.out}")
     _emit(args, rep, "\n".join(lines))
     return 0
+
+
+def _bench_left_out(paths) -> list[dict]:
+    """The given problem files ``run_bench`` leaves out (tracking problems: no start and goal), each
+    ``{"file", "problem", "reason"}``; a file that is not a problem file fails here (exit 2)."""
+    from planner.cli.files import load_problem_file
+    from planner.problem.frozen import require_boundaries
+
+    out = []
+    for path in paths or ():
+        problem = load_problem_file(path, "bench")
+        try:
+            require_boundaries(problem, "bench a motion between")
+        except InfeasibleProblem as exc:
+            out.append({"file": str(path), "problem": problem.name, "reason": str(exc)})
+    return out
 
 
 def _cmd_sweep(args):
@@ -314,24 +347,38 @@ def _add_run_options(p, out_help: str) -> None:
 # ---------------------------------------------------------------------------- main
 
 
+DESCRIPTION = ("Time-optimal trajectories for omni-directional robots with any number of wheels at any angles: "
+               "the velocity and acceleration cones of a robot, minimum-time motions between a start and a goal "
+               "through a field (waypoints, obstacles, a keep-in region, per-segment limits), closed-loop "
+               "simulation with the paper's controller and re-planning, benchmarks and robot-parameter sweeps.")
+EPILOG = ("Robot files: models/*.yaml; problem files: problems/*.yaml. Exit status: 0 success, 1 internal "
+          "error, 2 bad input (names the file, the field and the reason), 3 infeasible or not applicable "
+          "(says why, and which command takes the file). 'omniplan COMMAND --help' describes each command.")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``omniplan``."""
-    p = _Parser(prog="omniplan", description="Time-optimal trajectories for three-wheeled omni robots.")
+    p = _Parser(prog="omniplan", description=DESCRIPTION, epilog=EPILOG)
     p.add_argument("--version", action="version", version=f"omniplan {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    c = sub.add_parser("cones", help="Table II and the three cones of a robot")
-    c.add_argument("model", help="robot description (models/*.yaml)")
+    c = sub.add_parser("cones", help="the Velocity, Dynamics and No-Slip cones of a robot with any wheel layout "
+                                     "(and Table II for the paper's three wheels)")
+    c.add_argument("model", help="robot description (models/*.yaml), or a problem file (problems/*.yaml): "
+                                 "the cones of its robot")
     c.add_argument("--json", action="store_true", help="one JSON object on stdout")
     c.add_argument("--plot", metavar="DIR", help="write the cone figures as PNG into DIR")
     c.set_defaults(func=_cmd_cones)
 
-    k = sub.add_parser("check", help="the problem's baseline motion against the three cones")
+    k = sub.add_parser("check", help="check a problem's baseline motion (cubic or trapezoid, through its "
+                                     "waypoints) against the three cones; exit 3 if it leaves one")
     k.add_argument("problem", help="problem file (problems/*.yaml)")
     k.add_argument("--json", action="store_true", help="one JSON object on stdout")
     k.set_defaults(func=_cmd_check)
 
-    s = sub.add_parser("solve", help="baseline and/or time-optimal motion of a problem")
+    s = sub.add_parser("solve", help="plan a problem's time-optimal motion from start to goal (through its "
+                                     "waypoints, around obstacles, inside its keep-in region) and/or its "
+                                     "baseline; verified by re-simulation")
     s.add_argument("problem", help="problem file (problems/*.yaml)")
     s.add_argument("--method", choices=["optimal", "cubic", "both"], default="both")
     s.add_argument("--constraints", choices=["full", "cones", "no_slip_off"],
@@ -348,18 +395,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.set_defaults(func=_cmd_solve)
 
-    b = sub.add_parser("bench", help="optimal vs cubic durations over shipped and random problems")
+    b = sub.add_parser("bench", help="optimal vs cubic durations over problem files and seeded random "
+                                     "problems, on one fixed mesh")
     b.add_argument("problems", nargs="*", help="problem files (default: every problems/*.yaml of the current folder)")
     b.add_argument("--random", type=int, default=50, metavar="N", help="random problems to add (default 50)")
     b.add_argument("--seed", type=int, default=0, help="seed of the random problems (default 0)")
-    b.add_argument("--robot", help="robot of the random problems (default models/ou_phase6.yaml)")
+    b.add_argument("--robot", help="robot file of the random problems, or a problem file: its robot "
+                                   "(default models/ou_phase6.yaml)")
     _add_run_options(b, "stream one JSON line per problem to DIR/rows.jsonl as it finishes; "
                         "bench.json and bench.png at the end")
     b.set_defaults(func=_cmd_bench)
 
-    w = sub.add_parser("sweep", help="optimal durations over a grid of robot parameters (fixed coarse mesh)")
+    w = sub.add_parser("sweep", help="optimal durations of problems over a grid of robot parameters (gear "
+                                     "ratio, voltage, friction; fixed coarse mesh)")
     w.add_argument("problems", nargs="+", help="problem files; each is solved with every robot of the grid")
-    w.add_argument("--robot", help="the robot whose parameters are varied (default: each problem's own)")
+    w.add_argument("--robot", help="the robot file whose parameters are varied, or a problem file: its robot "
+                                   "(default: each problem's own)")
     w.add_argument("--gear-ratio", type=_floats, metavar="N,N,...", help="gear ratios to sweep")
     w.add_argument("--voltage", type=_floats, metavar="V,V,...", help="supply voltages to sweep [V]")
     w.add_argument("--friction", type=_floats, metavar="MU,MU,...", help="friction coefficients to sweep")

@@ -41,7 +41,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     from planner.replan.solvers import VARIANTS
     from planner.runs.replan_bench import SCENARIOS
 
-    r = subparsers.add_parser("replan-bench", help="re-planning latency: N warm updates on one compiled NLP")
+    r = subparsers.add_parser("replan-bench", help="the re-planner on one problem: latency, verification and "
+                                                     "optimality of N warm updates on one compiled NLP")
     r.add_argument("problem", help="problem file (problems/*.yaml)")
     r.add_argument("--count", type=_positive, default=1000, help="updates to time (default 1000)")
     r.add_argument("--scenario", choices=SCENARIOS, default="goal_moves",
@@ -68,13 +69,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     """Run ``omniplan replan-bench``; returns the exit status (0)."""
-    from planner.problem.frozen import load_problem
+    from planner.cli.files import load_problem_file
+    from planner.problem.frozen import require_boundaries
     from planner.replan.replanner import replanner_options
     from planner.runs.replan_bench import run_benchmark
     from planner.solve.options import SolverOptions
 
+    problem = load_problem_file(args.problem, "replan-bench")
+    require_boundaries(problem, "re-plan between")
     options = replanner_options(SolverOptions(linear_solver=args.linear_solver))
-    rep = run_benchmark(load_problem(args.problem), count=args.count, scenario=args.scenario,
+    rep = run_benchmark(problem, count=args.count, scenario=args.scenario,
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
                         check_backend=args.check_backend, scheme=args.scheme, options=options,

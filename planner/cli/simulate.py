@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
+from planner.cli.files import load_problem_file
 from planner.plots.sim import write_simulation_plots
-from planner.problem.frozen import load_problem
 from planner.sim.problems import PLAN_KINDS, replanned, simulate_problem
 
 
@@ -15,8 +15,9 @@ def register_cli(subparsers) -> None:
     ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--replan-hz HZ [--replan-intervals N]]
     [--json] [--plot DIR]``
     """
-    p = subparsers.add_parser("simulate", help="execute a problem's motion with the paper's controller "
-                                               "(saturation and wheel slip)")
+    p = subparsers.add_parser("simulate", help="execute a problem's motion or tracking reference closed loop "
+                                               "(the paper's controller, voltage saturation and wheel slip), "
+                                               "optionally re-planning at --replan-hz")
     p.add_argument("problem", help="problem file (problems/*.yaml)")
     p.add_argument("--plan", choices=list(PLAN_KINDS),
                    help="motion to execute (default: the tracking reference, else the problem's baseline kind)")
@@ -35,7 +36,7 @@ def cli_simulate(args) -> int:
 
     Errors (bad file, infeasible plan) are raised as :class:`~planner.errors.PlannerError`.
     """
-    problem = load_problem(args.problem)
+    problem = load_problem_file(args.problem, "simulate")
     hz = getattr(args, "replan_hz", None)
     if hz is None:
         result = simulate_problem(problem, args.plan)

@@ -30,10 +30,11 @@ def sweep_axes(args) -> dict:
 
 
 def _base_robot(args, problems):
-    from planner.problem.frozen import load_robot
+    from planner.cli.files import load_robot_or_problem_robot
 
-    if args.robot:
-        return load_robot(args.robot), str(Path(args.robot).resolve())
+    if args.robot:  # a robot file, or a problem file: its robot
+        robot, problem = load_robot_or_problem_robot(args.robot, "sweep --robot")
+        return robot, str(Path(args.robot if problem is None else problem.robot_path).resolve())
     if len({p.robot for p in problems}) > 1:
         raise ProblemFileError("--robot", "", "the problems have different robots; pass --robot MODEL to sweep one")
     return problems[0].robot, problems[0].robot.name
@@ -67,12 +68,15 @@ def run_sweep_command(args, emit, interrupted) -> int:
     int
         0 (the sweep ran; infeasible robots are rows, not errors), 130 when interrupted.
     """
-    from planner.problem.frozen import load_problem
+    from planner.cli.files import load_problem_file
+    from planner.problem.frozen import require_boundaries
     from planner.runs.executors import parse_scheduler
     from planner.runs.streaming import stream_from_args
     from planner.runs.sweeps import grid_robots, sweep_durations, sweep_task_key
 
-    problems = [load_problem(p) for p in args.problems]
+    problems = [load_problem_file(p, "sweep") for p in args.problems]
+    for p in problems:
+        require_boundaries(p, "plan a motion between")
     axes = sweep_axes(args)
     base, robot_id = _base_robot(args, problems)
     robots = grid_robots(base, **axes)

@@ -8,12 +8,11 @@ import numpy as np
 
 from planner.errors import InfeasibleProblem
 from planner.motion.baselines import CubicTrajectory, Limits, TrapezoidTrajectory, minimum_time_cubic
-from planner.problem.frozen import Problem, goal_pose_array
+from planner.problem.frozen import Problem, goal_pose_array, require_boundaries
 
 
 def _ends(problem: Problem):
-    if problem.start is None or problem.goal is None:
-        raise InfeasibleProblem(f"problem {problem.name!r} has no start and goal (a tracking problem)")
+    require_boundaries(problem, "draw a baseline between")
     return (np.array(problem.start.pose), np.array(problem.start.velocity),
             goal_pose_array(problem), np.array(problem.goal.velocity))
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.errors import ModelError, ProblemFileError
+from planner.errors import InfeasibleProblem, ModelError, ProblemFileError
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
 from planner.problem.schema import (
     BaselineSpec,
@@ -33,9 +33,9 @@ from planner.problem.yaml_read import read_yaml
 from planner.robot.model import Robot
 
 __all__ = [
-    "Baseline", "BoundaryState", "Margins", "PlannerSettings", "Problem", "ProblemFile", "Reference",
-    "RobotFile", "goal_pose_array", "load_problem", "load_robot", "load_robot_file", "problem_paths",
-    "robot_from_spec",
+    "Baseline", "BoundaryState", "Margins", "PlannerSettings", "Problem", "ProblemFile", "REFERENCE_FIGURES",
+    "Reference", "RobotFile", "goal_pose_array", "load_problem", "load_robot", "load_robot_file", "problem_paths",
+    "require_boundaries", "robot_from_spec",
 ]
 
 # the schema's defaults, the dataclasses' defaults
@@ -369,6 +369,48 @@ def load_problem(path) -> Problem:
 def problem_paths(directory) -> list[Path]:
     """The problem files of a folder, sorted by name."""
     return sorted(Path(directory).glob("*.yaml"))
+
+
+#: The paper's figure of each tracking reference kind (for messages).
+REFERENCE_FIGURES = {"circle": "Figure 5"}
+
+
+def require_boundaries(problem: Problem, purpose: str = "plan a motion between", use: str | None = None,
+                       use_note: str = "") -> None:
+    """Reject a problem without both a start and a goal (a tracking problem) before anything uses them.
+
+    Parameters
+    ----------
+    problem : Problem
+    purpose : str
+        What needs the boundary states, for the message (``"plan a motion between"``).
+    use : str, optional
+        The command that takes the problem instead; default: ``omniplan simulate <file>`` (which
+        executes a tracking reference).
+    use_note : str
+        Said after it (``"without --plan"``).
+
+    Raises
+    ------
+    InfeasibleProblem
+        Naming the problem, its reference (kind and figure), what it lacks and what takes it;
+        ``details``: ``file``, ``where``, ``reason``, ``reference`` and ``use``.
+    """
+    if problem.start is not None and problem.goal is not None:
+        return
+    missing = " and ".join(w for w, b in (("start", problem.start), ("goal", problem.goal)) if b is None)
+    where = problem.path or problem.name
+    ref = problem.reference
+    if ref is None:  # the schema forbids it; kept for problems built in code
+        raise InfeasibleProblem(f"{problem.name}: the problem has no {missing} to {purpose}",
+                                {"file": problem.path, "where": missing, "reason": "no boundary states"})
+    figure = REFERENCE_FIGURES.get(ref.kind)
+    kind = f"a {ref.kind} reference" + (f", {figure}" if figure else "")
+    use = use or f"omniplan simulate {where}"
+    raise InfeasibleProblem(
+        f"{problem.name} is a tracking problem ({kind}): it has no start and goal to {purpose}; "
+        f"`{use}`{' ' + use_note if use_note else ''} executes its reference",
+        {"file": problem.path, "where": missing, "reason": "tracking problem", "reference": ref.kind, "use": use})
 
 
 def goal_pose_array(problem: Problem) -> np.ndarray:

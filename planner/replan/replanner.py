@@ -30,7 +30,7 @@ from planner.check.verdict import verify
 from planner.errors import InfeasibleProblem
 from planner.motion.baselines import Samples
 from planner.ocp.transcription import Collocation
-from planner.problem.frozen import BoundaryState, Problem
+from planner.problem.frozen import BoundaryState, Problem, require_boundaries
 from planner.replan.check import MeshCheck
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.robot.model import HEADING, POSE, TWIST, to_world
@@ -253,8 +253,7 @@ class Replanner:
                  backoff: bool = True):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
-        if problem.start is None or problem.goal is None:
-            raise ValueError(f"{problem.name}: a re-planner needs a start and a goal")
+        require_boundaries(problem, "re-plan between")
         problem = held_problem(problem)
         self.problem = problem
         m = problem.settings.margins

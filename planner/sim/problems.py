@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from planner.errors import InfeasibleProblem
+from planner.problem.frozen import require_boundaries
 from planner.sim.gains import ControllerGains
 from planner.sim.loop import simulate
 from planner.sim.reference import CircleReference
@@ -15,6 +16,12 @@ from planner.sim.settings import SimulationError, SimulationSettings
 
 #: Motions :func:`plan_for` can make for a problem with a start and a goal.
 PLAN_KINDS = ("optimal", "cubic", "trapezoid")
+
+
+def _require_ends(problem, purpose: str) -> None:
+    """:func:`~planner.solve.preflight.require_boundaries`, pointing a tracking problem at
+    ``omniplan simulate FILE`` without ``--plan`` / ``--replan-hz`` (which executes its reference)."""
+    require_boundaries(problem, purpose, use_note="without --plan or --replan-hz")
 
 
 def _optimal(problem):
@@ -33,8 +40,7 @@ def _trapezoid(problem):
     from planner.motion.baselines import Limits, TrapezoidTrajectory
     from planner.problem.frozen import goal_pose_array
 
-    if problem.start is None or problem.goal is None:
-        raise InfeasibleProblem(f"{problem.name} has no start and goal")
+    _require_ends(problem, "run a trapezoid between")
     if any(abs(x) > 0 for x in (*problem.start.velocity, *problem.goal.velocity)):
         raise InfeasibleProblem(f"{problem.name}: the trapezoid baseline is rest to rest, "
                                 "but the start or goal velocity is not zero")
@@ -78,9 +84,7 @@ def plan_for(problem, plan: str | None = None):
     if problem.reference is not None:
         if plan is None:
             return CircleReference.from_problem(problem.reference), "reference"
-        if problem.start is None or problem.goal is None:
-            raise InfeasibleProblem(f"{problem.name} is a tracking problem (a {problem.reference.kind} reference); "
-                                    f"it has no start and goal to plan a {plan} motion between")
+        _require_ends(problem, f"plan a{'n' if plan == 'optimal' else ''} {plan} motion between")
     kind = plan or problem.baseline.kind
     if kind == "optimal":
         return _optimal(problem), "optimal"
@@ -118,8 +122,7 @@ def replanned(problem, plan, replan_hz: float, intervals: int):
 
     if plan not in (None, "optimal"):
         raise SimulationError(f"--replan-hz re-plans the optimal motion; --plan {plan} cannot be re-planned")
-    if problem.start is None or problem.goal is None:
-        raise InfeasibleProblem(f"{problem.name} has no start and goal to re-plan between")
+    _require_ends(problem, "re-plan between")
     try:
         return simulate_replanning(problem, replan_hz, intervals=intervals)
     except ValueError as exc:   # a constraint set the re-planner cannot hold (e.g. cones)

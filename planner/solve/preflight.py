@@ -6,7 +6,7 @@ import numpy as np
 
 from planner.errors import InfeasibleProblem
 from planner.ocp.models import ConstraintSet
-from planner.problem.frozen import Problem
+from planner.problem.frozen import Problem, require_boundaries
 from planner.robot.model import HEADING, to_body
 
 
@@ -61,13 +61,15 @@ def check_boundaries(problem: Problem, cset: ConstraintSet) -> None:
     Raises
     ------
     InfeasibleProblem
-        A start, goal or waypoint velocity outside the Velocity Cone (exact polytope at its
+        A problem without a start and a goal (a tracking problem, :func:`require_boundaries`);
+        a start, goal or waypoint velocity outside the Velocity Cone (exact polytope at its
         heading, or at the best heading when it is free, for the dynamic sets; the inscribed
         polygon of the rotation-invariant cone for ``cones``), with the margins kept in reserve;
         a field bound that excludes the start or goal; a start, goal or waypoint inside an
         obstacle (inflated by the footprint) or outside the keep-in region, or no way around the
         obstacles between consecutive points (:func:`planner.field.geometry.check_field`).
     """
+    require_boundaries(problem)
     m = problem.settings.margins
     for which, v, phi in _velocities(problem):
         ratio, cone = velocity_cone_ratio(problem, cset, v, phi)

@@ -23,7 +23,7 @@ COARSE_PROBLEM = """name: coarse
 robot: {robot}
 start: {{x: 0.95, y: 0.05, phi: 0.5235987755982988}}
 goal: {{x: 0.05, y: 0.9, phi: 2.0}}
-planner: {{intervals: 20, starts: 1, refine: false}}
+planner: {{intervals: 20, starts: 1, refine: false, control: hold}}
 """
 
 
@@ -48,7 +48,7 @@ def ns(msg_time):
     return msg_time.sec * 10**9 + msg_time.nanosec
 
 
-def check_bag_equals_csvs(out: Path, robot, stamp_s: float):
+def check_bag_equals_csvs(out: Path, robot, stamp_s: float, ramped: bool = True):
     """Every message of ``out/plan_bag`` against ``trajectory.csv`` and ``setpoints.csv``."""
     n = robot.wheel_count
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
@@ -88,10 +88,18 @@ def check_bag_equals_csvs(out: Path, robot, stamp_s: float):
     assert np.all(vel[:, 3:] == 0) and np.all(acc[:, 3:] == 0)
     v_body = to_body(traj[:, 3], traj[:, 4:7])  # the CSV's world velocity in the body frame
     np.testing.assert_allclose(vel[:, :3], v_body, atol=1e-9)
-    # accelerations: the EOM at the CSV's state and held voltage, expressed in base_link
-    state = np.column_stack([traj[:, 1:4], v_body])
-    a_body = robot.body_acceleration(v_body, robot.f(state, traj[:, 7 + n:7 + 2 * n])[:, TWIST])
-    np.testing.assert_allclose(acc[:, :3], a_body, atol=1e-6 * max(1.0, np.abs(a_body).max()))
+    # accelerations, expressed in base_link: the plan's at each row's time. A ramped plan's rows carry
+    # the ramp's average over the row, not the voltage at its time, so there they are checked against
+    # central differences of the CSV's world velocity (the ramp's acceleration is continuous)
+    if ramped:
+        t, vw = traj[:, 0], traj[:, 4:7]
+        a_fd = (vw[2:] - vw[:-2]) / (t[2:] - t[:-2])[:, None]
+        a_body = to_body(traj[1:-1, 3], a_fd)
+        np.testing.assert_allclose(acc[1:-1, :3], a_body, atol=5e-3 * max(1.0, np.abs(a_body).max()))  # kinks at nodes
+    else:   # the EOM at the CSV's state and held voltage
+        state = np.column_stack([traj[:, 1:4], v_body])
+        a_body = robot.body_acceleration(v_body, robot.f(state, traj[:, 7 + n:7 + 2 * n])[:, TWIST])
+        np.testing.assert_allclose(acc[:, :3], a_body, atol=1e-6 * max(1.0, np.abs(a_body).max()))
 
     # /plan/path: the same poses, stamped start + t, in map
     (t_log, path), = msgs["/plan/path"]
@@ -136,7 +144,7 @@ def test_three_wheel_bag_from_the_cli_equals_the_csvs(capsys, tmp_path):
     assert rep["rosbag"]["path"] == "plan_bag" and rep["rosbag"]["rate_hz"] == 100
     assert json.loads((out / "summary.json").read_text()) == rep
     problem = load_problem(prob)
-    counts = check_bag_equals_csvs(out, problem.robot, 1700000000.25)
+    counts = check_bag_equals_csvs(out, problem.robot, 1700000000.25, ramped=False)
     assert counts["/plan/cmd_vel"] == int(np.floor(rep["optimal"]["duration_s"] * 100 + 1e-9)) + 1
 
 
