@@ -7,7 +7,6 @@ command above it writes.
 """
 
 import re
-from pathlib import Path
 
 import pytest
 
