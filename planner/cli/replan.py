@@ -46,7 +46,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("problem", help="problem file (problems/*.yaml)")
     r.add_argument("--count", type=_positive, default=1000, help="updates to time (default 1000)")
     r.add_argument("--scenario", choices=SCENARIOS, default="goal_moves",
-                   help="goal_moves: the goal moves by up to 0.3 m / 0.3 rad; mpc: the start advances 20 ms")
+                   help="goal_moves: the goal walks by up to 0.3 m / 0.3 rad per update; goal_jumps: an "
+                        "independent goal every update; mpc: the start advances 20 ms; moving_start: the "
+                        "start advances 20 ms and the goal jumps every 10 updates")
     r.add_argument("--intervals", type=_positive, default=100, help="mesh intervals (default 100)")
     r.add_argument("--scheme", choices=["radau", "hermite_simpson", "legendre"], default=None,
                    help="the re-planner's transcription (default: hermite_simpson, degree 1, from 60 intervals "

@@ -1,10 +1,18 @@
 """Benchmark of :class:`~planner.replan.replanner.Replanner`: update latency, verification and optimality.
 
-Two scenarios, seeded:
+Four scenarios, seeded:
 
 ``goal_moves``
     The start stays the problem's; between updates the goal takes a uniform random step of up to
     0.3 m in x and y and 0.3 rad in heading, kept within 0.6 m / 0.6 rad of the problem's goal.
+``goal_jumps``
+    The start stays the problem's; every update has an independent goal, uniform within 0.3 m in
+    x and y and 0.3 rad in heading of the problem's goal (nothing carries over from the last one
+    but the warm point).
+``moving_start``
+    The robot keeps moving: the next start is the previous plan's state 20 ms later plus noise
+    (as ``mpc``), and every :data:`MOVING_GOAL_EVERY` updates, or when less than 0.3 s of motion
+    remain, the goal jumps to an independent draw as in ``goal_jumps`` (the start is never reset).
 ``mpc``
     Model-predictive use: the next start is the previous plan's state 20 ms later plus noise
     (2 mm, 0.01 rad, 1 cm/s, 0.01 rad/s; scaled back into the Velocity Cone when the noise pushes
@@ -28,7 +36,9 @@ from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, bounda
 from planner.robot.model import to_body
 from planner.solve.compiled import Planner
 
-SCENARIOS = ("goal_moves", "mpc")
+SCENARIOS = ("goal_moves", "goal_jumps", "mpc", "moving_start")
+#: ``moving_start``: a new goal every this many updates.
+MOVING_GOAL_EVERY = 10
 #: The MPC period [s] and the remaining duration below which an episode restarts [s].
 MPC_DT_S, MPC_MIN_REMAINING_S = 0.02, 0.3
 #: Noise of the measured start: position [m], heading [rad], velocity [m/s], angular velocity [rad/s].
@@ -69,6 +79,22 @@ class _GoalMoves:
         return None, goal, None, False
 
 
+class _GoalJumps:
+    """Goals of the ``goal_jumps`` scenario (independent draws around the problem's goal)."""
+
+    def __init__(self, problem, rng):
+        self.home = np.array(problem.goal.pose, float)
+        self.rng = rng
+        self.free = problem.goal.phi_free
+
+    def draw(self) -> dict:
+        g = self.home + self.rng.uniform(-0.3, 0.3, 3)
+        return {"x": float(g[0]), "y": float(g[1])} | ({} if self.free else {"phi": float(g[2])})
+
+    def next(self, plan):
+        return None, self.draw(), None, False
+
+
 class _Mpc:
     """Starts of the ``mpc`` scenario (the previous plan 20 ms later, plus noise)."""
 
@@ -87,6 +113,35 @@ class _Mpc:
         state = {"x": p[0] + dp * n[0], "y": p[1] + dp * n[1], "phi": p[2] + dphi * n[2],
                  "vx": v[0] + dv * n[3], "vy": v[1] + dv * n[4], "omega": v[2] + dom * n[5]}
         return _inside_cone(self.problem, {k: float(x) for k, x in state.items()}), None, MPC_DT_S, False
+
+
+class _MovingStart:
+    """Starts and goals of the ``moving_start`` scenario (the robot moving, the goal jumping)."""
+
+    def __init__(self, problem, rng):
+        self.mpc = _Mpc(problem, rng)
+        self.jumps = _GoalJumps(problem, rng)
+        self.goal, self.updates = None, 0
+
+    def next(self, plan):
+        ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+        self.updates += 1
+        if (self.goal is None or self.updates % MOVING_GOAL_EVERY == 0
+                or (ok and plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S)):
+            self.goal = self.jumps.draw()
+        if not ok:
+            return None, self.goal, None, plan is not None
+        s = plan.sample(MPC_DT_S)
+        p, v = s.pose[0], s.velocity[0]
+        dp, dphi, dv, dom = MPC_NOISE
+        n = self.mpc.rng.normal(size=6)
+        state = {"x": p[0] + dp * n[0], "y": p[1] + dp * n[1], "phi": p[2] + dphi * n[2],
+                 "vx": v[0] + dv * n[3], "vy": v[1] + dv * n[4], "omega": v[2] + dom * n[5]}
+        return _inside_cone(self.mpc.problem, {k: float(x) for k, x in state.items()}), self.goal, MPC_DT_S, False
+
+
+#: The scenario generators, by name.
+_GENERATORS = {"goal_moves": _GoalMoves, "goal_jumps": _GoalJumps, "mpc": _Mpc, "moving_start": _MovingStart}
 
 
 def _reference_ratio(reference: Planner, problem, method, start, goal, plan) -> float:
@@ -114,7 +169,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     count : int
         Updates timed.
     scenario : str
-        ``"goal_moves"`` or ``"mpc"``.
+        One of :data:`SCENARIOS` (``"goal_moves"``, ``"goal_jumps"``, ``"mpc"``, ``"moving_start"``).
     intervals : int
         Mesh intervals (of the re-planner's scheme, ``replanner_kw``; by default Hermite-Simpson from
         60 intervals on, degree-3 Radau below).
@@ -126,7 +181,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     check : bool
         The re-planner's check on/off.
     shift : bool
-        ``mpc``: shift the warm point by 20 ms (default off: measured no fewer iterations, same latency).
+        ``mpc``, ``moving_start``: shift the warm point by 20 ms (default off: measured no fewer
+        iterations, same latency).
     **replanner_kw
         More :class:`Replanner` arguments (``check_backend``, ``check_factor``, ``fallback`` ...).
 
@@ -143,7 +199,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     rp = Replanner(problem, intervals=intervals, solver=solver, check=check, **replanner_kw)
     build_s = time.perf_counter() - t0
     rng = np.random.default_rng(seed)
-    gen = _GoalMoves(problem, rng) if scenario == "goal_moves" else _Mpc(problem, rng)
+    gen = _GENERATORS[scenario](problem, rng)
     reference, method = held_planner(problem), rp.method   # the reference solves on the same mesh
     ms, its, statuses, ratios, split, plan, fallbacks = [], [], [], [], [], None, 0
     for i in range(count):
@@ -181,4 +237,5 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
             "wall_s": time.perf_counter() - t0}
 
 
-__all__ = ["MPC_DT_S", "MPC_MIN_REMAINING_S", "MPC_NOISE", "SCENARIOS", "run_benchmark"]
+__all__ = ["MOVING_GOAL_EVERY", "MPC_DT_S", "MPC_MIN_REMAINING_S", "MPC_NOISE", "SCENARIOS",
+           "run_benchmark"]
