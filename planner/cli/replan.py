@@ -55,9 +55,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "on; radau, degree 3, below)")
     r.add_argument("--solver", choices=[v for v in VARIANTS if v != "fatrop"], default="ipopt")
     r.add_argument("--linear-solver", choices=["auto", "ldl", "mumps"], default="auto",
-                   help="IPOPT's linear solver (planner.kkt; default auto: ldl where it was built)")
+                   help="IPOPT's linear solver (planner.linsolve.kkt; default auto: ldl where it was built)")
     r.add_argument("--tol", type=_tolerance, default=None,
-                   help="IPOPT's tolerance of the warm updates (default planner.replan_solvers.WARM_TOL, 1e-4)")
+                   help="IPOPT's tolerance of the warm updates (default planner.replan.solvers.WARM_TOL, 1e-4)")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--reference-every", type=int, default=50, metavar="N",
                    help="compare every N-th update with a cold multi-start solve (0: never; default 50)")

@@ -385,7 +385,7 @@ class NLP:
 
         Parameters
         ----------
-        boundary : planner.limits.Boundary
+        boundary : planner.ocp.limits.Boundary
             Boundary states, goal velocity, margins and field of this solve.
         T_bounds : tuple of float
             Bounds on the duration [s].

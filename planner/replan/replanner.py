@@ -8,7 +8,7 @@
 
 The NLP is the one a :class:`~planner.solve.compiled.Job` builds (the planner's limits, the start, the
 goal with the problem's heading mode, the field) on one :class:`~planner.ocp.transcription.Collocation`
-mesh; boundary conditions enter only through :meth:`NLP.bounds <planner.transcription.NLP.bounds>`.
+mesh; boundary conditions enter only through :meth:`NLP.bounds <planner.ocp.transcription.NLP.bounds>`.
 Each update restarts the solver from the previous primal-dual point (shifted in time by the
 start's advance when ``shift_s`` is given), with no multi-start and no refinement; a solve that
 fails is tried once more from the cubic guess of the new boundary conditions (``fallback``).

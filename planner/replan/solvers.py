@@ -1,7 +1,7 @@
 """NLP solver variants of the re-planner, all on one compiled :class:`~planner.ocp.transcription.NLP`.
 
 Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0`` and the bounds of
-:meth:`NLP.bounds <planner.transcription.NLP.bounds>`:
+:meth:`NLP.bounds <planner.ocp.transcription.NLP.bounds>`:
 
 ``ipopt``
     IPOPT, NLP expanded to SX, restarted from the previous primal-dual point (the default: fastest

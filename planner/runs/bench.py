@@ -130,7 +130,7 @@ def run_bench(paths, random_count: int, seed: int, robot_path, progress: bool = 
     scheduler : str, optional
         ``processes[:N]`` (default), ``dask-local[:N]`` or ``tcp://HOST:PORT``
         (:func:`planner.runs.executors.make_executor`).
-    stream : planner.streaming.RowStream, optional
+    stream : planner.runs.streaming.RowStream, optional
         Rows go to its ``rows.jsonl`` as they arrive; the problems it already holds are not re-run.
     workers : int, optional
         Worker count when the scheduler gives none (default: the CPU count).

@@ -21,7 +21,7 @@ Four scenarios, seeded:
     solution.
 
 Every ``reference_every``-th update (and the first) is compared with a cold multi-start
-:meth:`Planner.solve <planner.planner.Planner.solve>` of the same boundary conditions on the same
+:meth:`Planner.solve <planner.solve.compiled.Planner.solve>` of the same boundary conditions on the same
 mesh, refinement off (cold solves take seconds, hence the subsample): ``duration_ratio_*``.
 """
 

@@ -132,7 +132,7 @@ def run_report(count: int, seed: int, robot, scheduler=None, stream=None, progre
     robot : Robot
     scheduler : str, optional
         ``processes[:N]`` (default), ``dask-local[:N]`` or ``tcp://HOST:PORT``.
-    stream : planner.streaming.RowStream, optional
+    stream : planner.runs.streaming.RowStream, optional
         Rows go to its ``rows.jsonl`` as they arrive; the problems it holds are not re-run.
     progress : bool
         tqdm progress bar on stderr.

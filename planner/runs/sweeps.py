@@ -452,7 +452,7 @@ def sweep_durations(problem: Problem | Sequence[Problem], robots: Sequence[Robot
     scheduler : str, optional
         ``processes[:N]`` (default), ``dask-local[:N]`` or ``tcp://HOST:PORT``
         (:func:`planner.runs.executors.make_executor`): the same rows on any of them.
-    stream : planner.streaming.RowStream, optional
+    stream : planner.runs.streaming.RowStream, optional
         Rows streamed as they arrive (keyed by ``task``); the tasks it already holds are skipped.
 
     Returns

@@ -7,7 +7,7 @@ Semantics of :func:`simulate_replanning`
 * Every ``rate_hz / replan_hz`` control periods (a whole number) the loop re-plans from the
   *measured* state to the problem's goal: the pose the controller sees (delayed and noisy per
   :class:`~planner.sim.settings.SimulationSettings`) and the velocity of the wheel encoders
-  (:meth:`Robot.body_velocity <planner.model.Robot.body_velocity>`, least squares for N > 3,
+  (:meth:`Robot.body_velocity <planner.robot.model.Robot.body_velocity>`, least squares for N > 3,
   turned into the world frame at the measured heading). A plan rides the Velocity Cone's
   boundary and the feedback overshoots it by up to ~0.1 %, which the re-planner rejects as an
   infeasible start: such a velocity is scaled back to 0.999 of the allowed wheel speed (as the

@@ -50,7 +50,7 @@ class Attempt:
 
     Parameters
     ----------
-    job : planner.planner.Job
+    job : planner.solve.compiled.Job
         The problem being solved (robot, boundary conditions, options).
     nlp : NLP
     sol : dict

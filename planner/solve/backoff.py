@@ -65,11 +65,11 @@ def _exceeded(job, att) -> dict:
     tol = job.options.tolerances.ratio
     starts = att.nlp.method.phase_starts
     out = {}
-    for c in job.constraints:
-        e = att.check.limits.get(getattr(c, "label", None))
-        if e is None or not e.checked:
+    for c in job.constraints:   # every planned limit that measures itself is checked
+        r = c.ratios(job.robot, sim, att.phase_times_s)
+        if r is None:
             continue
-        r = c.ratios(job.robot, sim, att.phase_times_s).reshape(N, -1).max(axis=1)
+        r = r.reshape(N, -1).max(axis=1)
         if c.phase is not None:
             a, b = int(starts[c.phase]), int(starts[c.phase + 1])
             r = np.where((np.arange(N) >= a) & (np.arange(N) < b), r, 0.0)

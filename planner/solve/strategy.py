@@ -260,7 +260,7 @@ def race_leg(job, start, factor: float):
 class StartsIdle:
     """Work for the parent process while a forked process still solves a start (the ``idle`` of
     :func:`planner.solve.parallel.solve_all`): first the race and refinement meshes' NLPs and solvers
-    (:meth:`Job.prepare_meshes <planner.planner.Job.prepare_meshes>`), then the race leg of the
+    (:meth:`Job.prepare_meshes <planner.solve.compiled.Job.prepare_meshes>`), then the race leg of the
     fastest start solved so far (:func:`race_leg`). Both are what the solve does next anyway, with
     the same inputs, so the plan does not change; a leg whose start turns out not to be raced (a
     faster start came in later) is work the idle core did for nothing.

@@ -125,6 +125,7 @@ planner: {{intervals: 30, starts: 1, refine: false}}
 """
 
 
+@pytest.mark.slow
 def test_solve_out_files_reproduce_the_plan(capsys, tmp_path):
     """trajectory.csv: re-simulating its held voltages from the start state reaches the goal."""
     import numpy as np

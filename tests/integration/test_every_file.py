@@ -80,6 +80,7 @@ def assert_outcome(path, command, code, out, err):
 # ---------------------------------------------------------------------------- fast: every file
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", FILES, ids=_id)
 def test_cones(capsys, path):
     code, out, err = run(capsys, "cones", path)
@@ -90,12 +91,14 @@ def test_cones(capsys, path):
         assert f"the robot of problem {load_problem(path).name}" in out.splitlines()[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", FILES, ids=_id)
 def test_check(capsys, path):
     code, out, err = run(capsys, "check", path)
     assert_outcome(path, "check", code, out, err)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", FILES, ids=_id)
 def test_solve_cubic(capsys, path):
     code, out, err = run(capsys, "solve", path, "--method", "cubic")
@@ -110,6 +113,7 @@ def test_solve_refuses_before_solving(capsys, path):
     assert code in (2, 3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", TRACKING + MODELS, ids=_id)
 def test_simulate_tracking_and_robot_files(capsys, path):
     code, out, err = run(capsys, "simulate", path)

@@ -47,6 +47,7 @@ def _independent_resim(result, problem):
     return resimulate_voltages(problem.robot, x0, result.times_s, result.voltages_V, 25, "cvodes")
 
 
+@pytest.mark.slow
 def test_stop_waypoint_splits_the_move_into_two(table3):
     """At a stop waypoint with a fixed heading the state is fixed: with held voltages (no voltage
     state carried across the waypoint) the plan is two independent moves.
@@ -73,6 +74,7 @@ def test_stop_waypoint_splits_the_move_into_two(table3):
     assert sum(s.duration_s for s in r.segments) == pytest.approx(r.duration_s)
 
 
+@pytest.mark.slow
 def test_circle_in_the_way_is_passed_with_clearance(ssl4):
     R = ssl4.robot.footprint_radius_m
     free = _move(ssl4, (-1.0, 0.0, 0.0), (1.0, 0.05, 0.0))
@@ -89,6 +91,7 @@ def test_circle_in_the_way_is_passed_with_clearance(ssl4):
     assert np.hypot(*(sim.states[-1, POSITION] - [1.0, 0.05])) < 2e-3
 
 
+@pytest.mark.slow
 def test_lane_keep_in_and_segment_speed(ssl4):
     R = ssl4.robot.footprint_radius_m
     lane = ((-1.4, -0.3), (1.4, -0.3), (1.4, 0.3), (-1.4, 0.3))
@@ -156,6 +159,7 @@ def test_cubic_baseline_stops_at_every_waypoint(table3):
     assert c.duration_s == pytest.approx(sum(cubic_at_limits(a).duration_s for a in alone), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_field_problem_files_solve_and_report(tmp_path):
     p = load_problem(ROOT / "problems" / "field_stop_and_turn.yaml")
     r = solve(p, method=Collocation(p.settings.intervals, 3), starts=1, refine=False)
@@ -191,6 +195,7 @@ def test_tightened_clearance_pushes_out_the_clipped_interval_and_its_neighbours(
                                                     sim=SimpleNamespace(states=clear))) == {}
 
 
+@pytest.mark.slow
 def test_a_plan_that_clipped_a_circle_between_points_is_backed_off_to_clearance(ssl4):
     """The field benchmark's circles moved (a layout not in ``problems/``): the footprint clipped a
     circle by 1.26 mm between the collocation points and the plan was returned unverified; the
@@ -212,6 +217,7 @@ def test_a_plan_that_clipped_a_circle_between_points_is_backed_off_to_clearance(
     assert gap > 0.0 and r.check.min_clearance_m == pytest.approx(gap, abs=2e-4)
 
 
+@pytest.mark.slow
 def test_traction_still_crossed_after_the_back_off_is_fixed_on_a_finer_mesh(ssl4):
     """A layout not in ``problems/`` (waypoints in the gaps between two circles and the keep-in edge),
     on the problem's 40 intervals without refinement: three back-off rounds leave the traction 0.7 %

@@ -3,6 +3,7 @@ direct multiple shooting with RK4, limits at every RK4 step, polygons through se
 on layouts built here (not in ``problems/``), and that solver's own integration against scipy."""
 
 import numpy as np
+import pytest
 
 from planner.problem.frozen import BoundaryState, load_robot
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
@@ -34,6 +35,7 @@ def _agrees_with_reference(p):
     assert abs(plan.duration_s / limit - 1.0) < 5e-3
 
 
+@pytest.mark.slow
 def test_rk4_interval_matches_scipy_on_a_voltage_ramp(robot):
     """The reference's integration of one 40 ms interval under a ramp, against scipy's DOP853 on 25 us
     holds of the same ramp: within 1e-6 with 16 RK4 steps, and fourth order (8 -> 16 steps: > 8x)."""
@@ -50,6 +52,7 @@ def test_rk4_interval_matches_scipy_on_a_voltage_ramp(robot):
     assert err[8] / err[16] > 8.0
 
 
+@pytest.mark.slow
 def test_planner_agrees_with_the_reference_past_circles_through_a_waypoint(table3):
     """Paper robot, two circles near the straight legs, one waypoint: the planner's verified duration
     equals the reference's extrapolated limit (same obstacle margin) within 0.5 %, and the reference
@@ -62,6 +65,7 @@ def test_planner_agrees_with_the_reference_past_circles_through_a_waypoint(table
     _agrees_with_reference(p)
 
 
+@pytest.mark.slow
 def test_planner_agrees_with_the_reference_past_a_polygon(table3):
     """Four-wheel robot, a triangle in the way: the reference's separating-line formulation (not the
     planner's per-edge rows) gives the planner's duration within 0.5 %, clearing the triangle."""
@@ -72,6 +76,7 @@ def test_planner_agrees_with_the_reference_past_a_polygon(table3):
     _agrees_with_reference(p)
 
 
+@pytest.mark.slow
 def test_reference_from_straight_lines_is_a_feasible_motion(table3, robot):
     """Without the planner's guess (a straight line through a circle) the reference converges, and its
     own plan re-simulated by scipy (its ramped node voltages on 1 ms holds) reaches the goal, keeps

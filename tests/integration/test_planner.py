@@ -51,6 +51,7 @@ def test_bang_coast_bang_closed_forms():
     assert point_mass_lower_bound([0, 0], [0, 0], [1, 0], [0, 0], 10.0, 1.0) == pytest.approx(2.0)
 
 
+@pytest.mark.slow
 def test_table3_cones_16_facets(table3):
     r = solve(table3.with_settings(constraints="cones"), method=COARSE, starts=1, refine=True)
     assert r.verified
@@ -62,12 +63,14 @@ def test_table3_cones_16_facets(table3):
     assert r.duration_s < cubic.duration_s
 
 
+@pytest.mark.slow
 def test_cones_approach_457_as_facets_grow(table3):
     r = solve(table3.with_settings(constraints="cones", facets=128), method=COARSE, starts=1, refine=True)
     assert r.verified
     assert r.duration_s == pytest.approx(4.57, abs=0.01)
 
 
+@pytest.mark.slow
 def test_cones_straight_rest_to_rest_is_bang_coast_bang(table3):
     """Along a facet normal of the polygons (x axis), the cones optimum is the 1-D closed form."""
     robot = table3.robot
@@ -196,6 +199,7 @@ def test_solver_options_are_their_own_object():
     assert o.ipopt()["ipopt"]["max_iter"] == 7
 
 
+@pytest.mark.slow
 def test_warm_started_resolve_matches_a_cold_solve(full40, table3):
     """Re-planning from a previous plan (same mesh, new goal) reaches the same optimum as from the cubic."""
     g = table3.goal
@@ -221,6 +225,7 @@ def test_the_two_check_integrators_agree(full40, table3):
         resimulate_voltages(robot, x0, full40.times_s, full40.voltages_V, 41, "euler")
 
 
+@pytest.mark.slow
 def test_hermite_simpson_agrees_with_radau(full40, table3):
     """The extra Hermite-Simpson transcription reaches the Radau duration within the mesh tolerance."""
     table3 = table3.with_settings(control="hold")      # as full40

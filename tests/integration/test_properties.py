@@ -328,12 +328,14 @@ _PLANNER = settings(deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 
+@pytest.mark.slow
 @settings(_PLANNER, max_examples=4)
 @given(feasible_problems(rotate=False))
 def test_planner_cones_random_problems(problem):
     _cones_property(problem)
 
 
+@pytest.mark.slow
 @settings(_PLANNER, max_examples=3)
 @given(feasible_problems(rotate=True))
 def test_planner_full_random_problems(problem):

@@ -13,6 +13,7 @@ from tests.conftest import PROBLEMS
 BOUNDARY = [p for p in PROBLEMS if load_problem(p).start is not None]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
 def test_every_problem_loads(path):
     p = load_problem(path)
@@ -24,6 +25,7 @@ def test_every_problem_loads(path):
             assert p.expect == "infeasible", f"{path.name}: its baseline is infeasible but expect is {p.expect}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", BOUNDARY, ids=lambda p: p.stem)
 def test_problem_outcome_matches_expect(path):
     p = load_problem(path)

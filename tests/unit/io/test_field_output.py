@@ -246,12 +246,14 @@ def test_no_field_no_segments_nothing_extra(table3, small_robot, plan3):
     assert all(isinstance(ln, Line2D) for ln in by_gid(ax, "path:one"))
 
 
+@pytest.mark.slow
 def test_write_solution_plots_with_a_field(field_problem, plan3, tmp_path):
     paths = plotting.write_solution_plots(field_problem, {"optimal (full)": plan3}, tmp_path)
     assert [p.name for p in paths] == ["path.png", "speed_accel.png", "cones.png", "actuators_optimal_full.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
 
 
+@pytest.mark.slow
 def test_field_plots_stays_out_of_the_core():
     pkg = ROOT / "planner"
     for f in pkg.rglob("*.py"):

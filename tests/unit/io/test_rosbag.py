@@ -133,6 +133,7 @@ def ssl4():
     return problem, solve(problem, method=Collocation(20, 3), starts=1, refine=False)
 
 
+@pytest.mark.slow
 def test_three_wheel_bag_from_the_cli_equals_the_csvs(capsys, tmp_path):
     prob = tmp_path / "coarse.yaml"
     prob.write_text(COARSE_PROBLEM.format(robot=MODEL))
@@ -148,6 +149,7 @@ def test_three_wheel_bag_from_the_cli_equals_the_csvs(capsys, tmp_path):
     assert counts["/plan/cmd_vel"] == int(np.floor(rep["optimal"]["duration_s"] * 100 + 1e-9)) + 1
 
 
+@pytest.mark.slow
 def test_four_wheel_bag_equals_the_csvs_at_the_default_rate(ssl4, tmp_path):
     problem, result = ssl4
     assert result.verified and result.robot.wheel_count == 4
@@ -158,6 +160,7 @@ def test_four_wheel_bag_equals_the_csvs_at_the_default_rate(ssl4, tmp_path):
     assert counts["/plan/wheels"] == len(sp)
 
 
+@pytest.mark.slow
 def test_a_failing_bag_leaves_no_folder(ssl4, tmp_path, monkeypatch):
     import planner.io.bag as rb
 

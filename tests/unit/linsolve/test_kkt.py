@@ -201,6 +201,7 @@ def test_a_factorization_after_its_patterns_slot_was_refilled_builds_its_own_sym
     _check_against_numpy(solver, K, rng)
 
 
+@pytest.mark.slow
 def test_factorizations_in_threads_at_once_stay_right():
     """IPOPT solves in several threads share the process's cache of orderings and symbolic factorizations
     (ctypes releases the GIL during each call): 4 threads, each analysing, factorizing and solving 12
@@ -223,6 +224,7 @@ def test_factorizations_in_threads_at_once_stay_right():
         assert all(pool.map(work, range(4)))
 
 
+@pytest.mark.slow
 def test_ipopt_with_ldl_finds_mumps_optimum_on_table3():
     from planner import Planner, load_problem
     from planner.ocp.transcription import Collocation

@@ -111,6 +111,7 @@ def _scan_from_start(p0, v0, p1, v1, lim, rel_tol=1e-7):
     return hi
 
 
+@pytest.mark.slow
 def test_cubic_lower_bound_holds_and_skipping_below_it_changes_nothing(robot):
     """The velocity cone integrated over a motion bounds its duration from below: every sampled
     duration below the bound fails the limits, and the cubic found with the skipped scan is the one

@@ -75,6 +75,7 @@ def _agree(nlp, seed=0):
     return der, x, p, J2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_assembled_derivatives_equal_casadis(table3, case):
     """Jacobian and upper-triangular Lagrangian Hessian equal CasADi's own to 1e-10 at a random
@@ -115,6 +116,7 @@ def test_a_row_nonlinear_in_a_mapped_output_falls_back():
     assert assembled_derivatives(squared, calls) == {}
 
 
+@pytest.mark.slow
 def test_a_solve_with_assembled_derivatives_gives_the_same_plan(table3):
     """Table III on 30 Hermite-Simpson intervals, one start, no refinement: the same duration (to
     1e-7 s) and the same verdict with the assembled derivatives as with CasADi's."""

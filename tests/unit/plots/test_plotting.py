@@ -230,6 +230,7 @@ def test_wheel_positions_of_five_wheels(robot5):
 # ------------------------------------------------------------------------- cone figures
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(MAKERS))
 def test_cone_3d_draws_the_cube_and_its_image(robot, name):
     cone = MAKERS[name](robot)
@@ -261,6 +262,7 @@ def test_cone_3d_draws_the_cube_and_its_image(robot, name):
     all_labels_have_units(fig)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(MAKERS))
 @pytest.mark.parametrize("layout", [FOUR, FIVE], ids=["4 wheels", "5 wheels"])
 def test_cone_3d_of_n_wheels_is_the_polytope_alone(robot, layout, name):
@@ -637,6 +639,7 @@ def test_actuators_of_a_kinematic_motion_by_inverse_dynamics(robot, robot4, rota
 # ------------------------------------------------------------------------ bench plot
 
 
+@pytest.mark.slow
 def test_bench_plot_points(tmp_path):
     rows = [
         {"problem": "a", "cubic_duration_s": 7.68, "cubic_cone_duration_s": 5.4, "cones_duration_s": 4.0,
@@ -672,6 +675,7 @@ def test_bench_plot_points(tmp_path):
 # ------------------------------------------------------------------------ writers, GIF
 
 
+@pytest.mark.slow
 def test_write_cone_plots_through_the_cli(tmp_path, capsys):
     # omniplan cones MODEL --plot DIR calls write_cone_plots(robot, DIR)
     assert main(["cones", str(MODEL), "--plot", str(tmp_path / "cones"), "--json"]) == 0
@@ -682,6 +686,7 @@ def test_write_cone_plots_through_the_cli(tmp_path, capsys):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_write_solution_plots_adds_the_plan_only_figures(table3, plan, tmp_path):
     motions = {"cubic": baseline_motion(table3), "cubic at the cones' limits": cubic_at_limits(table3),
                "optimal (full)": plan}
@@ -692,6 +697,7 @@ def test_write_solution_plots_adds_the_plan_only_figures(table3, plan, tmp_path)
     assert len(only_kinematic) == 3
 
 
+@pytest.mark.slow
 def test_animation_gif(robot, table3, plan, tmp_path):
     from PIL import Image
 
@@ -702,6 +708,7 @@ def test_animation_gif(robot, table3, plan, tmp_path):
         assert im.n_frames == 6
 
 
+@pytest.mark.slow
 def test_animation_gif_of_four_wheels(robot4, short_turn, tmp_path):
     from PIL import Image
 
@@ -710,6 +717,7 @@ def test_animation_gif_of_four_wheels(robot4, short_turn, tmp_path):
         assert im.n_frames == 4
 
 
+@pytest.mark.slow
 def test_write_cone_plots_of_four_wheels(robot4, tmp_path):
     paths = plotting.write_cone_plots(robot4, tmp_path / "c4")
     assert [p.name for p in paths] == [f"{c}_cone_{v}.png" for c in MAKERS for v in ("3d", "views")]
@@ -821,6 +829,7 @@ def _core_modules():
     return [f for f in pkg.rglob("*.py") if f.relative_to(pkg).parts[0] not in ("plots", "cli")]
 
 
+@pytest.mark.slow
 def test_only_plotting_modules_import_matplotlib_and_never_pyplot():
     pkg = ROOT / "planner"
     for name in ("cones", "motion", "bench"):
@@ -836,6 +845,7 @@ def test_only_plotting_modules_import_matplotlib_and_never_pyplot():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
+@pytest.mark.slow
 def test_no_core_module_imports_the_figures():
     # data flows one way: the figure modules use the core, only the CLI reaches them (lazy imports included)
     for f in _core_modules():

@@ -164,18 +164,21 @@ def _check_problem_with_mutated_robot(problem_doc, robot_doc):
         (WORK / "models" / "ou_phase6.yaml").write_text(ROBOT_TEXTS["ou_phase6.yaml"])
 
 
+@pytest.mark.slow
 @FUZZ
 @given(mutated_documents(PROBLEM_TEXTS))
 def test_mutated_problem_files_raise_only_problem_file_error(doc):
     _check_problem(doc)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(mutated_documents(ROBOT_TEXTS))
 def test_mutated_robot_files_raise_only_problem_file_error(doc):
     _check_robot(doc)
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=20)
 @given(mutated_documents(PROBLEM_TEXTS), mutated_documents(ROBOT_TEXTS))
 def test_problem_naming_a_mutated_robot(problem_doc, robot_doc):
@@ -307,6 +310,7 @@ def _check_wheel_document(doc, defect, field):
     np.testing.assert_allclose(robot.J, J, atol=1e-12)
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=300)
 @given(wheel_documents())
 def test_random_wheel_lists_load_or_name_the_defect(case):

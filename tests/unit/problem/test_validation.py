@@ -75,7 +75,7 @@ PROBLEM_CASES = [
     ("bool-intervals", GOOD + "planner: {intervals: true}\n", "planner.intervals", ["valid integer", "True"]),
     ("int-refine", GOOD + "planner: {refine: 1}\n", "planner.refine", ["valid boolean"]),
     ("intervals-too-few", GOOD + "planner: {intervals: 2}\n", "planner.intervals", ["greater than or equal to 4"]),
-    ("bad-constraints", GOOD + "planner: {constraints: fastest}\n", "planner.ocp.models", ["'full'", "'cones'"]),
+    ("bad-constraints", GOOD + "planner: {constraints: fastest}\n", "planner.constraints", ["'full'", "'cones'"]),
     ("margin-one", GOOD + "planner: {margins: {friction: 1.0}}\n", "planner.margins.friction", ["less than 1"]),
     ("numeric-name", ("name: t", "name: 5"), "name", ["valid string"]),
     ("missing-goal", ("goal: {x: 1.0, y: 0.0, phi: 0.0}\n", ""), "goal", ["missing"]),
@@ -228,7 +228,7 @@ def test_goal_outside_velocity_cone_exits_3_with_cone_margin_and_advice(capsys, 
     def no_solver(*a, **k):
         raise AssertionError("an NLP was built for boundary conditions that cannot be met")
 
-    monkeypatch.setattr(planner.planner.Planner, "nlp", no_solver)
+    monkeypatch.setattr(planner.solve.compiled.Planner, "nlp", no_solver)
     rc, out, err = run(capsys, "solve", write(folder, OUTSIDE), "--method", "optimal", "--json")
     assert rc == 3
     d = json.loads(out)
@@ -312,7 +312,7 @@ def test_exception_while_writing_leaves_no_folder_and_no_temp(capsys, tmp_path, 
     def broken(*a, **k):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(planner.output, "trajectory_rows", broken)
+    monkeypatch.setattr(planner.io.output, "trajectory_rows", broken)
     out = tmp_path / "res"
     rc, stdout, err = run(capsys, "solve", PROBLEMS_DIR / "hard_no_motion.yaml", "--out", out)
     assert rc == 1
@@ -379,7 +379,7 @@ def test_exit_3_when_no_verified_trajectory(capsys, monkeypatch):
     def unverified(problem, *a, **k):
         return dataclasses.replace(r, status=Status.UNVERIFIED)
 
-    monkeypatch.setattr(planner.solve, "solve", unverified)
+    monkeypatch.setattr(planner.solve.api, "solve", unverified)
     rc, out, _ = run(capsys, "solve", PROBLEMS_DIR / "hard_no_motion.yaml", "--json")
     assert rc == 3 and json.loads(out)["optimal"]["verified"] is False
     assert run(capsys, "check", PROBLEMS_DIR / "table4_case2.yaml")[0] == 3
@@ -390,7 +390,7 @@ def test_exit_1_on_internal_error_one_line_no_traceback_on_stdout(capsys, monkey
     def boom(*a, **k):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(planner.pipeline, "baseline_motion", boom)
+    monkeypatch.setattr(planner.field.problem_baseline, "baseline_motion", boom)
     argv = ["solve", PROBLEMS_DIR / "table3.yaml", "--method", "cubic"] + (["--json"] if json_flag else [])
     rc, out, err = run(capsys, *argv)
     assert rc == 1

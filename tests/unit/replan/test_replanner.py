@@ -35,6 +35,7 @@ def _problem_of(problem, start, goal):
                                               (goal["vx"], goal["vy"], goal["omega"])))
 
 
+@pytest.mark.slow
 def test_update_resimulated_independently_reaches_the_goal(rp, table3):
     plan = rp.update(start=START, goal=GOAL)
     assert isinstance(plan, ReplanResult)
@@ -54,6 +55,7 @@ def test_update_resimulated_independently_reaches_the_goal(rp, table3):
     np.testing.assert_allclose(s.pose[1][:2], [GOAL["x"], GOAL["y"]], atol=2e-3)
 
 
+@pytest.mark.slow
 def test_moved_goals_match_cold_solves(rp, table3):
     reference = held_planner(table3)
     rng = np.random.default_rng(3)
@@ -92,6 +94,7 @@ def test_missing_keys_take_the_problems_values(rp, table3):
     np.testing.assert_allclose(end.velocity[0][:2], table3.goal.velocity[:2], atol=5e-3)
 
 
+@pytest.mark.slow
 def test_check_off_is_never_verified(table3):
     rp = Replanner(table3, intervals=20, check=False)
     plan = rp.update(start=START, goal=GOAL)
@@ -100,6 +103,7 @@ def test_check_off_is_never_verified(table3):
     assert len(plan.t_s) == 20 * 4 + 1 and np.all(np.diff(plan.t_s) >= 0)
 
 
+@pytest.mark.slow
 def test_coarse_check_grid_catches_violations(rp, table3):
     plan = rp.update(start=START, goal=GOAL)
     x0 = np.array([START["x"], START["y"], START["phi"], START["vx"], START["vy"], START["omega"]])
@@ -134,6 +138,7 @@ def test_result_is_frozen(rp):
     assert ReplanStatus.OK == "ok" and isinstance(ReplanStatus.INFEASIBLE, str)
 
 
+@pytest.mark.slow
 def test_replan_bench_cli_json(capsys):
     code = main(["replan-bench", str(ROOT / "problems" / "table3.yaml"), "--count", "5", "--intervals", "20",
                  "--reference-every", "4", "--json"])
@@ -149,6 +154,7 @@ def test_replan_bench_cli_json(capsys):
     assert (rep["scheme"], rep["degree"]) == ("radau", 3)
 
 
+@pytest.mark.slow
 def test_replan_bench_cli_scheme(capsys):
     code = main(["replan-bench", str(ROOT / "problems" / "table3.yaml"), "--count", "2", "--intervals", "20",
                  "--reference-every", "0", "--scheme", "hermite_simpson", "--json"])
@@ -156,6 +162,7 @@ def test_replan_bench_cli_scheme(capsys):
     assert code == 0 and (rep["scheme"], rep["degree"], rep["intervals"]) == ("hermite_simpson", 1, 20)
 
 
+@pytest.mark.slow
 def test_assembled_derivatives_variant_gives_the_default_plans(table3):
     """The ``ipopt-assembled`` variant (derivatives assembled from one interval's, nothing expanded)
     against the default (the NLP expanded to SX): the same first duration and, over three moved
@@ -171,6 +178,7 @@ def test_assembled_derivatives_variant_gives_the_default_plans(table3):
         assert abs(a.duration_s - b.duration_s) < 1e-6
 
 
+@pytest.mark.slow
 def test_default_mesh_is_hermite_simpson_from_60_intervals(rp, table3):
     """The default mesh: Hermite-Simpson (degree 1) from 60 intervals on, its updates verified and
     within 1 % of a cold multi-start solve of the same boundary conditions on the same mesh;
@@ -187,6 +195,7 @@ def test_default_mesh_is_hermite_simpson_from_60_intervals(rp, table3):
     assert plan.duration_s == pytest.approx(cold.duration_s, rel=0.01)
 
 
+@pytest.mark.slow
 def test_the_warm_tolerance_costs_little_duration_and_the_plans_still_arrive(table3):
     """Warm updates at the default tolerance (``WARM_TOL``, 1e-4) against 1e-6, on the same moved goals
     from the same first solve: both verified, each re-simulated independently (scipy's DOP853) to the

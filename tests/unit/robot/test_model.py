@@ -140,6 +140,7 @@ def test_power_balance_along_a_simulated_motion(robot):
     np.testing.assert_allclose(p_in[inside], (losses + dKE)[inside], rtol=2e-3, atol=2e-3 * np.abs(p_in).max())
 
 
+@pytest.mark.slow
 def test_simulation_matches_a_second_integrator(robot):
     """solve_ivp (DOP853) against a fixed-step RK4 written here, and against CVODES."""
     x0 = np.array([0.0, 0.0, 0.1, 0.2, 0.0, -3.0])

@@ -1,5 +1,5 @@
 """Robots with N = 3..6 wheels at any angles: the cones against independent computations, the physics
-of planner.model against the paper's EOM (20) and against Newton's law, the torque balance of each
+of planner.robot.model against the paper's EOM (20) and against Newton's law, the torque balance of each
 wheel and the power balance, written here from scratch."""
 
 import json
@@ -141,6 +141,7 @@ def min_max_traction(robot, a):
     return res.x[-1], feas.status == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n,seed", CASES)
 def test_no_slip_zonotope_iff_linprog_finds_traction(n, seed):
     robot = random_robot(n, seed)
@@ -159,6 +160,7 @@ def test_no_slip_zonotope_iff_linprog_finds_traction(n, seed):
     assert len(cone.rows) == n * (n - 1) // 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n,seed", CASES[::2])
 def test_dynamics_cone_at_speed_is_the_voltage_box_image(n, seed):
     robot = random_robot(n, seed)
@@ -182,6 +184,7 @@ def _tight(cone, x):
     return np.abs(A @ x - b) <= 1e-9 * (1 + np.abs(b).max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n,seed", CASES + [(4, -1), (5, -1), (6, -1)])
 @pytest.mark.parametrize("make", [velocity_cone, dynamics_cone, no_slip_cone])
 def test_vertices_and_faces(n, seed, make):
@@ -223,6 +226,7 @@ def test_vertices_and_faces(n, seed, make):
     assert volume == pytest.approx(ConvexHull(V / size).volume, rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n,seed", CASES + [(4, -1), (6, -1)])
 @pytest.mark.parametrize("make", [velocity_cone, no_slip_cone, dynamics_cone])
 def test_D_prime_P_prime_and_best_translation_against_sampled_rays(n, seed, make):

@@ -100,6 +100,7 @@ def test_cli_bad_scheduler_and_resume_exit_2(capsys, argv, words):
     assert words in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_is_a_clear_error():
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))
@@ -112,6 +113,7 @@ def test_unreachable_scheduler_is_a_clear_error():
 # ------------------------------------------------------------------------------ same results
 
 
+@pytest.mark.slow
 def test_map_unordered_gives_every_index_and_raises_task_errors(dask_address):
     items = [9.0, 4.0, 16.0, 1.0]
     for spec in ("processes:1", "processes:2", dask_address):
@@ -123,6 +125,7 @@ def test_map_unordered_gives_every_index_and_raises_task_errors(dask_address):
                 ex.map(math.sqrt, [1.0, -1.0])
 
 
+@pytest.mark.slow
 def test_robustness_rows_identical_on_dask_and_the_process_pool(robot, dask_address):
     pool = run_report(6, 0, robot, scheduler="processes:2", progress=False)
     dask = run_report(6, 0, robot, scheduler=dask_address, progress=False)
@@ -132,6 +135,7 @@ def test_robustness_rows_identical_on_dask_and_the_process_pool(robot, dask_addr
     assert pool["summary"]["crashed"] == 0 and dask["summary"]["scheduler"] == dask_address
 
 
+@pytest.mark.slow
 def test_sweep_rows_identical_on_dask_and_the_process_pool(table3, dask_address):
     robots = [table3.robot, table3.robot.replace(friction=0.5), table3.robot.replace(gear_ratio=40, voltage_max_V=6)]
     pool = sweep_durations(table3, robots, intervals=20, workers=2, progress=False)
@@ -141,6 +145,7 @@ def test_sweep_rows_identical_on_dask_and_the_process_pool(table3, dask_address)
     assert_same_rows(dask, pool)
 
 
+@pytest.mark.slow
 def test_bench_cli_identical_on_dask_local_and_the_process_pool(capsys):
     args = ["bench", str(ROOT / "problems" / "table3.yaml"), "--random", "1", "--no-progress", "--json"]
     reps = {}
@@ -174,6 +179,7 @@ def test_an_interrupted_run_keeps_the_rows_it_finished(tmp_path):
                                                        "p2": {"problem": "p2", "square": 4}}
 
 
+@pytest.mark.slow
 def test_resume_skips_finished_problems_and_gives_the_same_rows(robot, tmp_path):
     out = tmp_path / "robust"
     info = report_run_info(0, MODEL)
@@ -198,6 +204,7 @@ def test_resume_skips_finished_problems_and_gives_the_same_rows(robot, tmp_path)
     assert len((out / ROWS_FILE).read_text().splitlines()) == 3 and set(rows) == {r["problem"] for r in full["rows"]}
 
 
+@pytest.mark.slow
 def test_bench_cli_streams_and_resumes(capsys, tmp_path):
     out = tmp_path / "bench"
     args = ["bench", str(ROOT / "problems" / "table3.yaml"), "--random", "1", "--no-progress", "--json",
@@ -215,6 +222,7 @@ def test_bench_cli_streams_and_resumes(capsys, tmp_path):
     assert_same_rows(again["rows"], first["rows"])
 
 
+@pytest.mark.slow
 def test_sweep_cli_streams_rows_keyed_by_task(capsys, tmp_path):
     out = tmp_path / "sweep"
     args = ["sweep", str(ROOT / "problems" / "table3.yaml"), "--friction", "0.25,0.5", "--intervals", "20",
@@ -228,6 +236,7 @@ def test_sweep_cli_streams_rows_keyed_by_task(capsys, tmp_path):
     assert main(args[:2] + ["--intervals", "20"]) == 2 and "--gear-ratio" in capsys.readouterr().err  # no axis
 
 
+@pytest.mark.slow
 def test_robustness_script_streams_and_rejects_a_bad_scheduler(tmp_path):
     import subprocess
     import sys
@@ -244,6 +253,7 @@ def test_robustness_script_streams_and_rejects_a_bad_scheduler(tmp_path):
     assert set(read_rows(out / ROWS_FILE)) == {"robust_0_000", "robust_0_001"} == {r["problem"] for r in rep["rows"]}
 
 
+@pytest.mark.slow
 def test_bench_rows_from_shared_planners_equal_fresh_solves():
     """The benchmark's problems of one robot share one planner per constraint set in a process
     (``planner.solve.api.shared_planner``): each row's durations, statuses and iterations equal those of a

@@ -1,4 +1,4 @@
-"""Closed-loop re-planning (planner.sim_replan, ``omniplan simulate --replan-hz``).
+"""Closed-loop re-planning (planner.sim.replan, ``omniplan simulate --replan-hz``).
 
 The re-planned runs use a 20-interval re-planner mesh (about 15 s for table3 at 50 Hz on two
 cores); every figure asserted is deterministic (no wall-clock figure is asserted).
@@ -42,6 +42,7 @@ def _goal_moved_on(problem, t_s: float, arrival_s: float) -> np.ndarray:
     return np.asarray(g.pose[:2]) + (t_s - arrival_s) * np.asarray(g.velocity[:2])
 
 
+@pytest.mark.slow
 def test_replanned_table3_reaches_the_goal(table3, replanned, one_shot):
     run, r = replanned, replanned.result
     assert run.updates > 100 and run.outcomes.count("accepted") > 50        # it did re-plan, all along
@@ -99,6 +100,7 @@ def first_plan(table3):
     return Replanner(table3, intervals=INTERVALS).update()
 
 
+@pytest.mark.slow
 def test_failing_updates_leave_the_plain_simulation_unchanged(table3, first_plan):
     """Every re-plan fails: the run is bit for bit the plain simulation of the first plan
     (here with feed-forward, pose delay and noise, so that each input of the loop is exercised)."""

@@ -62,6 +62,7 @@ def circle():
 # ------------------------------------------------------------------------------- gains
 
 
+@pytest.mark.slow
 def test_default_gains_follow_the_stated_criterion(robot):
     g = ControllerGains.design(robot)
     J = robot.k1 - robot.k2
@@ -146,6 +147,7 @@ def test_translational_mode_is_the_paper_k1_minus_k2_and_a_kinetic_energy_ratio(
 # ------------------------------------------------------------------------- Section 2.3
 
 
+@pytest.mark.slow
 def test_circle_of_section_2_3(circle):
     """Eq. (24): the tracked circle stays within 0.05 mm of the commanded one.
 
@@ -183,6 +185,7 @@ def test_circle_reference_is_eq_24():
     assert c.duration_s == pytest.approx(2 * math.pi)
 
 
+@pytest.mark.slow
 def test_four_wheels_track_the_circle_as_the_closed_form_predicts(robot):
     """Four wheels 90 deg apart (isotropic, translation decoupled from rotation): the Section 2.3
     circle's radial error is r (|G(j w)| - 1) with the four-wheel gains, and its phase G's phase."""
@@ -208,6 +211,7 @@ def four_cubic(four):
     return motion, simulate(four, motion, label="four: cubic")
 
 
+@pytest.mark.slow
 def test_four_wheels_track_a_cubic_without_slip(four, four_cubic):
     motion, res = four_cubic
     assert not res.slipped and res.saturation_time_s == 0.0 and res.max_traction_ratio < 0.8
@@ -249,6 +253,7 @@ def test_feedforward_is_the_inverse_dynamics_of_the_reference(four, four_cubic):
         feedforward_voltages(four, _HeldVoltages([0.0, 1.0], [[1.0, 2.0, 3.0]]), ref)
 
 
+@pytest.mark.slow
 def test_initial_state_is_pose_and_body_velocity(four):
     x0 = np.array([0.2, -0.1, 0.5, 0.3, -0.1, 0.8])
     res = simulate(four, CircleReference((0.0, 0.0), 0.2, 1.0), initial_state=x0,
@@ -259,6 +264,7 @@ def test_initial_state_is_pose_and_body_velocity(four):
         simulate(four, CircleReference((0.0, 0.0), 0.2, 1.0), initial_state=np.zeros(7))
 
 
+@pytest.mark.slow
 def test_plots_show_every_wheel(four_cubic, tmp_path):
     _, res = four_cubic
     fig = history_figure(res)
@@ -273,6 +279,7 @@ def test_plots_show_every_wheel(four_cubic, tmp_path):
 # ---------------------------------------------------------------------------- Table IV
 
 
+@pytest.mark.slow
 def test_table_IV_case_1_tracks_without_slip(table4):
     r1, r2 = table4[1], table4[2]
     assert sum(r1.slip_time_s) < 0.05
@@ -332,6 +339,7 @@ def margin_plan():
     return problem, plan
 
 
+@pytest.mark.slow
 def test_optimal_plan_with_margins_executes_closed_loop(margin_plan):
     problem, plan = margin_plan
     res = simulate(problem.robot, plan, ControllerGains.for_problem(problem))
@@ -352,6 +360,7 @@ def test_optimal_plan_own_voltages_reproduce_it_open_loop(margin_plan):
     assert res.tracking_error_max_m < 5e-3  # open loop, switching on the 1 ms grid instead of at times_s
 
 
+@pytest.mark.slow
 def test_optimal_plan_on_a_slippery_floor_slips(margin_plan):
     problem, plan = margin_plan
     floor = problem.robot.replace(friction=0.7 * problem.robot.friction)
@@ -363,6 +372,7 @@ def test_optimal_plan_on_a_slippery_floor_slips(margin_plan):
 # ---------------------------------------------------------------------- settings, CLI
 
 
+@pytest.mark.slow
 def test_noise_is_seeded_and_delay_costs_accuracy(robot):
     motion = baseline_motion(pp.load_problem(ROOT / "problems" / "table4_case1.yaml"))
     base = SimulationSettings(pose_noise_std=(1e-3, 1e-3, 1e-3), seed=3)
@@ -397,6 +407,7 @@ def _cli(argv):
     return args.func(args)
 
 
+@pytest.mark.slow
 def test_cli_json(capsys, tmp_path):
     code = _cli(["simulate", str(ROOT / "problems" / "table4_case3.yaml"), "--json", "--plot", str(tmp_path)])
     assert code == 0                                    # whatever it observed
@@ -412,6 +423,7 @@ def test_cli_json(capsys, tmp_path):
         assert open(p, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_cli_text_and_plan_choice(capsys):
     assert _cli(["simulate", str(ROOT / "problems" / "circle.yaml")]) == 0
     out = capsys.readouterr().out
@@ -422,6 +434,7 @@ def test_cli_text_and_plan_choice(capsys):
         _cli(["simulate", str(ROOT / "problems" / "circle.yaml"), "--plan", "cubic"])
 
 
+@pytest.mark.slow
 def test_cli_four_wheel_robot_file(capsys, tmp_path):
     """A robot file with a ``wheels:`` list (four wheels) runs through ``omniplan simulate``."""
     model = (ROOT / "models" / "ou_phase6.yaml").read_text()

@@ -95,7 +95,7 @@ def test_tightened_scales_follow_the_intervals_that_bulge(solved):
     traction[7 * ppi + ppi // 2] = 1.02 * job.robot.traction_limit_N      # one bulge in interval 7
     slow = np.zeros_like(att.sim.wheel_speeds_rad_s)
     fake = dataclasses.replace(att.sim, traction_N=traction, wheel_speeds_rad_s=slow)
-    a = type("A", (), {"sim": fake, "intervals": N, "nlp": att.nlp, "interval_scale": None})()
+    a = type("A", (), {"sim": fake, "intervals": N, "nlp": att.nlp, "interval_scale": None, "phase_times_s": None})()
     s = tightened_scales(job, a)["traction"]
     want = 1 / 1.02 - 0.001
     assert s[6:9] == pytest.approx([want] * 3)                         # it and its neighbours
@@ -186,6 +186,7 @@ def test_rechecked_is_dense_and_agrees_with_the_coarse_check(solved):
     assert np.allclose(dense.sim.states[-1], coarse.sim.states[-1], atol=1e-8)
 
 
+@pytest.mark.slow
 def test_starts_not_raced_are_never_resimulated(monkeypatch):
     """The check of an attempt runs when its verdict or re-simulation is first asked for: on the
     field benchmark two of three starts are more than 2 % slower and not raced, so the solve
@@ -234,7 +235,8 @@ def test_segment_speed_bulge_is_tightened_squared(solved):
                                    wheel_speeds_rad_s=np.zeros_like(att.sim.wheel_speeds_rad_s))
     limit = SpeedLimit(0, v_max)
     nlp = job.planner.nlp(MESH, job.constraints + (limit,))          # with the segment's rows
-    a = type("A", (), {"sim": fake_sim, "intervals": N, "nlp": nlp, "interval_scale": None})()
+    a = type("A", (), {"sim": fake_sim, "intervals": N, "nlp": nlp, "interval_scale": None,
+                       "phase_times_s": None})()
     fake_job = type("J", (), {"constraints": (limit,), "robot": job.robot, "options": job.options,
                               "problem": job.problem, "cset": job.cset})()
     s = tightened_scales(fake_job, a)["segment_speed"]

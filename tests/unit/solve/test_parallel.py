@@ -24,7 +24,7 @@ def one_thread(monkeypatch):
     """Earlier tests of the session may leave idle threads (a Dask client's): fork all the same."""
     import planner.solve.parallel
 
-    monkeypatch.setattr(planner.parallel.threading, "active_count", lambda: 1)
+    monkeypatch.setattr(planner.solve.parallel.threading, "active_count", lambda: 1)
 
 
 def _rosenbrock_calls(starts):
@@ -193,6 +193,7 @@ def test_the_prepared_meshes_are_the_ones_refinement_solves(table3, one_thread):
     np.testing.assert_array_equal(one.controls.values, r.controls.values)
 
 
+@pytest.mark.slow
 def test_starts_idle_builds_the_meshes_then_races_the_fastest_start(table3):
     """``StartsIdle`` (the idle parent's work, called here by hand): first the next meshes, then the
     race leg of the fastest start given so far, then nothing; the leg is the one the race would

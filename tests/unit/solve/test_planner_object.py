@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from planner.check.verification import LimitCheck
 from planner.ocp.limits import (
     Boundary,
     Box,
@@ -178,11 +179,13 @@ def test_refine_mesh_and_tightened_margins_from_a_solve(robot, table3):
     alpha = refine_mesh(att, robot)
     assert alpha.sum() == pytest.approx(1.0) and COARSE.intervals < len(alpha) <= 2 * COARSE.intervals
     # a check that found traction 2 % over the limit tightens the friction margin by that excess
-    over = dataclasses.replace(att.check, max_traction_ratio=1.02, max_wheel_speed_ratio=0.9, verified=False)
+    over = dataclasses.replace(att.check, verified=False, limits={**att.check.limits,
+                               "traction": LimitCheck(ratio=1.02, worst_t_s=0.5),
+                               "wheel_speed": LimitCheck(ratio=0.9, worst_t_s=0.5)})
     fake = type("A", (), {"check": over, "margins": Margins()})()
     new = tightened_margins(job, fake)
     assert new.friction == pytest.approx(1 - 1 / 1.02 + 0.001) and new.wheel_speed == 0.0
-    fine = dataclasses.replace(over, max_traction_ratio=1.0)
+    fine = dataclasses.replace(over, limits={**over.limits, "traction": LimitCheck(ratio=1.0, worst_t_s=0.5)})
     assert tightened_margins(job, type("A", (), {"check": fine, "margins": Margins()})()) is None
 
 
@@ -196,6 +199,7 @@ def test_planner_refuses_another_robot(robot, table3):
 # ------------------------------------------------------------------ any number of wheels
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("angles, distances", [
     ((55, 135, 225, 305), None),
     ((0, 72, 144, 216, 288), None),
@@ -227,6 +231,7 @@ class MaxOmega(Constraint):
         return x[TWIST][2] / 3.0
 
 
+@pytest.mark.slow
 def test_a_users_constraint_is_a_small_class(robot, table3):
     p = table3.replace(start=BoundaryState((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
                        goal=BoundaryState((0.5, 0.3, 2.5), (0.0, 0.0, 0.0)))

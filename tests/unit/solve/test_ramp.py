@@ -52,6 +52,7 @@ def _chain(problem, control):
     return out
 
 
+@pytest.mark.slow
 def test_ramped_voltages_converge_faster_than_held_ones(table3):
     """Halving the intervals divides the duration's change by ~2 for held voltages (first order)
     and by ~3 or more for ramped ones; the ramp is also the shorter plan on every mesh."""
@@ -68,6 +69,7 @@ def ramp_plan(table3):
     return solve(table3.with_settings(control="ramp"), method=Collocation(40, 3), starts=1, refine=False)
 
 
+@pytest.mark.slow
 def test_held_rows_of_a_ramp_pass_the_check(ramp_plan, table3):
     """``trajectory.csv``'s meaning: a row's voltages hold until the next row. Held at the >= 4 kHz
     rows of the check grid (each the ramp's average over the row's span), the voltages pass the

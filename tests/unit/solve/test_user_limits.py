@@ -73,6 +73,7 @@ def test_free_plan_exceeds_the_limit_and_is_rejected(table3, free):
     assert any(r.startswith("body_accel ratio") for r in v.reasons)
 
 
+@pytest.mark.slow
 def test_a_limit_only_measured_rejects_the_plan(table3, free):
     """Given to solve() but not planned (no rows), the limit is still checked: the plan is unverified."""
     limit = BodyAccelerationLimit(0.7 * _fd_peak_accel(free), planned=False)
@@ -109,6 +110,7 @@ def test_backed_off_into_the_limit(table3, free):
     assert _fd_peak_accel(r) <= 1.01 * a_max
 
 
+@pytest.mark.slow
 def test_replanner_plans_and_checks_the_limit(table3, free):
     a_max = 0.7 * _fd_peak_accel(free)
     rp = Replanner(table3, intervals=40, extra_limits=(BodyAccelerationLimit(a_max),))
@@ -120,6 +122,7 @@ def test_replanner_plans_and_checks_the_limit(table3, free):
     assert out.duration_s > plain.duration_s
 
 
+@pytest.mark.slow
 def test_replanner_backs_off_into_the_limit(table3, free):
     """With a check tolerance of 0.1 %, a 20-interval re-plan crosses the limit between points; the
     re-planner's one warm back-off round brings it inside (off: the update is UNVERIFIED)."""
