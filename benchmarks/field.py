@@ -65,7 +65,7 @@ def timed_solves(problem, repeat: int, **kwargs) -> dict:
         ``phase_intervals``, ``starts_converged``, ``starts_tried``, ``iterations``,
         ``mesh_change``, ``mesh_history``, ``waypoint_times_s``, ``solve_time_s``.
     """
-    from planner.solve.api import solve
+    from planner.solve import solve
 
     walls, result = [], None
     for _ in range(repeat):
@@ -108,7 +108,7 @@ def run(repeat: int) -> dict:
     """
     from planner.field.problem_baseline import cubic_at_limits
     from planner.ocp.transcription import Collocation
-    from planner.problem.frozen import load_problem
+    from planner.problem import load_problem
 
     field = load_problem(FIELD)
     reference = load_problem(REFERENCE)

@@ -29,7 +29,7 @@ import yaml
 from planner import SolverOptions, load_problem
 from planner.errors import InfeasibleProblem, ProblemFileError
 from planner.runs.field_reference import reference_extrapolated, reference_solve
-from planner.solve.api import solve
+from planner.solve import solve
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ("ssl_4wheel", "ou_phase6", "uneven_3wheel")

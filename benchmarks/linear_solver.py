@@ -27,7 +27,7 @@ SOLVERS = ("mumps", "ldl")
 
 
 def _table3(problem, options) -> dict:
-    from planner.solve.api import solve
+    from planner.solve import solve
 
     t = time.perf_counter()
     r = solve(problem, options=options)

@@ -30,7 +30,7 @@ matplotlib.use("Agg")
 from planner import plots as plotting  # noqa: E402
 from planner.cones.cones import velocity_cone  # noqa: E402
 from planner.field.problem_baseline import baseline_motion, cubic_at_limits  # noqa: E402
-from planner.problem.frozen import load_problem, load_robot  # noqa: E402
+from planner.problem import load_problem, load_robot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,7 +41,7 @@ def optimal_motion(problem):
         print("planner.solve.api is not available: figures without the optimal motion", file=sys.stderr)
         return None
     try:
-        from planner.solve.api import solve
+        from planner.solve import solve
 
         result = solve(problem)
     except Exception as exc:  # a figure script: report and go on without it

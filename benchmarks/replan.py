@@ -56,7 +56,7 @@ def table(rows: list, cold_s: float) -> str:
 
 
 def main(argv=None) -> int:
-    from planner.problem.frozen import load_problem
+    from planner.problem import load_problem
     from planner.runs.replan_bench import run_benchmark
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

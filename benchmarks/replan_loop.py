@@ -112,7 +112,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = ap.parse_args(argv)
 
-    from planner.problem.frozen import load_problem
+    from planner.problem import load_problem
     from planner.sim.gains import ControllerGains
     from planner.sim.problems import simulate_problem
     from planner.sim.replan import simulate_replanning

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from planner.errors import PlannerError
 from planner.io.jsonable import jsonable
-from planner.problem.frozen import load_robot
+from planner.problem import load_robot
 from planner.runs.executors import SchedulerError, parse_scheduler
 from planner.runs.robustness import MESH, classify, random_problems, report_run_info, run_report
 from planner.runs.streaming import stream_from_args

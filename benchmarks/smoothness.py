@@ -30,8 +30,8 @@ def measure(control: str) -> dict:
     """One default solve of Table III with ``control`` and the CSV figures of its plan."""
     from planner.io.output import write_solution
     from planner.io.rows import trajectory_columns
-    from planner.problem.frozen import load_problem
-    from planner.solve.api import solve
+    from planner.problem import load_problem
+    from planner.solve import solve
 
     p = load_problem(ROOT / "problems" / "table3.yaml").with_settings(control=control)
     t0 = time.perf_counter()

@@ -28,8 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 COLD = """
 import time, json
 t0 = time.perf_counter()
-from planner.problem.frozen import load_problem
-from planner.solve.api import solve
+from planner.problem import load_problem
+from planner.solve import solve
 from planner.ocp.transcription import Collocation
 p = load_problem({path!r})
 r = solve(p, method=Collocation(100, {degree}, {scheme!r}), starts=1, refine=False)
@@ -54,7 +54,7 @@ def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
     import numpy as np
 
     from planner.ocp.transcription import Collocation
-    from planner.problem.frozen import BoundaryState, load_problem
+    from planner.problem import BoundaryState, load_problem
     from planner.solve.api import SolverOptions, solve
 
     REFERENCE_MESH = Collocation(100, degree, scheme)
@@ -84,8 +84,8 @@ def resolve(repeat: int, degree: int = 3, scheme: str = "radau") -> dict:
 
 
 def user_run() -> dict:
-    from planner.problem.frozen import load_problem
-    from planner.solve.api import solve
+    from planner.problem import load_problem
+    from planner.solve import solve
 
     t = time.perf_counter()
     r = solve(load_problem(ROOT / "problems" / "table3.yaml"))

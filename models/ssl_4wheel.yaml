@@ -7,7 +7,7 @@
 #   geometry and mass: SSL rules (robot diameter at most 0.18 m -> body radius 0.09 m); mass and wheel
 #     layout typical of SSL robots (front wheels at +-55 deg, rear at +-135 deg from the forward x axis).
 #   gear ratio: a design choice, giving a no-load top speed u r = 3.96 m/s (SSL robots: 2-4 m/s in practice).
-# Derived (python -c "from planner.problem.frozen import load_robot; ..."): wheel speed limit u = 146.8 rad/s
+# Derived (python -c "from planner.problem import load_robot; ..."): wheel speed limit u = 146.8 rad/s
 # (u r = 3.96 m/s), traction limit mu m g / 4 = 3.68 N per wheel, stall force per wheel 153 N (traction-bound).
 name: SSL-style four-wheel robot
 body:   {mass: 2.5,                 # m [kg]: SSL robots weigh 2.2-2.8 kg (estimate)

@@ -2,7 +2,7 @@
 # out, built from the paper's drive train: wheel, motor, gearbox and floor are those of the Ohio
 # University Phase VI robot (Table I of Wu, Williams & Lew 2006, as models/ou_phase6.yaml); the chassis
 # (mass, inertia, wheel placement) is an illustrative variant.
-# Derived (python -c "from planner.problem.frozen import load_robot; ..."): wheel speed limit u = 59.00 rad/s
+# Derived (python -c "from planner.problem import load_robot; ..."): wheel speed limit u = 59.00 rad/s
 # (u r = 1.18 m/s, as the paper's), traction limit mu m g / 3 = 2.04 N per wheel.
 name: uneven three-wheel robot
 body:   {mass: 2.5,                 # m [kg]: the paper's 2.36 kg plus a longer wheel bracket (estimate)
