@@ -61,6 +61,17 @@ def _inside_cone(problem, state: dict) -> dict:
     return {**state, "vx": float(v[0]), "vy": float(v[1]), "omega": float(v[2])}
 
 
+def _measured_start(problem, rng, plan) -> dict:
+    """The plan's state :data:`MPC_DT_S` later plus :data:`MPC_NOISE`, scaled into the Velocity Cone."""
+    s = plan.sample(MPC_DT_S)
+    p, v = s.pose[0], s.velocity[0]
+    dp, dphi, dv, dom = MPC_NOISE
+    n = rng.normal(size=6)
+    state = {"x": p[0] + dp * n[0], "y": p[1] + dp * n[1], "phi": p[2] + dphi * n[2],
+             "vx": v[0] + dv * n[3], "vy": v[1] + dv * n[4], "omega": v[2] + dom * n[5]}
+    return _inside_cone(problem, {k: float(x) for k, x in state.items()})
+
+
 class _GoalMoves:
     """Goals of the ``goal_moves`` scenario (random walk kept near the problem's goal)."""
 
@@ -106,20 +117,14 @@ class _Mpc:
         ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
         if not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
             return None, None, None, plan is not None
-        s = plan.sample(MPC_DT_S)
-        p, v = s.pose[0], s.velocity[0]
-        dp, dphi, dv, dom = MPC_NOISE
-        n = self.rng.normal(size=6)
-        state = {"x": p[0] + dp * n[0], "y": p[1] + dp * n[1], "phi": p[2] + dphi * n[2],
-                 "vx": v[0] + dv * n[3], "vy": v[1] + dv * n[4], "omega": v[2] + dom * n[5]}
-        return _inside_cone(self.problem, {k: float(x) for k, x in state.items()}), None, MPC_DT_S, False
+        return _measured_start(self.problem, self.rng, plan), None, MPC_DT_S, False
 
 
 class _MovingStart:
     """Starts and goals of the ``moving_start`` scenario (the robot moving, the goal jumping)."""
 
     def __init__(self, problem, rng):
-        self.mpc = _Mpc(problem, rng)
+        self.problem, self.rng = problem, rng
         self.jumps = _GoalJumps(problem, rng)
         self.goal, self.updates = None, 0
 
@@ -131,13 +136,7 @@ class _MovingStart:
             self.goal = self.jumps.draw()
         if not ok:
             return None, self.goal, None, plan is not None
-        s = plan.sample(MPC_DT_S)
-        p, v = s.pose[0], s.velocity[0]
-        dp, dphi, dv, dom = MPC_NOISE
-        n = self.mpc.rng.normal(size=6)
-        state = {"x": p[0] + dp * n[0], "y": p[1] + dp * n[1], "phi": p[2] + dphi * n[2],
-                 "vx": v[0] + dv * n[3], "vy": v[1] + dv * n[4], "omega": v[2] + dom * n[5]}
-        return _inside_cone(self.mpc.problem, {k: float(x) for k, x in state.items()}), self.goal, MPC_DT_S, False
+        return _measured_start(self.problem, self.rng, plan), self.goal, MPC_DT_S, False
 
 
 #: The scenario generators, by name.
