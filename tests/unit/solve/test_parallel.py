@@ -141,37 +141,64 @@ class _Clock:
         return False
 
 
+class _SleepsByProcess:
+    """A solver stand-in whose sleeps depend on the process, not on which call it claimed: the parent
+    sleeps ``parent_s`` per call, a child ``child_s[k]`` on its k-th call. Which process claims a call
+    first is a race (a child forked under load starts late; an early one may claim call 0); with the
+    sleeps tied to the process the timeline below holds either way."""
+
+    def __init__(self, parent_s: float, child_s: tuple):
+        self.parent, self.parent_s, self.child_s, self.done = os.getpid(), parent_s, child_s, 0
+
+    def __call__(self, **kw):
+        import time
+
+        if os.getpid() == self.parent:
+            seconds = self.parent_s
+        else:
+            seconds, self.done = self.child_s[min(self.done, len(self.child_s) - 1)], self.done + 1
+        time.sleep(seconds)
+        self.pid = os.getpid()
+        return {"x": np.array([seconds])}
+
+    def stats(self):
+        return {"success": True, "pid": self.pid}
+
+
 @forking
 def test_idle_work_runs_in_the_parent_while_a_child_still_solves(one_thread):
     """The parent, out of calls, runs ``idle`` with the results so far before the child's long call
     ends, and again once that result came in; with one process (nothing to wait for) ``idle`` does
-    not run. (The parent takes the first, 0.3 s call; the child, started meanwhile, the second, 1.5 s.)"""
+    not run. (Two calls: the parent's takes 0.3 s, the child's 1.5 s.)"""
     import time
 
-    clock, f = _Clock(), _Sleeps()
+    clock, f = _Clock(), _SleepsByProcess(0.3, (1.5,))
     t0 = time.perf_counter()
-    out = solve_all([(f, {"seconds": s}) for s in (0.3, 1.5)], 2, idle=clock)
+    out = solve_all([(f, {}), (f, {})], 2, idle=clock)
+    mine = [i for i, (_, st) in enumerate(out) if st["pid"] == os.getpid()]
     assert all(pid == os.getpid() for _, pid, _ in clock.calls)
-    assert clock.calls[0][0] - t0 < 1.2 and clock.calls[0][2] == [0]   # the long call still ran in the child
+    assert len(mine) == 1                                               # one call each
+    assert clock.calls[0][0] - t0 < 1.2 and clock.calls[0][2] == mine   # the long call still ran in the child
     assert clock.calls[-1][2] == [0, 1] and len(clock.calls) == 2       # once more with the child's result
-    assert [st["pid"] for _, st in out][1] != os.getpid()
-    assert [float(s["x"][0]) for s, _ in out] == [0.3, 1.5]
+    assert sorted(float(s["x"][0]) for s, _ in out) == [0.3, 1.5]
     serial = _Clock()
-    solve_all([(f, {"seconds": 0.01})], 1, idle=serial)
+    solve_all([(_Sleeps(), {"seconds": 0.01})], 1, idle=serial)
     assert serial.calls == []
 
 
 @forking
 def test_results_stream_from_the_child_as_each_call_is_solved(one_thread):
     """A child sends each result when it is solved: the idle parent sees the child's short call
-    while the child still runs its long one (calls: the parent's 0.6 s; the child's 0.05 s, then 1.5 s)."""
+    while the child still runs its long one (three calls: the parent's take 0.6 s; the child's first
+    0.05 s, its next 1.5 s)."""
     import time
 
-    clock, f = _Clock(), _Sleeps()
+    clock, f = _Clock(), _SleepsByProcess(0.6, (0.05, 1.5))
     t0 = time.perf_counter()
-    solve_all([(f, {"seconds": s}) for s in (0.6, 0.05, 1.5)], 2, idle=clock)
+    out = solve_all([(f, {}), (f, {}), (f, {})], 2, idle=clock)
     seen = [(t - t0, got) for t, _, got in clock.calls]
-    assert any(got == [0, 1] and t < 1.2 for t, got in seen), seen
+    assert sorted(float(s["x"][0]) for s, _ in out) == [0.05, 0.6, 1.5]
+    assert any(len(got) == 2 and t < 1.2 for t, got in seen), seen
 
 
 @forking
