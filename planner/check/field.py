@@ -1,11 +1,13 @@
 """The field part of the independent check: clearance, waypoints and segment limits, densely.
 
 Run on the dense re-simulation of a plan's controls (:mod:`planner.check.resimulate`), never on the
-optimizer's own points: the footprint's exact signed clearance from every obstacle and the
-keep-in region's edge (:func:`planner.field.geometry.clearance_m`) at every grid point, the
-re-simulated state at each waypoint's time against the waypoint, and each segment's point-at
-limit on the grid points of that segment. A segment's speed and turn-rate limits are limits like
-the robot's own: they measure themselves (:mod:`planner.ocp.field_limits`) in the verdict.
+optimizer's own points: the footprint's exact signed clearance from every obstacle (a moving one
+where it stands at each grid point's time) and the keep-in region's edge
+(:func:`planner.field.geometry.clearance_m`) at every grid point, the re-simulated state at each
+waypoint's time against the waypoint, each waypoint's and the goal's time against its window,
+and each segment's point-at limit on the grid points of that segment. A segment's speed and
+turn-rate limits are limits like the robot's own: they measure themselves
+(:mod:`planner.ocp.field_limits`) in the verdict.
 """
 
 from __future__ import annotations
@@ -44,6 +46,9 @@ def _waypoint_reasons(layout, sim, phase_times_s, tol) -> tuple[list, list]:
         e = max(0.0, float(np.hypot(*(x[POSITION] - np.array(w.position)))) - w.tolerance_m)
         errors.append(e)
         name = f"waypoint {k + 1}"
+        t_k = float(phase_times_s[k + 1])
+        if not w.window.contains(t_k, tol.time_s):
+            reasons.append(f"{name} reached at t = {t_k:.4f} s, outside its time window {w.window.describe()}")
         if e > tol.position_m:
             reasons.append(f"{name} missed by {e:.3g} m (beyond its tolerance {w.tolerance_m:g} m)")
         if w.phi_rad is not None and abs(float(_wrap(x[HEADING] - w.phi_rad))) > tol.phi_rad:
@@ -104,13 +109,16 @@ def check_field(check: Verification, sim, problem, phase_times_s, tol) -> Verifi
     from planner.field.geometry import clearance_m  # shapely only for field problems
 
     reasons = list(check.reasons)
-    c = clearance_m(sim.states[:, POSITION], layout, problem.robot.footprint_radius_m)
+    c = clearance_m(sim.states[:, POSITION], layout, problem.robot.footprint_radius_m, t_s=sim.t_s)
     c_min = float(np.min(c)) if len(c) else math.inf
     if c_min < -tol.clearance_m:
         i = int(np.argmin(c))
         reasons.append(f"the footprint overlaps an obstacle or the keep-in edge by {-1000 * c_min:.2f} mm "
                        f"at t = {sim.t_s[i]:.3f} s ({sim.states[i, 0]:.3f}, {sim.states[i, 1]:.3f})")
     errors, more = _waypoint_reasons(layout, sim, phase_times_s, tol)
+    t_goal = float(phase_times_s[-1])
+    if not layout.goal_window.contains(t_goal, tol.time_s):
+        more.append(f"goal reached at t = {t_goal:.4f} s, outside its time window {layout.goal_window.describe()}")
     reasons += more + _segment_reasons(layout, sim, phase_times_s, tol)
     return dataclasses.replace(check, verified=not reasons, reasons=tuple(reasons), min_clearance_m=c_min,
                                waypoint_errors_m=tuple(errors))

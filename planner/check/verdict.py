@@ -34,10 +34,13 @@ class Tolerances:
     clearance_m : float
         Largest accepted overlap of the footprint with an obstacle or the keep-in region's edge
         between grid points [m].
+    time_s : float
+        Largest accepted arrival outside a waypoint's or the goal's time window [s].
     """
 
     ratio: float = 1.005
     clearance_m: float = 1e-3
+    time_s: float = 1e-6
     position_m: float = 2e-3
     phi_rad: float = 5e-3
     velocity_m_s: float = 5e-3

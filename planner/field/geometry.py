@@ -1,7 +1,8 @@
 """Field geometry: clearances and the up-front feasibility checks of a field.
 
 The robot's footprint is a disc of radius ``R`` around its centre, so the centre must stay out of
-every obstacle inflated by ``R`` and inside the keep-in polygon shrunk by ``R``. The ways around the
+every obstacle inflated by ``R`` and inside the keep-in polygon shrunk by ``R``. A moving circle is
+measured where it stands at each point's time (``t_s``; ``t = 0`` when no times are given). The ways around the
 obstacles (visibility graphs) are :mod:`planner.field.visibility`.
 """
 
@@ -42,18 +43,21 @@ def _polygon_signed_distance(points: np.ndarray, vertices) -> np.ndarray:
     return np.where(inside, -d, d)
 
 
-def _obstacle_distances(points: np.ndarray, obstacles) -> np.ndarray:
-    """Signed distances [m] from points (n, 2) to each raw obstacle, shape (n, n_obstacles)."""
+def _obstacle_distances(points: np.ndarray, obstacles, t_s=None) -> np.ndarray:
+    """Signed distances [m] from points (n, 2) to each raw obstacle, shape (n, n_obstacles); a moving
+    circle where it stands at the points' times ``t_s`` (n,) [s] (``None``: at ``t = 0``)."""
     out = np.empty((len(points), len(obstacles)))
+    t = np.zeros(len(points)) if t_s is None else np.broadcast_to(np.asarray(t_s, float), (len(points),))
     for j, ob in enumerate(obstacles):
         if isinstance(ob, CircleObstacle):
-            out[:, j] = np.hypot(*(points - np.asarray(ob.center, float)).T) - ob.radius_m
+            c = ob.center_at(t) if ob.moving else np.asarray(ob.center, float)
+            out[:, j] = np.hypot(*(points - c).T) - ob.radius_m
         else:
             out[:, j] = _polygon_signed_distance(points, ob.vertices)
     return out
 
 
-def obstacle_clearance_m(points, obstacles, footprint_radius_m: float) -> np.ndarray:
+def obstacle_clearance_m(points, obstacles, footprint_radius_m: float, t_s=None) -> np.ndarray:
     """Clearance of the footprint to the nearest obstacle.
 
     Parameters
@@ -63,6 +67,9 @@ def obstacle_clearance_m(points, obstacles, footprint_radius_m: float) -> np.nda
     obstacles : sequence of CircleObstacle or PolygonObstacle
     footprint_radius_m : float
         ``R`` [m].
+    t_s : array_like, shape (n,), optional
+        The points' times [s from the plan's start], where the moving obstacles are taken
+        (default: ``t = 0``).
 
     Returns
     -------
@@ -73,7 +80,7 @@ def obstacle_clearance_m(points, obstacles, footprint_radius_m: float) -> np.nda
     p = _as_points(points)
     if not obstacles:
         return np.full(len(p), np.inf)
-    return _obstacle_distances(p, obstacles).min(axis=1) - footprint_radius_m
+    return _obstacle_distances(p, obstacles, t_s).min(axis=1) - footprint_radius_m
 
 
 def keep_in_clearance_m(points, keep_in: KeepIn | None, footprint_radius_m: float) -> np.ndarray:
@@ -99,9 +106,10 @@ def keep_in_clearance_m(points, keep_in: KeepIn | None, footprint_radius_m: floa
     return -_polygon_signed_distance(p, keep_in.vertices) - footprint_radius_m
 
 
-def clearance_m(points, layout: FieldLayout, footprint_radius_m: float) -> np.ndarray:
-    """Smallest of :func:`obstacle_clearance_m` and :func:`keep_in_clearance_m`, shape (n,) [m]."""
-    return np.minimum(obstacle_clearance_m(points, layout.obstacles, footprint_radius_m),
+def clearance_m(points, layout: FieldLayout, footprint_radius_m: float, t_s=None) -> np.ndarray:
+    """Smallest of :func:`obstacle_clearance_m` (at the points' times ``t_s`` [s], default 0) and
+    :func:`keep_in_clearance_m`, shape (n,) [m]."""
+    return np.minimum(obstacle_clearance_m(points, layout.obstacles, footprint_radius_m, t_s),
                       keep_in_clearance_m(points, layout.keep_in, footprint_radius_m))
 
 
@@ -114,8 +122,14 @@ def _point_names(count: int, waypoints: int) -> list[str]:
 
 
 def _check_points(points: np.ndarray, names, layout: FieldLayout, r_m: float, name: str) -> None:
-    """Raise when a point's footprint overlaps an obstacle or leaves the keep-in region."""
+    """Raise when a point's footprint overlaps an obstacle or leaves the keep-in region (a moving
+    obstacle only at the start, where it stands at ``t = 0``: when it passes a later point is not
+    known before the plan)."""
     dist = _obstacle_distances(points, layout.obstacles) - r_m
+    moving = [j for j, ob in enumerate(layout.obstacles) if getattr(ob, "moving", False)]
+    if moving:
+        later = [i for i, where in enumerate(names) if where != "start"]
+        dist[np.ix_(later, moving)] = np.inf
     keep = keep_in_clearance_m(points, layout.keep_in, r_m)
     for i, where in enumerate(names):
         j = int(np.argmin(dist[i])) if layout.obstacles else -1
@@ -151,7 +165,10 @@ def _region(points: np.ndarray, layout: FieldLayout, shrink_m: float):
 
 
 def _check_connected(points: np.ndarray, names, layout: FieldLayout, r_m: float, name: str) -> None:
-    """Raise when consecutive points lie in different components of the free space."""
+    """Raise when consecutive points lie in different components of the free space (of the static
+    obstacles: the moving ones do not wall anything off for good)."""
+    index = [j for j, ob in enumerate(layout.obstacles) if not getattr(ob, "moving", False)]
+    layout = layout.without_moving()
     if not layout.obstacles and layout.keep_in is None:
         return
     inflated = _exact_inflated(layout.obstacles, r_m)
@@ -168,7 +185,7 @@ def _check_connected(points: np.ndarray, names, layout: FieldLayout, r_m: float,
         ca, cb = comps[label[k]], comps[label[k + 1]]
         walls = [j for j, g in enumerate(inflated) if g.distance(ca) < 1e-6 and g.distance(cb) < 1e-6]
         walls = walls or [j for j, g in enumerate(inflated) if g.distance(ca) < 1e-6]
-        obs = [f"obstacles[{j}]" for j in walls]
+        obs = [f"obstacles[{index[j]}]" for j in walls]
         edge = region.exterior
         keep = layout.keep_in is not None and edge.distance(ca) < 1e-6 and edge.distance(cb) < 1e-6
         parts = obs + (["the keep-in boundary"] if keep or not obs else [])

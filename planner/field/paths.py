@@ -38,7 +38,10 @@ def path_motions(problem, max_paths: int = 3) -> list:
     s, g = problem.start, problem.goal
     points = [s.pose[:2]] + [w.position for w in layout.waypoints] + [g.pose[:2]]
     lim = Limits.for_robot(robot)
-    paths = candidate_paths(np.asarray(points, float), layout, robot.footprint_radius_m, max_paths=max_paths)
+    # the ways around the static obstacles: where the moving ones will be depends on the timing
+    # (the solver's first guesses among them are plans, :mod:`planner.solve.moving`)
+    paths = candidate_paths(np.asarray(points, float), layout.without_moving(), robot.footprint_radius_m,
+                            max_paths=max_paths)
     motions = [PathMotion.build(p, v_start=np.asarray(s.velocity[:2], float), v_goal=np.asarray(g.velocity[:2], float),
                              phi_start=float(s.pose[2]), phi_goal=None if g.phi_free else float(g.pose[2]),
                              waypoints=tuple(layout.waypoints), cruise_speed_m_s=GUESS_FRACTION * lim.velocity.radius,

@@ -7,7 +7,9 @@ the robot's circle of radius ``R`` (:attr:`~planner.robot.model.Robot.body_radiu
 Obstacle clearance is imposed at every constraint point (state-only rows, so not repeated at an
 interval's start):
 
-* a circle of radius ``r`` at ``c``: ``|p - c|^2 / (r + R + s)^2 >= 1`` (smooth);
+* a circle of radius ``r`` at ``c``: ``|p - c|^2 / (r + R + s)^2 >= 1`` (smooth); a moving circle's
+  ``c(t)`` is its predicted centre at the point's time ``t`` (the transcription's interval start
+  times plus the point's share of the interval: the rows stay per interval);
 * a convex polygon: for every edge ``[a, b]``, the squared distance from ``p`` to the segment,
   ``|p - a - t* (b - a)|^2 / (R + s)^2 >= 1`` with ``t* = clip((p - a).(b - a) / |b - a|^2, 0, 1)``.
   Outside a convex polygon the smallest of these is the squared distance to the polygon; each
@@ -15,6 +17,9 @@ interval's start):
   The rows keep the footprint off every edge; a point deep inside a large polygon would satisfy
   them too, so the guess goes around the obstacles and the check measures the exact signed
   clearance between points (:mod:`planner.check.field`).
+
+A time window at a waypoint or the goal is one row on the arrival time, the sum of the interval
+lengths before that mesh point (:class:`ArrivalWindow`).
 
 ``s`` is a small safety distance (:attr:`planner.solve.options.SolverOptions.obstacle_margin_m`, 3 mm by
 default; the check accepts -1 mm between points).
@@ -28,11 +33,11 @@ import casadi as ca
 import numpy as np
 
 from planner.ocp.limits import Constraint, Where
-from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
+from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, TimeWindow, Waypoint
 from planner.robot.model import HEADING, POSITION, TWIST, to_world
 
-__all__ = ["CircleClearance", "KeepInLimit", "PointAtLimit", "PolygonClearance", "SpeedLimit", "TurnRateLimit",
-           "WaypointLimit", "field_constraints"]
+__all__ = ["ArrivalWindow", "CircleClearance", "KeepInLimit", "PointAtLimit", "PolygonClearance", "SpeedLimit",
+           "TurnRateLimit", "WaypointLimit", "field_constraints"]
 
 
 def _tuple2(points) -> tuple:
@@ -57,29 +62,85 @@ class _StateRows(Constraint):
 
 
 class CircleClearance(_StateRows):
-    """The footprint stays out of a disc: ``|p - c|^2 / (r + R)^2 >= 1``.
+    """The footprint stays out of a disc, which may move: ``|p - c(t)|^2 / (r + R)^2 >= 1``.
 
     Parameters
     ----------
     center : tuple of 2 float
-        Centre [m].
+        Centre at ``t = 0`` [m].
     radius_m : float
         Obstacle radius [m].
     footprint_radius_m : float
         The robot's footprint radius ``R`` plus any safety distance [m].
+    velocity_m_s, acceleration_m_s2 : tuple of 2 float
+        The centre's motion [m/s, m/s^2] (:class:`~planner.problem.layout.CircleObstacle`).
+    until_s : float or None
+        When the motion stops [s].
     """
 
     name = "obstacle_circle"
 
-    def __init__(self, center, radius_m: float, footprint_radius_m: float):
+    def __init__(self, center, radius_m: float, footprint_radius_m: float, velocity_m_s=(0.0, 0.0),
+                 acceleration_m_s2=(0.0, 0.0), until_s: float | None = None):
         self.center = (float(center[0]), float(center[1]))
         self.radius_m = float(radius_m)
         self.footprint_radius_m = float(footprint_radius_m)
+        self.velocity_m_s = (float(velocity_m_s[0]), float(velocity_m_s[1]))
+        self.acceleration_m_s2 = (float(acceleration_m_s2[0]), float(acceleration_m_s2[1]))
+        self.until_s = None if until_s is None else float(until_s)
+        self.uses_time = until_s != 0.0 and bool(any(self.velocity_m_s) or any(self.acceleration_m_s2))
 
-    def expression(self, model, x, u):
+    @classmethod
+    def of(cls, obstacle: CircleObstacle, footprint_radius_m: float) -> "CircleClearance":
+        """The clearance rows of a (static or moving) circle obstacle."""
+        return cls(obstacle.center, obstacle.radius_m, footprint_radius_m, obstacle.velocity_m_s,
+                   obstacle.acceleration_m_s2, obstacle.until_s)
+
+    def center_at(self, t):
+        """The centre at time ``t`` (CasADi or float) [m], shape (2,)."""
+        s = t if self.until_s is None else ca.fmin(t, self.until_s)
+        s = ca.fmax(s, 0.0)
+        return ca.DM(self.center) + ca.DM(self.velocity_m_s) * s + 0.5 * ca.DM(self.acceleration_m_s2) * s**2
+
+    def expression(self, model, x, u, t=0.0):
         r = self.radius_m + self.footprint_radius_m
-        d = x[POSITION] - ca.DM(self.center)
+        c = self.center_at(t) if self.uses_time else ca.DM(self.center)
+        d = x[POSITION] - c
         return ca.sumsqr(d) / r**2
+
+
+class ArrivalWindow(Constraint):
+    """Reach a waypoint (or the goal) within a time window: ``not_before_s <= t <= not_after_s``.
+
+    One row, the arrival time [s]: the sum of the interval lengths before the waypoint's mesh point.
+
+    Parameters
+    ----------
+    waypoint : int or None
+        The phase boundary (1 = the first waypoint); ``None``: the goal.
+    window : TimeWindow
+    """
+
+    name = "time_window"
+    uses_control = False
+    uses_time = True
+
+    def __init__(self, waypoint: int | None, window: TimeWindow):
+        self.waypoint = None if waypoint is None else int(waypoint)
+        self.where = Where.GOAL if waypoint is None else Where.WAYPOINT
+        self.window = window
+
+    @property
+    def label(self) -> str:
+        return "goal_time_window" if self.waypoint is None else f"time_window[{self.waypoint}]"
+
+    def expression(self, model, x, u, t=0.0):
+        return ca.vertcat(t)
+
+    def bounds(self, boundary, m):
+        w = self.window
+        return (np.array([-np.inf if w.not_before_s is None else w.not_before_s]),
+                np.array([np.inf if w.not_after_s is None else w.not_after_s]))
 
 
 class PolygonClearance(_StateRows):
@@ -350,13 +411,14 @@ def field_constraints(layout: FieldLayout, footprint_radius_m: float, safety_m: 
     Returns
     -------
     tuple of Constraint
-        Obstacles, keep-in, waypoints (``WaypointLimit(k, ...)`` for k = 1..), segment limits.
+        Obstacles, keep-in, waypoints (``WaypointLimit(k, ...)`` for k = 1..), time windows,
+        segment limits.
     """
     R = float(footprint_radius_m)
     out = []
     for ob in layout.obstacles:
         if isinstance(ob, CircleObstacle):
-            out.append(CircleClearance(ob.center, ob.radius_m, R + safety_m))
+            out.append(CircleClearance.of(ob, R + safety_m))
         elif isinstance(ob, PolygonObstacle):
             out.append(PolygonClearance(ob.vertices, R + safety_m))
         else:
@@ -364,6 +426,9 @@ def field_constraints(layout: FieldLayout, footprint_radius_m: float, safety_m: 
     if isinstance(layout.keep_in, KeepIn):
         out.append(KeepInLimit(layout.keep_in.vertices, R + safety_m))
     out += [WaypointLimit(k + 1, w) for k, w in enumerate(layout.waypoints)]
+    out += [ArrivalWindow(k + 1, w.window) for k, w in enumerate(layout.waypoints) if w.window.bounded]
+    if layout.goal_window.bounded:
+        out.append(ArrivalWindow(None, layout.goal_window))
     for seg in layout.segments:
         if seg.max_speed_m_s is not None:
             out.append(SpeedLimit(seg.index, seg.max_speed_m_s))

@@ -152,6 +152,9 @@ class Constraint:
     #: whether the rows depend on the control; a state-only row is not repeated at an interval's start,
     #: which is the previous interval's end (and, for the first interval, the given start state)
     uses_control = True
+    #: whether the rows depend on the time [s from the plan's start] (a moving obstacle, a time
+    #: window): the transcription then calls ``expression(model, x, u, t)`` with the point's time
+    uses_time = False
     #: the phase (segment) a :attr:`Where.POINTS` / :attr:`Where.INTERVAL` row applies on; None: all
     phase = None
     #: the phase boundary a :attr:`Where.WAYPOINT` constraint applies at (1 = the first waypoint)
@@ -207,7 +210,9 @@ class Constraint:
         return (t >= a - eps) & (t <= b + eps)
 
     def expression(self, model, x, u):
-        """Rows ``g`` (CasADi, shape (m,)) at one state ``x`` under control ``u``; ``None``: no rows."""
+        """Rows ``g`` (CasADi, shape (m,)) at one state ``x`` under control ``u``; ``None``: no rows.
+
+        A constraint with :attr:`uses_time` takes a fourth argument ``t``, the point's time [s]."""
         return None
 
     def bounds(self, boundary: Boundary, m: int) -> tuple[np.ndarray, np.ndarray]:

@@ -135,22 +135,32 @@ class Collocation:
 
 
 class _Layout:
-    """Offsets of the decision vector ``V = [H (1 x N), X (nx x N+1), Xc (nx x dN), U (nu x N)]``.
+    """Offsets of the decision vector ``V = [H (1 x N), X (nx x N+1), Xc (nx x dN), U (nu x N)]``,
+    and ``T (1 x N)`` at its end when a constraint depends on the time.
 
     ``H`` holds the interval lengths [s] (kept equal by constraints, so that no single variable
-    couples every interval: the KKT matrix stays banded); matrices are stored column-major.
+    couples every interval: the KKT matrix stays banded); ``T`` the intervals' start times [s]
+    (``T_0 = 0``, ``T_{k+1} = T_k + H_k`` by linear rows: the time at a point is then a function of
+    its own interval's variables, not a sum over the mesh); matrices are stored column-major.
     """
 
-    def __init__(self, nx, nu, N, d):
+    def __init__(self, nx, nu, N, d, timed: bool = False):
         self.nx, self.nu, self.N, self.d = nx, nu, N, d
         self.sizes = {"H": N, "X": nx * (N + 1), "Xc": nx * d * N, "U": nu * N}
         self.shapes = {"H": (1, N), "X": (nx, N + 1), "Xc": (nx, d * N), "U": (nu, N)}
+        if timed:
+            self.sizes["T"], self.shapes["T"] = N, (1, N)
         off = 0
         self.slices = {}
-        for k in ("H", "X", "Xc", "U"):
+        for k in self.sizes:
             self.slices[k] = slice(off, off + self.sizes[k])
             off += self.sizes[k]
         self.size = off
+
+    @property
+    def timed(self) -> bool:
+        """Whether ``V`` holds the intervals' start times ``T``."""
+        return "T" in self.sizes
 
     def split(self, V):
         """Symbolic or numeric views ``{name: matrix}`` of ``V``."""
@@ -162,7 +172,8 @@ class _Layout:
         return out
 
     def join(self, **parts) -> np.ndarray:
-        """Numeric ``V`` from ``H`` and the matrices ``X``, ``Xc``, ``U`` (shapes as in :attr:`shapes`)."""
+        """Numeric ``V`` from ``H`` and the matrices ``X``, ``Xc``, ``U`` (and ``T`` when timed; shapes
+        as in :attr:`shapes`)."""
         V = np.zeros(self.size)
         for k, s in self.slices.items():
             V[s] = np.broadcast_to(np.asarray(parts[k], float), self.shapes[k]).ravel(order="F") \
@@ -192,6 +203,18 @@ class RowBlock:
     intervals: tuple | None = None
 
 
+def _timed(constraint) -> bool:
+    """Whether a constraint's rows depend on the time (:attr:`~planner.ocp.limits.Constraint.uses_time`)."""
+    return bool(getattr(constraint, "uses_time", False))
+
+
+def _rows(constraint, model, x, u, t):
+    """A constraint's rows at state ``x`` under control ``u``; at time ``t`` [s] when it uses the time."""
+    if _timed(constraint):
+        return constraint.expression(model, x, u, t)
+    return constraint.expression(model, x, u)
+
+
 class NLP:
     """The transcribed NLP: symbolic problem, layout of variables and constraints, and its solvers.
 
@@ -211,7 +234,6 @@ class NLP:
         self.constraints = constraints
         N, d = method.intervals, method.degree
         nx, nu = model.nx, model.nu
-        self.layout = _Layout(nx, nu, N, d)
         xs = ca.DM(model.x_scale)
         us = ca.DM(model.u_scale)
 
@@ -221,15 +243,20 @@ class NLP:
         Uk = ca.SX.sym("Uk", nu)
         h = ca.SX.sym("h")
         Xn = ca.SX.sym("Xn", nx)              # the next mesh point (used by Hermite-Simpson)
+        t0 = ca.SX.sym("t0")                  # the interval's start time (timed constraints only)
         defects, x_end, gpts = self._interval(Xk, Xc, Uk, h, Xn, xs, us)
         u = Uk * us
         rows = [c for c in constraints if c.where in (Where.POINTS, Where.INTERVAL)
-                and c.expression(model, Xk * xs, u) is not None]
+                and _rows(c, model, Xk * xs, u, t0) is not None]
+        timed = any(_timed(c) for c in rows)
+        self.layout = _Layout(nx, nu, N, d, timed=timed)
+        gtimes = [t0 + float(tau) * h for tau in self.method.point_taus()]
+        self._gpts = (gpts, gtimes)
         everywhere = [c for c in rows if c.phase is None]
         outs = [ca.vertcat(*defects), x_end / xs]
         for c in everywhere:
-            outs.append(ca.vertcat(*[c.expression(model, p, u) for p in self._points(c, gpts)]))
-        args = [Xk, Xc, Uk, h, Xn]
+            outs.append(ca.vertcat(*[_rows(c, model, q, u, t) for q, t in self._points(c, gpts, gtimes)]))
+        args = [Xk, Xc, Uk, h, Xn] + ([t0] if timed else [])
         F0 = ca.Function("interval", args, outs)
         F = F0.map(N)
 
@@ -237,7 +264,7 @@ class NLP:
         alpha = ca.MX.sym("alpha", 1, N)      # mesh: interval k has length T * alpha_k
         p = self.layout.split(V)
         H = p["H"]
-        ins = (p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:])
+        ins = (p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:]) + ((p["T"],) if timed else ())
         res = F(*ins)
         calls = [MappedCall(base=F0, inputs=ins, outputs=tuple(res))]
         starts = method.phase_starts
@@ -247,15 +274,18 @@ class NLP:
         if links:
             nxt = [k + 1 for k in links]
             g.append(ca.vec(H[:, nxt] * alpha[:, links] - H[:, links] * alpha[:, nxt]) * (N / 0.01))
+        if timed and N > 1:                   # T_{k+1} = T_k + H_k
+            g.append(ca.vec(p["T"][:, 1:] - p["T"][:, :-1] - H[:, :-1]))
         self.blocks: list[RowBlock] = []
         off = sum(int(gk.shape[0]) for gk in g)
-        evaluated = [(c, r, len(self._points(c, gpts)), (0, N)) for c, r in zip(everywhere, res[2:], strict=True)]
+        evaluated = [(c, r, len(self._points(c, gpts, gtimes)), (0, N))
+                     for c, r in zip(everywhere, res[2:], strict=True)]
         if model.free_start_states:   # the first interval's start is not all given: state-only rows there too
-            evaluated += [(c, c.expression(model, p["X"][:, 0] * xs, p["U"][:, 0] * us), 1, None)
+            evaluated += [(c, _rows(c, model, p["X"][:, 0] * xs, p["U"][:, 0] * us, 0.0), 1, None)
                           for c in everywhere if not c.uses_control and c.where is Where.POINTS]
         for c in rows:
             if c.phase is not None:
-                self._phase_rows(c, args, gpts, u, p, calls, evaluated)
+                self._phase_rows(c, args, u, p, calls, evaluated)
         for c, r, points, span in evaluated:
             per = int(r.shape[0]) // points
             g.append(ca.vec(r))
@@ -265,7 +295,7 @@ class NLP:
             node = self._node(c, starts)
             if node is None:
                 continue
-            e = c.expression(model, p["X"][:, node] * xs, p["U"][:, max(node - 1, 0)] * us)
+            e = _rows(c, model, p["X"][:, node] * xs, p["U"][:, max(node - 1, 0)] * us, ca.sum2(H[:, :node]))
             if e is not None:
                 g.append(e)
                 self.blocks.append(RowBlock(c, slice(off, off + int(e.shape[0])), int(e.shape[0])))
@@ -275,7 +305,7 @@ class NLP:
         self.calls = tuple(calls)
         self._solvers = {}
 
-    def _phase_rows(self, c, args, gpts, u, p, calls: list, evaluated: list) -> None:
+    def _phase_rows(self, c, args, u, p, calls: list, evaluated: list) -> None:
         """The rows of constraint ``c`` that holds on one phase only: its per-interval function
         mapped over the phase's intervals (appended to ``calls``), and its row blocks (appended to
         ``evaluated`` as ``(constraint, rows, points per interval, (first, stop) or None)``)."""
@@ -284,14 +314,17 @@ class NLP:
         if not 0 <= c.phase < len(starts) - 1:
             raise ValueError(f"{c!r}: phase {c.phase} does not exist (the mesh has {len(starts) - 1})")
         a, b = int(starts[c.phase]), int(starts[c.phase + 1])
-        points = self._points(c, gpts)
-        Fc = ca.Function("phase_rows", args, [ca.vertcat(*[c.expression(model, q, u) for q in points])])
+        points = self._points(c, *self._gpts)
+        Fc = ca.Function("phase_rows", args, [ca.vertcat(*[_rows(c, model, q, u, t) for q, t in points])])
         ins = (p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], p["H"][:, a:b], p["X"][:, a + 1:b + 1])
+        if self.layout.timed:
+            ins += (p["T"][:, a:b],)
         r = Fc.map(b - a)(*ins)
         calls.append(MappedCall(base=Fc, inputs=ins, outputs=(r,)))
         evaluated.append((c, r, len(points), (a, b)))
         if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
-            evaluated.append((c, c.expression(model, p["X"][:, a] * xs, p["U"][:, a] * us), 1, None))
+            t_a = p["T"][:, a] if self.layout.timed else ca.sum2(p["H"][:, :a])
+            evaluated.append((c, _rows(c, model, p["X"][:, a] * xs, p["U"][:, a] * us, t_a), 1, None))
 
     @staticmethod
     def _node(constraint, starts) -> int | None:
@@ -310,19 +343,20 @@ class NLP:
         return None
 
     @staticmethod
-    def _points(constraint, gpts: list) -> list:
-        """The constraint points of one interval a row constraint is evaluated at.
+    def _points(constraint, gpts: list, gtimes: list) -> list:
+        """``(state, time)`` of the constraint points of one interval a row constraint is evaluated at.
 
         Every point (``gpts``: the start, the collocation points and the end when it is not one of
-        them) for a constraint on state and control; without the start for a state-only constraint
-        (the start is the previous interval's end, or the given start state); one evaluation on the
-        control for :attr:`~planner.ocp.limits.Where.INTERVAL`.
+        them; ``gtimes``: their times) for a constraint on state and control; without the start for
+        a state-only constraint (the start is the previous interval's end, or the given start
+        state); one evaluation on the control for :attr:`~planner.ocp.limits.Where.INTERVAL`.
         """
         from planner.ocp.limits import Where
 
         if constraint.where is Where.INTERVAL:
-            return [None]
-        return gpts if constraint.uses_control else gpts[1:]
+            return [(None, gtimes[0])]
+        pairs = list(zip(gpts, gtimes, strict=True))
+        return pairs if constraint.uses_control else pairs[1:]
 
     def _interval(self, Xk, Xc, Uk, h, Xn, xs, us):
         """Defects (scaled), the interval's end state and its constraint points (physical)."""
@@ -409,8 +443,11 @@ class NLP:
         for c in self.constraints:
             c.narrow(m, box, boundary)
         alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
-        lbx = L.join(H=T_bounds[0] * alpha, X=box.X_lo / xs, Xc=box.Xc_lo / xs, U=box.U_lo / us)
-        ubx = L.join(H=T_bounds[1] * alpha, X=box.X_hi / xs, Xc=box.Xc_hi / xs, U=box.U_hi / us)
+        times = {"T": np.zeros(N)} if L.timed else {}
+        lbx = L.join(H=T_bounds[0] * alpha, X=box.X_lo / xs, Xc=box.Xc_lo / xs, U=box.U_lo / us, **times)
+        if L.timed:
+            times = {"T": np.concatenate([[0.0], np.full(N - 1, float(T_bounds[1]))])}   # T_0 = 0
+        ubx = L.join(H=T_bounds[1] * alpha, X=box.X_hi / xs, Xc=box.Xc_hi / xs, U=box.U_hi / us, **times)
         lbg = np.zeros(self.ng)
         ubg = np.zeros(self.ng)
         scales = boundary.interval_scale or {}
@@ -458,8 +495,9 @@ class NLP:
         tk, tc = self.node_times(T, alpha)
         tm = 0.5 * (tk[:-1] + tk[1:])
         U = np.clip(control_on(tm) / m.u_scale, -1.0, 1.0)
+        times = {"T": tk[:-1]} if self.layout.timed else {}
         return self.layout.join(H=T * alpha, X=(state_at(tk) / m.x_scale).T, Xc=(state_at(tc) / m.x_scale).T,
-                                U=U.T)
+                                U=U.T, **times)
 
     def unpack(self, V) -> dict:
         """Physical ``T``, ``X`` (N+1, nx), ``Xc`` (dN, nx), ``U`` (N, nu) from a solution vector."""

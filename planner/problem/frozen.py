@@ -18,7 +18,16 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InfeasibleProblem, ModelError, ProblemFileError
-from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PointAt, PolygonObstacle, Segment, Waypoint
+from planner.problem.layout import (
+    CircleObstacle,
+    FieldLayout,
+    KeepIn,
+    PointAt,
+    PolygonObstacle,
+    Segment,
+    TimeWindow,
+    Waypoint,
+)
 from planner.problem.schema import (
     BaselineSpec,
     MarginsSpec,
@@ -320,6 +329,22 @@ def _problem_robot(path: Path, spec: ProblemFile) -> tuple[Robot, Path]:
         raise ProblemFileError(exc.path, exc.field, f"{exc.reason} (robot file of problem {path})") from None
 
 
+def _window(spec) -> TimeWindow:
+    """The time window of a ``goal:`` or waypoint entry."""
+    return TimeWindow(not_before_s=None if spec.not_before_s is None else float(spec.not_before_s),
+                      not_after_s=None if spec.not_after_s is None else float(spec.not_after_s))
+
+
+def _circle(spec) -> CircleObstacle:
+    """A circle obstacle entry, static or moving."""
+    def vector(v):
+        return (0.0, 0.0) if v is None else (float(v.x), float(v.y))
+
+    return CircleObstacle(center=(float(spec.circle.x), float(spec.circle.y)), radius_m=float(spec.circle.radius),
+                          velocity_m_s=vector(spec.velocity), acceleration_m_s2=vector(spec.acceleration),
+                          until_s=None if spec.until_s is None else float(spec.until_s))
+
+
 def load_problem(path) -> Problem:
     """Load ``problems/*.yaml`` (and the robot it names, relative to the problem file).
 
@@ -341,10 +366,10 @@ def load_problem(path) -> Problem:
     field_layout = FieldLayout(
         waypoints=tuple(Waypoint(x_m=float(w.x), y_m=float(w.y), phi_rad=radians(w.phi, w.phi_deg), stop=w.stop,
                                  speed_m_s=None if w.speed is None else float(w.speed),
-                                 heading_rad=radians(w.heading, w.heading_deg), tolerance_m=float(w.tolerance))
+                                 heading_rad=radians(w.heading, w.heading_deg), tolerance_m=float(w.tolerance),
+                                 window=_window(w))
                         for w in spec.waypoints),
-        obstacles=tuple(PolygonObstacle(vertices=vertices(o.polygon)) if o.circle is None else
-                        CircleObstacle(center=(float(o.circle.x), float(o.circle.y)), radius_m=float(o.circle.radius))
+        obstacles=tuple(PolygonObstacle(vertices=vertices(o.polygon)) if o.circle is None else _circle(o)
                         for o in spec.obstacles),
         keep_in=None if spec.keep_in is None else KeepIn(vertices=vertices(spec.keep_in.polygon)),
         segments=tuple(Segment(index=s.index, max_speed_m_s=s.max_speed, max_omega_rad_s=s.max_omega,
@@ -352,6 +377,7 @@ def load_problem(path) -> Problem:
                                    x_m=float(s.point_at.x), y_m=float(s.point_at.y),
                                    tolerance_rad=math.radians(s.point_at.tolerance_deg)))
                        for s in sorted(spec.segments, key=lambda s: s.index)),
+        goal_window=TimeWindow() if spec.goal is None else _window(spec.goal),
     )
     return Problem(
         name=spec.name, description=spec.description, robot=robot,

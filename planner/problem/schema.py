@@ -25,7 +25,7 @@ from planner.robot.model import Wheel, check_wheel_layout
 __all__ = [
     "BaselineSpec", "BodySpec", "CircleSpec", "ExpectSpec", "FieldSpec", "GroundSpec", "KeepInSpec", "MarginsSpec",
     "MotorSpec", "ObstacleSpec", "PlannerSpec", "PointAtSpec", "ProblemFile", "ReferenceSpec", "RobotFile",
-    "SegmentSpec", "StateSpec", "WaypointSpec", "WheelPlacement", "WheelSpec",
+    "SegmentSpec", "StateSpec", "VectorSpec", "WaypointSpec", "WheelPlacement", "WheelSpec",
 ]
 
 
@@ -151,6 +151,14 @@ class RobotFile(_Strict):
 # ---------------------------------------------------------------------------- problem file
 
 
+def _window_ordered(spec) -> None:
+    """A time window's ends in order (equal: the time is fixed)."""
+    lo, hi = spec.not_before_s, spec.not_after_s
+    if lo is not None and hi is not None and lo > hi:
+        raise KeyPathError("not_before_s", f"not_before_s = {lo} s is after not_after_s = {hi} s; the window "
+                                           "[not_before_s, not_after_s] must not be empty (equal values fix the time)")
+
+
 class StateSpec(_Strict):
     """``start:`` / ``goal:``: a world-frame pose and velocity."""
 
@@ -164,9 +172,12 @@ class StateSpec(_Strict):
     vx: Num | None = Field(None, description="the velocity's x component [m/s, world frame]")
     vy: Num | None = Field(None, description="the velocity's y component [m/s, world frame]")
     omega: Num = Field(0.0, description="the turn rate [rad/s]")
+    not_before_s: Num | None = Field(None, ge=0, description="the earliest arrival at the goal [s from the start]")
+    not_after_s: Num | None = Field(None, ge=0, description="the latest arrival at the goal [s from the start]")
 
     @model_validator(mode="after")
     def _one_way_each(self):
+        _window_ordered(self)
         if self.phi is not None and self.phi_deg is not None:
             raise KeyPathError("phi_deg", "give phi or phi_deg, not both")
         if self.heading is not None and self.heading_deg is not None:
@@ -295,9 +306,12 @@ class WaypointSpec(_Strict):
     heading_deg: Num | None = Field(None, description="the velocity's direction there [deg, world frame] "
                                                       "(needs speed)")
     tolerance: Num = Field(0.0, ge=0, description="the largest allowed distance from (x, y) [m]; 0: exactly")
+    not_before_s: Num | None = Field(None, ge=0, description="the earliest arrival there [s from the start]")
+    not_after_s: Num | None = Field(None, ge=0, description="the latest arrival there [s from the start]")
 
     @model_validator(mode="after")
     def _consistent(self):
+        _window_ordered(self)
         if self.phi is not None and self.phi_deg is not None:
             raise KeyPathError("phi_deg", "give phi or phi_deg, not both")
         if self.heading is not None and self.heading_deg is not None:
@@ -360,11 +374,25 @@ class CircleSpec(_Strict):
     radius: Num = Field(gt=0, description="the radius [m]")
 
 
-class ObstacleSpec(_Strict):
-    """One item of ``obstacles:``: a static keep-out region (the robot's footprint stays out of it)."""
+class VectorSpec(_Strict):
+    """``velocity:`` / ``acceleration:`` of a moving obstacle: world-frame components."""
 
-    circle: CircleSpec | None = Field(None, description="a disc {x, y, radius} [m]")
+    x: Num = Field(description="the x component [m/s or m/s^2, world frame]")
+    y: Num = Field(description="the y component [m/s or m/s^2, world frame]")
+
+
+class ObstacleSpec(_Strict):
+    """One item of ``obstacles:``: a keep-out region (the robot's footprint stays out of it); a circle
+    may move: ``velocity`` (and ``acceleration``) from its position at the plan's start, standing
+    still after ``until_s``."""
+
+    circle: CircleSpec | None = Field(None, description="a disc {x, y, radius} [m] (its position at t = 0)")
     polygon: Polygon | None = Field(None, description=_POLYGON)
+    velocity: VectorSpec | None = Field(None, description="a circle's velocity {x, y} at t = 0 [m/s, world frame]")
+    acceleration: VectorSpec | None = Field(None, description="a circle's constant acceleration {x, y} [m/s^2, "
+                                                              "world frame] (needs velocity)")
+    until_s: Num | None = Field(None, ge=0, description="the time [s from the plan's start] after which the "
+                                                        "circle stands still (needs velocity)")
 
     @model_validator(mode="after")
     def _one_shape(self):
@@ -375,6 +403,12 @@ class ObstacleSpec(_Strict):
                                    "[[x, y], ...] [m]")
         if self.polygon is not None and (why := _polygon_problem(self.polygon)):
             raise KeyPathError("polygon", why)
+        for key in ("velocity", "acceleration", "until_s"):
+            if getattr(self, key) is not None and self.polygon is not None:
+                raise KeyPathError(key, "only a circle may move; give the moving obstacle as circle: {x, y, radius}")
+            if key != "velocity" and getattr(self, key) is not None and self.velocity is None:
+                raise KeyPathError(key, f"{key} given without velocity; add velocity: {{x, y}} [m/s] (its "
+                                        "velocity at t = 0, may be {x: 0, y: 0}) or remove it")
         return self
 
 
@@ -441,6 +475,10 @@ class ProblemFile(_Strict):
         if self.reference is None and (self.start is None or self.goal is None):
             raise KeyPathError("start" if self.start is None else "goal",
                                "required field is missing: a problem needs start and goal (or a tracking reference)")
+        if self.start is not None and (self.start.not_before_s is not None or self.start.not_after_s is not None):
+            key = "not_before_s" if self.start.not_before_s is not None else "not_after_s"
+            raise KeyPathError(("start", key), "the start is at t = 0 by definition; a time window applies to "
+                                               "the goal or a waypoint")
         if self.start is not None and self.start.phi == "free":
             raise KeyPathError("start.phi", "the start heading cannot be free (only goal.phi may be 'free'); "
                                             "give a number [rad] or phi_deg")

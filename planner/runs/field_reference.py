@@ -11,10 +11,13 @@ of the same continuous problem, written apart from :mod:`planner.ocp.transcripti
 * each interval is integrated by ``substeps`` classic RK4 steps of the robot's EOM
   (:attr:`planner.robot.model.Robot.dynamics`, the one written copy of the physics), and every limit
   is imposed at every RK4 step's end (``substeps`` points per interval), not at collocation points;
-* obstacles: a circle as a squared distance; a convex polygon through a separating line per point
+* obstacles: a circle as a squared distance (a moving one's centre from its own velocity,
+  acceleration and stop time at each RK4 point's time, the sum of the earlier segments' durations
+  plus the point's share of its own); a convex polygon through a separating line per point
   (its angle and offset are variables: the footprint's centre lies at least ``R`` on one side,
   every vertex on the other), a formulation the planner does not use; the keep-in polygon as
-  half-planes shrunk by ``R``; the legacy ``field`` rectangle as bounds on the centre;
+  half-planes shrunk by ``R``; the legacy ``field`` rectangle as bounds on the centre; a time
+  window as bounds on a row of the segment durations' sum;
 * the problem's margins (voltage, friction, wheel speed) and its segment limits at their full
   value, no back-off, and an obstacle margin only when asked for (``obstacle_margin_m``, to compare
   with the planner's like for like). Measured against the planner on twelve fields, the limit came
@@ -194,11 +197,14 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
            "nodes": []}
     prev, Ts = None, []
     for j, guess in enumerate(guesses):
+        ctx["t_start"] = sum(Ts[1:], Ts[0]) if Ts else 0.0
         T, prev = _segment(nb, problem, j, guess, prev, ctx)
         Ts.append(T)
         if j < len(wps):
             _waypoint_rows(nb, wps[j], prev[0])
+            _window_row(nb, wps[j].window, sum(Ts[1:], Ts[0]))
     x_prev, T_total = prev[0], sum(Ts[1:], Ts[0])
+    _window_row(nb, lay.goal_window, T_total)
     pose = [0, 1] if gl.phi_free else [0, 1, 2]     # a free heading: the world velocity, not the body's
     nb.row(ca.vertcat(x_prev[pose] - np.asarray(gl.pose)[pose], _world_velocity(x_prev) - np.asarray(gl.velocity)[:2],
                       x_prev[5] - gl.velocity[2]), 0.0, 0.0)
@@ -276,20 +282,41 @@ def _segment(nb, problem, j: int, guess, prev, ctx):
         points += steps[:-1] + [(X[k + 1], steps[-1][1])]
         near += [Xg[k, :2]] * (sub - 1) + [Xg[k + 1, :2]]
     seg = next((sg for sg in problem.field_layout.segments if sg.index == j), None)
-    for (x, e), p_guess in zip(points, near, strict=True):
-        _point_rows(nb, problem, robot, x, e, ctx["B"], ctx["limits"], ctx["keep"], seg, ctx["clear"], p_guess)
+    for q, ((x, e), p_guess) in enumerate(zip(points, near, strict=True)):
+        t = ctx["t_start"] + T * (q / (N * sub))
+        _point_rows(nb, problem, robot, (x, e, t), ctx, seg, p_guess)
     ctx["nodes"].append((T, X, E))
     return T, (X[-1], E[-1])
 
 
-def _point_rows(nb, problem, robot, x, e, B, limits, keep, seg, clear, p_guess):
-    """Every path limit at one RK4 point: voltage, traction, wheel speed, obstacles, keep-in, segment.
+def _window_row(nb, window, t) -> None:
+    """An arrival time ``t`` [s] inside a time window (nothing when it is unbounded)."""
+    if window.bounded:
+        nb.row(t, -np.inf if window.not_before_s is None else window.not_before_s,
+               np.inf if window.not_after_s is None else window.not_after_s)
 
-    ``limits``: traction [N], wheel speed [rad/s] and voltage [V] after the margins, and the
-    obstacle margin [m]; ``p_guess``:
-    a position near the point's guess [m] (to start each polygon's separating line).
+
+def _circle_center(ob, t):
+    """A circle obstacle's centre at time ``t`` [s] (its own prediction: velocity, acceleration, stop)."""
+    v, a = np.asarray(getattr(ob, "velocity_m_s", (0.0, 0.0))), np.asarray(getattr(ob, "acceleration_m_s2", (0.0, 0.0)))
+    if not (v.any() or a.any()):
+        return np.asarray(ob.center, float)
+    until = getattr(ob, "until_s", None)
+    tau = ca.fmax(t if until is None else ca.fmin(t, until), 0.0)
+    return ca.vertcat(ob.center[0] + v[0] * tau + 0.5 * a[0] * tau**2, ob.center[1] + v[1] * tau + 0.5 * a[1] * tau**2)
+
+
+def _point_rows(nb, problem, robot, point, ctx, seg, p_guess):
+    """Every path limit at one RK4 point ``(state, voltages, time [s])``: voltage, traction, wheel
+    speed, obstacles, keep-in, segment.
+
+    ``ctx["limits"]``: traction [N], wheel speed [rad/s] and voltage [V] after the margins, and the
+    obstacle margin [m]; ``p_guess``: a position near the point's guess [m] (to start each
+    polygon's separating line).
     """
-    t_lim, w_lim, e_max, margin = limits
+    x, e, t = point
+    B, keep, clear = ctx["B"], ctx["keep"], ctx["clear"]
+    t_lim, w_lim, e_max, margin = ctx["limits"]
     R = robot.footprint_radius_m + margin
     nb.row(e / e_max, -1.0, 1.0)
     nb.row(robot.traction_function(x, e) / t_lim, -1.0, 1.0)
@@ -297,7 +324,7 @@ def _point_rows(nb, problem, robot, x, e, B, limits, keep, seg, clear, p_guess):
     p = x[POSITION]
     for ob in problem.field_layout.obstacles:
         if hasattr(ob, "radius_m"):
-            c = np.asarray(ob.center, float)
+            c = _circle_center(ob, t)
             d2 = ca.sumsqr(p - c)
             nb.row(d2 / (ob.radius_m + R) ** 2, 1.0, np.inf)
             clear.append(ca.sqrt(d2) - ob.radius_m - robot.footprint_radius_m)

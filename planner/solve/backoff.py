@@ -161,6 +161,7 @@ def tightened_clearance(job, att) -> dict:
     ``m``; a polygon's edge rows ``rho = R + m``) gets the lower bound ``(1 + (m - c_k) / rho)^2``,
     so that the margin holds between the points too. All obstacles of a kind share one factor per
     interval (the others are far away where one is clipped). Multiplies the attempt's own factors.
+    A moving obstacle is measured where it stands at each grid point's time.
     """
     from planner.field.geometry import _obstacle_distances  # field problems only (shapely)
 
@@ -175,7 +176,8 @@ def tightened_clearance(job, att) -> dict:
         obs = [o for o in obstacles if isinstance(o, kind)]
         if not obs:
             continue
-        c = (_obstacle_distances(xy, obs) - R).reshape(N, -1, len(obs)).min(axis=1)   # (N, n_obs)
+        t = att.sim.t_s if job.layout.moving_obstacles else None
+        c = (_obstacle_distances(xy, obs, t) - R).reshape(N, -1, len(obs)).min(axis=1)   # (N, n_obs)
         nearest = c.argmin(axis=1)
         ck = c[np.arange(N), nearest]
         if not (ck < 0).any():

@@ -95,3 +95,81 @@ def check_boundaries(problem: Problem, cset: ConstraintSet) -> None:
 
         check_field(problem.start.pose[:2], problem.goal.pose[:2], problem.field_layout,
                     problem.robot.footprint_radius_m, name=problem.name)
+    check_windows(problem, cset)
+
+
+#: Directions sampled for :func:`speed_bound_m_s` (the bound covers the directions between them).
+_DIRECTIONS = 360
+
+
+def speed_bound_m_s(robot) -> float:
+    """An upper bound on the robot's translational speed [m/s] under its wheel-speed limit.
+
+    The largest ``s`` with ``|B (s d, omega)| <= u`` for some turn rate, over :data:`_DIRECTIONS`
+    directions ``d`` (a linear program each), divided by ``cos(pi / _DIRECTIONS)``: the speed
+    polytope is convex and contains the origin, so its largest radius is at most that much above
+    the largest sampled one.
+    """
+    from scipy.optimize import linprog
+
+    B, u = np.asarray(robot.body_to_wheel, float), float(robot.wheel_speed_limit_rad_s)
+    best = 0.0
+    for a in np.linspace(0.0, 2.0 * np.pi, _DIRECTIONS, endpoint=False):
+        d = np.array([np.cos(a), np.sin(a)])
+        A = np.column_stack([B[:, :2] @ d, B[:, 2]])            # wheel speeds of (s, omega)
+        r = linprog([-1.0, 0.0], A_ub=np.vstack([A, -A]), b_ub=np.full(2 * len(B), u),
+                    bounds=[(0, None), (None, None)], method="highs")
+        if r.status == 0:
+            best = max(best, -float(r.fun))
+        elif r.status == 3:   # unbounded: a layout that cannot limit the speed; no bound
+            return float("inf")
+    return best / float(np.cos(np.pi / _DIRECTIONS))
+
+
+def _time_bound_s(distance_m: float, v_max: float, v0: float, a_max: float) -> float:
+    """A lower bound [s] on the time to cover ``distance_m`` from speed ``v0`` with speed <= ``v_max``
+    and acceleration <= ``a_max`` (``inf``: not limited): ``d / v_max``, and the root of
+    ``v0 t + a_max t^2 / 2 = d``."""
+    bound = distance_m / v_max
+    if np.isfinite(a_max) and a_max > 0:
+        bound = max(bound, (-v0 + np.sqrt(v0 * v0 + 2.0 * a_max * distance_m)) / a_max)
+    return float(bound)
+
+
+def check_windows(problem: Problem, cset: ConstraintSet) -> None:
+    """Reject a waypoint's or the goal's ``not_after_s`` below a lower bound on the time to get there.
+
+    The bound: the straight-line distance through the earlier points (less their tolerances) at
+    most at :func:`speed_bound_m_s`, and from the start's speed with at most the acceleration the
+    tyres can give the body when traction is planned (``mu g``: each wheel's ground force is at
+    most ``mu m g / N``): no motion gets there sooner.
+
+    Raises
+    ------
+    InfeasibleProblem
+        Naming the point, its window and the bound; ``details`` has ``"where"``, ``"not_after_s"``
+        and ``"lower_bound_s"``.
+    """
+    layout = problem.field_layout
+    points = [(f"waypoints[{k}]", np.array(w.position), w.tolerance_m, w.window)
+              for k, w in enumerate(layout.waypoints)]
+    points.append(("goal", np.asarray(problem.goal.pose[:2], float), 0.0, layout.goal_window))
+    if not any(w.not_after_s is not None for *_, w in points):
+        return
+    robot = problem.robot
+    v_max = speed_bound_m_s(robot)
+    a_max = (robot.wheel_count * robot.traction_limit_N / robot.mass_kg if cset.name != "no_slip_off"
+             else float("inf"))
+    v0 = problem.start.speed_m_s
+    here, distance = np.asarray(problem.start.pose[:2], float), 0.0
+    for where, p, tol, window in points:
+        distance += max(0.0, float(np.hypot(*(p - here))) - tol)
+        here = p
+        bound = _time_bound_s(distance, v_max, v0, a_max)
+        if window.not_after_s is not None and window.not_after_s < bound:
+            accel = f" and accelerates at most {a_max:.2f} m/s^2" if np.isfinite(a_max) else ""
+            raise InfeasibleProblem(
+                f"{problem.name}: {where} cannot be reached by not_after_s = {window.not_after_s:g} s: it is "
+                f"{distance:.3f} m away along the points before it and the robot moves at most {v_max:.3f} m/s"
+                f"{accel}, so it takes at least {bound:.3f} s; raise not_after_s or move the point",
+                {"where": where, "not_after_s": window.not_after_s, "lower_bound_s": bound})

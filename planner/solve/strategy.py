@@ -76,6 +76,13 @@ def first_attempts(job, method: Collocation, starts: int, warm_start=None, prepa
         alpha = np.diff(warm_start.times_s) / warm_start.duration_s  # the previous plan's own mesh
         job.log.note("warm-started from a previous plan")
         return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha, dense=False)]
+    from planner.solve.moving import frozen_plans, plan_alpha
+
+    plans = frozen_plans(job, method)[:starts]   # among moving obstacles: plans among them frozen
+    if plans:   # a guess motion's timing puts the moving obstacles elsewhere: IPOPT may crawl for long
+        job.log.note(f"started from {len(plans)} plan(s) among the moving obstacles frozen where they meet")
+        return job.attempts(method, [{"T": p.duration_s, "previous": p, "alpha": plan_alpha(method, p)}
+                                     for p in plans], dense=False, prepare=prepare)
     return job.attempts(method, [{"T": max(m.duration_s, 0.05), "amplitude": a, "motion": m}
                                  for m, a in job.guesses(starts)], dense=False, prepare=prepare)
 
