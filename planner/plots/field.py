@@ -128,7 +128,25 @@ def _clip(poly: np.ndarray, point: np.ndarray, n_in: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- drawing
 
 
-def draw_field(ax, layout: FieldLayout, footprint_radius_m: float) -> dict:
+def _draw_moving(ax, ob, times_s) -> list:
+    """A moving circle at later times (faded discs, each with its time) and its velocity arrow."""
+    out, times = [], [] if times_s is None else list(times_s)
+    if ob.until_s is not None:   # standing still after until_s: drawn once more there
+        times = [t for t in times if t < ob.until_s] + ([ob.until_s] if any(t >= ob.until_s for t in times) else [])
+    for j, t in enumerate(times):
+        c = tuple(float(v) for v in ob.center_at(float(t)))
+        disc = Circle(c, float(ob.radius_m), fc=OBSTACLE_FACE, ec=OBSTACLE_EDGE, lw=0.8,
+                      alpha=max(0.12, 0.5 - 0.1 * j), zorder=1, gid="obstacle later")
+        out.append(ax.add_patch(disc))
+        ax.annotate(f"{float(t):.2g} s", c, fontsize=7, ha="center", va="center", color=OBSTACLE_EDGE, zorder=2)
+    vx, vy = ob.velocity_m_s
+    if vx or vy:
+        out.append(ax.annotate("", xy=(ob.center[0] + 0.5 * vx, ob.center[1] + 0.5 * vy), xytext=ob.center,
+                               arrowprops={"arrowstyle": "->", "color": OBSTACLE_EDGE}, zorder=2))
+    return out
+
+
+def draw_field(ax, layout: FieldLayout, footprint_radius_m: float, times_s=None) -> dict:
     """Draw a field's obstacles and keep-in region.
 
     Parameters
@@ -138,6 +156,9 @@ def draw_field(ax, layout: FieldLayout, footprint_radius_m: float) -> dict:
     footprint_radius_m : float
         The robot's footprint radius [m] (``Robot.footprint_radius_m``, its ``body_radius_m`` when
         given): the obstacles' dashed outlines are grown, the keep-in region's shrunk, by it.
+    times_s : sequence of float, optional
+        Times [s] at which each moving obstacle is drawn again, faded, with its time (its outline
+        at ``t = 0`` is the solid one; its arrow shows half a second of its velocity).
 
     Returns
     -------
@@ -147,7 +168,8 @@ def draw_field(ax, layout: FieldLayout, footprint_radius_m: float) -> dict:
         per obstacle (gid ``"obstacle inflated"``; a circle of radius ``radius_m + footprint``, or
         the polygon of :func:`inflate_convex`); ``keep_in``: the region's outline (gid
         ``"keep-in"``) and ``keep_in_shrunk`` its dashed inner outline (gid ``"keep-in shrunk"``;
-        :func:`shrink_convex`), both ``None`` without a region.
+        :func:`shrink_convex`), both ``None`` without a region; ``moving`` (when an obstacle
+        moves): its later discs and arrows.
     """
     R = float(footprint_radius_m)
     out = {"obstacles": [], "inflated": [], "keep_in": None, "keep_in_shrunk": None}
@@ -167,6 +189,8 @@ def draw_field(ax, layout: FieldLayout, footprint_radius_m: float) -> dict:
                   label=f"obstacle grown by the footprint radius {R:.3g} m" if first else None)
         out["obstacles"].append(ax.add_patch(body))
         out["inflated"].append(ax.add_patch(grown))
+        if getattr(ob, "moving", False):
+            out.setdefault("moving", []).extend(_draw_moving(ax, ob, times_s))
     if layout.keep_in is not None:
         region = Polygon(np.asarray(layout.keep_in.vertices, float), closed=True, fill=False, ec=KEEP_IN_COLOR,
                          lw=1.5, zorder=1, gid="keep-in", label="keep-in region")
@@ -276,8 +300,9 @@ def draw_segments(ax, t_s, xy, segment_index, label: str, passes_s=()) -> dict:
     return {"segments": lines, "passes": passes}
 
 
-def draw_layout(ax, layout: FieldLayout | None, footprint_radius_m: float) -> dict | None:
-    """:func:`draw_field` and :func:`draw_waypoints` of a layout (arrows as long as the footprint radius).
+def draw_layout(ax, layout: FieldLayout | None, footprint_radius_m: float, times_s=None) -> dict | None:
+    """:func:`draw_field` (moving obstacles also at ``times_s`` [s]) and :func:`draw_waypoints` of a
+    layout (arrows as long as the footprint radius).
 
     Returns
     -------
@@ -288,7 +313,8 @@ def draw_layout(ax, layout: FieldLayout | None, footprint_radius_m: float) -> di
     if layout is None or layout.empty:
         return None
     R = float(footprint_radius_m)
-    return {"field": draw_field(ax, layout, R), "waypoints": draw_waypoints(ax, layout.waypoints, max(R, 0.05))}
+    return {"field": draw_field(ax, layout, R, times_s),
+            "waypoints": draw_waypoints(ax, layout.waypoints, max(R, 0.05))}
 
 
 def draw_plan_segments(ax, motion, samples, label: str) -> dict | None:

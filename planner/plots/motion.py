@@ -102,7 +102,9 @@ def plot_paths(motions, robot: Robot | None = None, outlines: int = 9, outline: 
             for pose in m.sample(np.linspace(0.0, float(m.duration_s), outlines)).pose:
                 draw_robot(ax, robot, pose, color, outline)
     if problem is not None:
-        draw_layout(ax, getattr(problem, "field_layout", None), 0.0 if robot is None else robot.footprint_radius_m)
+        longest = max((float(m.duration_s) for m in motions.values()), default=0.0)
+        draw_layout(ax, getattr(problem, "field_layout", None), 0.0 if robot is None else robot.footprint_radius_m,
+                    times_s=np.linspace(0.0, longest, 5)[1:] if longest > 0 else None)
     if problem is not None and problem.start is not None and problem.goal is not None:
         _mark_ends(ax, problem)
     if robot is not None and outlines > 0:

@@ -5,10 +5,11 @@ timing, which the optimum changes. Started from such a guess, IPOPT can spend a 
 trading the duration against where the obstacles then stand. Here the guesses are plans instead:
 the problem is solved among its static obstacles only (one start, no refinement: a fraction of a
 second), each moving obstacle that plan runs into is frozen as a static disc where it stands at the
-closest approach (grown by its travel in :data:`MEETING_SLACK_S` either side),
-and the problem is solved again with them, up to :data:`FREEZE_ROUNDS` times. The last such plan is
+closest approach (grown by its travel in a slack time either side, :data:`MEETING_SLACK_S`), and
+the problem is solved again with them, up to :data:`FREEZE_ROUNDS` times. The last such plan is
 dynamically feasible, nearly as fast as the optimum and passes the obstacles at about the right
-time: the moving-obstacle NLP starts from it (a homotopy from frozen to moving obstacles).
+time: the moving-obstacle NLP starts from it (a homotopy from frozen to moving obstacles), one
+start per slack time.
 """
 
 from __future__ import annotations
@@ -28,10 +29,13 @@ FREEZE_ROUNDS = 3
 
 #: How long [s] either side of the meeting a moving obstacle is taken to stay where it is frozen
 #: (the optimum's timing differs from the frozen plan's): its frozen disc grows by its travel then.
-MEETING_SLACK_S = 0.2
+#: One chain of frozen plans per value: they pass the circles differently (a wider berth, the other
+#: side), and the moving-obstacle NLP starts from each (the non-convex problem's local optima differ
+#: by a few per cent).
+MEETING_SLACK_S = (0.0, 0.2, 0.5)
 
 
-def meetings(t_s, xy, layout, footprint_radius_m: float, margin_m: float = 0.0) -> tuple:
+def meetings(t_s, xy, layout, footprint_radius_m: float, margin_m: float = 0.0, slack_s: float = 0.2) -> tuple:
     """The moving obstacles a motion runs into, frozen where they stand at its closest approach.
 
     Parameters
@@ -44,11 +48,13 @@ def meetings(t_s, xy, layout, footprint_radius_m: float, margin_m: float = 0.0) 
     footprint_radius_m : float
     margin_m : float
         A pass closer than this [m] counts as meeting.
+    slack_s : float
+        The frozen disc's radius grows by the obstacle's travel in this time [s].
 
     Returns
     -------
     tuple of CircleObstacle
-        Static discs (radius grown by the obstacle's travel in ``MEETING_SLACK_S``).
+        Static discs.
     """
     out = []
     for ob in layout.moving_obstacles:
@@ -58,20 +64,30 @@ def meetings(t_s, xy, layout, footprint_radius_m: float, margin_m: float = 0.0) 
         if gap[i] < margin_m:
             speed = float(np.hypot(*(ob.center_at(t_s[i] + 1e-3) - c[i]))) / 1e-3
             out.append(CircleObstacle(center=tuple(float(v) for v in c[i]),
-                                      radius_m=ob.radius_m + speed * MEETING_SLACK_S))
+                                      radius_m=ob.radius_m + speed * slack_s))
     return tuple(out)
 
 
-def frozen_plans(job, method) -> list:
-    """Plans of ``job``'s problem among its static obstacles and its moving ones frozen where the
-    previous plan met them, the last (most frozen) first; ``[]`` without moving obstacles or when
-    no such plan converges."""
-    layout, problem = job.layout, job.problem
-    if not layout.moving_obstacles:
+def frozen_plans(job, method, count: int) -> list:
+    """Up to ``count`` plans of ``job``'s problem among its static obstacles and its moving ones
+    frozen where the previous plan met them: for each of :data:`MEETING_SLACK_S`, the last of its
+    chain (distinct durations only); ``[]`` without moving obstacles or when no such plan converges."""
+    if not job.layout.moving_obstacles:
         return []
+    out = []
+    for slack in MEETING_SLACK_S[:max(count, 1)]:
+        plan = _chain(job, method, slack)
+        if plan is not None and all(abs(plan.duration_s - p.duration_s) > 1e-6 for p in out):
+            out.append(plan)
+    return out
+
+
+def _chain(job, method, slack_s: float):
+    """The last plan of one chain of frozen plans (``None`` when none converges)."""
+    layout, problem = job.layout, job.problem
     static = layout.without_moving()
     R = problem.robot.footprint_radius_m
-    frozen, plans = (), []
+    frozen, last = (), None
     for _ in range(FREEZE_ROUNDS + 1):
         sub = problem.replace(field_layout=dataclasses.replace(static, obstacles=static.obstacles + frozen))
         try:
@@ -80,12 +96,12 @@ def frozen_plans(job, method) -> list:
             break
         if plan.status not in (Status.VERIFIED, Status.UNVERIFIED):
             break
-        plans.append(plan)
-        met = meetings(plan.t_s, plan.states[:, :2], layout, R, margin_m=job.options.obstacle_margin_m)
+        last = plan
+        met = meetings(plan.t_s, plan.states[:, :2], layout, R, job.options.obstacle_margin_m, slack_s)
         if not met:
             break
         frozen += met
-    return plans[::-1]
+    return last
 
 
 def plan_alpha(method, plan) -> np.ndarray | None:

@@ -78,7 +78,7 @@ def first_attempts(job, method: Collocation, starts: int, warm_start=None, prepa
         return [job.attempt(meth, warm_start.duration_s, previous=warm_start, alpha=alpha, dense=False)]
     from planner.solve.moving import frozen_plans, plan_alpha
 
-    plans = frozen_plans(job, method)[:starts]   # among moving obstacles: plans among them frozen
+    plans = frozen_plans(job, method, starts)   # among moving obstacles: plans among them frozen
     if plans:   # a guess motion's timing puts the moving obstacles elsewhere: IPOPT may crawl for long
         job.log.note(f"started from {len(plans)} plan(s) among the moving obstacles frozen where they meet")
         return job.attempts(method, [{"T": p.duration_s, "previous": p, "alpha": plan_alpha(method, p)}
