@@ -36,8 +36,8 @@ from planner.ocp.limits import Constraint, Where
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, TimeWindow, Waypoint
 from planner.robot.model import HEADING, POSITION, TWIST, to_world
 
-__all__ = ["ArrivalWindow", "CircleClearance", "KeepInLimit", "PointAtLimit", "PolygonClearance", "SpeedLimit",
-           "TurnRateLimit", "WaypointLimit", "field_constraints"]
+__all__ = ["ArrivalWindow", "CircleClearance", "KeepInLimit", "ObstacleSlot", "PointAtLimit", "PolygonClearance",
+           "SpeedLimit", "TurnRateLimit", "WaypointLimit", "field_constraints"]
 
 
 def _tuple2(points) -> tuple:
@@ -107,6 +107,53 @@ class CircleClearance(_StateRows):
         c = self.center_at(t) if self.uses_time else ca.DM(self.center)
         d = x[POSITION] - c
         return ca.sumsqr(d) / r**2
+
+
+class ObstacleSlot(_StateRows):
+    """A place for one circle obstacle given per solve (the re-planner's moving opponents).
+
+    The circle's centre, velocity, acceleration, stop time and radius are NLP parameters, so that a
+    new set of obstacles is a new parameter vector, not a new NLP:
+    ``1 + w (|p - c(t)|^2 / (r + R)^2 - 1) >= 1`` with ``w = 1`` for a circle and ``w = 0`` for an
+    empty slot (its rows are then the constant 1: no Jacobian entries, nothing to keep out).
+
+    Parameters
+    ----------
+    index : int
+        The slot (0, 1, ...): the circle ``boundary.obstacles[index]``.
+    footprint_radius_m : float
+        The robot's ``R`` plus any safety distance [m].
+    """
+
+    name = "obstacle_slot"
+    uses_time = True
+    #: ``(x, y, vx, vy, ax, ay, until_s, radius_m, used)``
+    parameters = 9
+    #: ``until_s`` of a circle that never stops [s]
+    NEVER_S = 1e6
+
+    def __init__(self, index: int, footprint_radius_m: float):
+        self.index = int(index)
+        self.footprint_radius_m = float(footprint_radius_m)
+
+    @property
+    def label(self) -> str:
+        return f"obstacle_slot[{self.index}]"
+
+    def expression(self, model, x, u, t=0.0, theta=None):
+        c0, v, a, until, r, used = theta[0:2], theta[2:4], theta[4:6], theta[6], theta[7], theta[8]
+        s = ca.fmax(ca.fmin(t, until), 0.0)
+        d = x[POSITION] - (c0 + v * s + 0.5 * a * s**2)
+        return 1.0 + used * (ca.sumsqr(d) / (r + self.footprint_radius_m) ** 2 - 1.0)
+
+    def parameter_values(self, boundary) -> np.ndarray:
+        """This slot's numbers for ``boundary.obstacles`` (an empty slot: unused, radius 1 m)."""
+        obstacles = getattr(boundary, "obstacles", ()) or ()
+        if self.index >= len(obstacles):
+            return np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.NEVER_S, 1.0, 0.0])
+        ob = obstacles[self.index]
+        until = self.NEVER_S if ob.until_s is None else ob.until_s
+        return np.array([*ob.center, *ob.velocity_m_s, *ob.acceleration_m_s2, until, ob.radius_m, 1.0], float)
 
 
 class ArrivalWindow(Constraint):

@@ -126,6 +126,9 @@ class Boundary:
     interval_scale : dict or None
         ``{limit name: ndarray (N,)}``: factors (<= 1) on that limit's row bounds in each mesh
         interval, on top of the margin (the local back-off of :func:`planner.solve.backoff.back_off`).
+    obstacles : tuple of CircleObstacle
+        The circles in the NLP's obstacle slots this solve (:class:`planner.ocp.field_limits.ObstacleSlot`;
+        a slot past the end is empty).
     """
 
     x_start: np.ndarray
@@ -134,6 +137,7 @@ class Boundary:
     margins: object
     field: tuple | None = None
     interval_scale: dict | None = None
+    obstacles: tuple = ()
 
 
 class Constraint:
@@ -155,6 +159,10 @@ class Constraint:
     #: whether the rows depend on the time [s from the plan's start] (a moving obstacle, a time
     #: window): the transcription then calls ``expression(model, x, u, t)`` with the point's time
     uses_time = False
+    #: numbers the rows read per solve, given through the NLP's parameters (an obstacle slot's
+    #: position and motion): the transcription then calls ``expression(model, x, u, t, theta)`` with
+    #: its ``theta`` (shape (parameters,)) and fills it from ``parameter_values(boundary)``
+    parameters = 0
     #: the phase (segment) a :attr:`Where.POINTS` / :attr:`Where.INTERVAL` row applies on; None: all
     phase = None
     #: the phase boundary a :attr:`Where.WAYPOINT` constraint applies at (1 = the first waypoint)

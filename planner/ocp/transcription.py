@@ -208,8 +208,11 @@ def _timed(constraint) -> bool:
     return bool(getattr(constraint, "uses_time", False))
 
 
-def _rows(constraint, model, x, u, t):
-    """A constraint's rows at state ``x`` under control ``u``; at time ``t`` [s] when it uses the time."""
+def _rows(constraint, model, x, u, t, theta=None):
+    """A constraint's rows at state ``x`` under control ``u``; at time ``t`` [s] when it uses the time;
+    with its parameters ``theta`` when it has some."""
+    if theta is not None:
+        return constraint.expression(model, x, u, t, theta)
     if _timed(constraint):
         return constraint.expression(model, x, u, t)
     return constraint.expression(model, x, u)
@@ -244,10 +247,11 @@ class NLP:
         h = ca.SX.sym("h")
         Xn = ca.SX.sym("Xn", nx)              # the next mesh point (used by Hermite-Simpson)
         t0 = ca.SX.sym("t0")                  # the interval's start time (timed constraints only)
+        self._parameters(constraints, N)
         defects, x_end, gpts = self._interval(Xk, Xc, Uk, h, Xn, xs, us)
         u = Uk * us
         rows = [c for c in constraints if c.where in (Where.POINTS, Where.INTERVAL)
-                and _rows(c, model, Xk * xs, u, t0) is not None]
+                and self._row(c, Xk * xs, u, t0, "sx") is not None]
         timed = any(_timed(c) for c in rows)
         self.layout = _Layout(nx, nu, N, d, timed=timed)
         gtimes = [t0 + float(tau) * h for tau in self.method.point_taus()]
@@ -255,16 +259,16 @@ class NLP:
         everywhere = [c for c in rows if c.phase is None]
         outs = [ca.vertcat(*defects), x_end / xs]
         for c in everywhere:
-            outs.append(ca.vertcat(*[_rows(c, model, q, u, t) for q, t in self._points(c, gpts, gtimes)]))
-        args = [Xk, Xc, Uk, h, Xn] + ([t0] if timed else [])
+            outs.append(ca.vertcat(*[self._row(c, q, u, t, "sx") for q, t in self._points(c, gpts, gtimes)]))
+        args = [Xk, Xc, Uk, h, Xn] + ([t0] if timed else []) + ([self._theta["sx"]] if self.parameter_count else [])
         F0 = ca.Function("interval", args, outs)
         F = F0.map(N)
 
         V = ca.MX.sym("V", self.layout.size)
-        alpha = ca.MX.sym("alpha", 1, N)      # mesh: interval k has length T * alpha_k
+        alpha = self._p if not self.parameter_count else ca.reshape(self._p[:N], 1, N)   # T * alpha_k: interval k
         p = self.layout.split(V)
         H = p["H"]
-        ins = (p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:]) + ((p["T"],) if timed else ())
+        ins = (p["X"][:, :N], p["Xc"], p["U"], H, p["X"][:, 1:]) + ((p["T"],) if timed else ()) + self._theta_in
         res = F(*ins)
         calls = [MappedCall(base=F0, inputs=ins, outputs=tuple(res))]
         starts = method.phase_starts
@@ -281,7 +285,7 @@ class NLP:
         evaluated = [(c, r, len(self._points(c, gpts, gtimes)), (0, N))
                      for c, r in zip(everywhere, res[2:], strict=True)]
         if model.free_start_states:   # the first interval's start is not all given: state-only rows there too
-            evaluated += [(c, _rows(c, model, p["X"][:, 0] * xs, p["U"][:, 0] * us, 0.0), 1, None)
+            evaluated += [(c, self._row(c, p["X"][:, 0] * xs, p["U"][:, 0] * us, 0.0, "mx"), 1, None)
                           for c in everywhere if not c.uses_control and c.where is Where.POINTS]
         for c in rows:
             if c.phase is not None:
@@ -295,36 +299,72 @@ class NLP:
             node = self._node(c, starts)
             if node is None:
                 continue
-            e = _rows(c, model, p["X"][:, node] * xs, p["U"][:, max(node - 1, 0)] * us, ca.sum2(H[:, :node]))
+            e = self._row(c, p["X"][:, node] * xs, p["U"][:, max(node - 1, 0)] * us, ca.sum2(H[:, :node]), "mx")
             if e is not None:
                 g.append(e)
                 self.blocks.append(RowBlock(c, slice(off, off + int(e.shape[0])), int(e.shape[0])))
                 off += int(e.shape[0])
         self.ng = off
-        self._nlp = {"x": V, "p": alpha, "f": ca.sum2(H), "g": ca.vertcat(*g)}
+        self._nlp = {"x": V, "p": self._p, "f": ca.sum2(H), "g": ca.vertcat(*g)}
         self.calls = tuple(calls)
         self._solvers = {}
+
+    def _parameters(self, constraints: tuple, N: int) -> None:
+        """The NLP's parameter vector ``p``: the mesh fractions (``alpha``, 1 x N) alone, or, when
+        constraints read numbers given per solve (:attr:`~planner.ocp.limits.Constraint.parameters`:
+        obstacles that change from update to update), a column ``[alpha (N); theta]`` with each such
+        constraint's slice of ``theta``."""
+        counts = [(c, int(getattr(c, "parameters", 0))) for c in constraints]
+        self.parameter_count = sum(n for _, n in counts)
+        self._slices, off = {}, 0
+        for c, n in counts:
+            if n:
+                if c.phase is not None or c.where.name not in ("POINTS", "INTERVAL"):
+                    raise ValueError(f"{c!r}: a constraint with parameters applies at every point of every phase")
+                self._slices[c] = slice(off, off + n)
+                off += n
+        if not self.parameter_count:
+            self._p = ca.MX.sym("alpha", 1, N)
+            self._theta, self._theta_in = {}, ()
+            return
+        self._p = ca.MX.sym("p", N + self.parameter_count)
+        self._theta = {"sx": ca.SX.sym("theta", self.parameter_count), "mx": self._p[N:]}
+        self._theta_in = (self._theta["mx"],)   # the same for every interval (the map broadcasts it)
+
+    def _row(self, c, x, u, t, kind: str):
+        """A constraint's rows (:func:`_rows`) with its parameters from the SX (``kind="sx"``, inside
+        the per-interval functions) or MX (``"mx"``, at one point) parameter vector."""
+        theta = self._theta[kind][self._slices[c]] if c in self._slices else None
+        return _rows(c, self.model, x, u, t, theta)
+
+    def parameter_values(self, boundary) -> np.ndarray:
+        """``theta`` of one solve: each parameterized constraint's numbers for ``boundary``, shape (P,)."""
+        out = np.zeros(self.parameter_count)
+        for c, sl in self._slices.items():
+            out[sl] = np.asarray(c.parameter_values(boundary), float)
+        return out
 
     def _phase_rows(self, c, args, u, p, calls: list, evaluated: list) -> None:
         """The rows of constraint ``c`` that holds on one phase only: its per-interval function
         mapped over the phase's intervals (appended to ``calls``), and its row blocks (appended to
         ``evaluated`` as ``(constraint, rows, points per interval, (first, stop) or None)``)."""
         starts, d = self.method.phase_starts, self.method.degree
-        model, xs, us = self.model, ca.DM(self.model.x_scale), ca.DM(self.model.u_scale)
+        xs, us = ca.DM(self.model.x_scale), ca.DM(self.model.u_scale)
         if not 0 <= c.phase < len(starts) - 1:
             raise ValueError(f"{c!r}: phase {c.phase} does not exist (the mesh has {len(starts) - 1})")
         a, b = int(starts[c.phase]), int(starts[c.phase + 1])
         points = self._points(c, *self._gpts)
-        Fc = ca.Function("phase_rows", args, [ca.vertcat(*[_rows(c, model, q, u, t) for q, t in points])])
+        Fc = ca.Function("phase_rows", args, [ca.vertcat(*[self._row(c, q, u, t, "sx") for q, t in points])])
         ins = (p["X"][:, a:b], p["Xc"][:, a * d:b * d], p["U"][:, a:b], p["H"][:, a:b], p["X"][:, a + 1:b + 1])
         if self.layout.timed:
             ins += (p["T"][:, a:b],)
+        ins += self._theta_in
         r = Fc.map(b - a)(*ins)
         calls.append(MappedCall(base=Fc, inputs=ins, outputs=(r,)))
         evaluated.append((c, r, len(points), (a, b)))
         if not c.uses_control and a > 0:   # the phase's first point (the previous phase's end)
             t_a = p["T"][:, a] if self.layout.timed else ca.sum2(p["H"][:, :a])
-            evaluated.append((c, _rows(c, model, p["X"][:, a] * xs, p["U"][:, a] * us, t_a), 1, None))
+            evaluated.append((c, self._row(c, p["X"][:, a] * xs, p["U"][:, a] * us, t_a, "mx"), 1, None))
 
     @staticmethod
     def _node(constraint, starts) -> int | None:
@@ -429,6 +469,8 @@ class NLP:
         Returns
         -------
         dict with ``lbx``, ``ubx``, ``lbg``, ``ubg``, ``p``
+            ``p``: the mesh fractions, followed by the constraints' parameters when there are some
+            (:meth:`parameter_values`).
         """
         from planner.ocp.limits import Box
 
@@ -461,7 +503,8 @@ class NLP:
                 f = np.repeat(np.asarray(scale, float)[first:stop], len(lo) // (stop - first))
                 lo, hi = lo * f, hi * f
             lbg[b.rows], ubg[b.rows] = lo, hi
-        return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": alpha}
+        p = alpha if not self.parameter_count else np.concatenate([alpha, self.parameter_values(boundary)])
+        return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": p}
 
     def uniform(self) -> np.ndarray:
         """Uniform mesh fractions, shape (N,)."""
@@ -470,7 +513,7 @@ class NLP:
     # --------------------------------------------------------------- guesses
     def node_times(self, T: float, alpha=None):
         """Times of the mesh points (N+1,) and of the collocation points (d*N,) for duration ``T``."""
-        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
+        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)[:self.layout.N]
         h = T * alpha
         tk = np.concatenate([[0.0], np.cumsum(h)])
         tc = (tk[:-1, None] + self.method.tau[None, 1:] * h[:, None]).ravel()
@@ -491,7 +534,7 @@ class NLP:
             Mesh fractions.
         """
         m = self.model
-        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)
+        alpha = self.uniform() if alpha is None else np.asarray(alpha, float)[:self.layout.N]
         tk, tc = self.node_times(T, alpha)
         tm = 0.5 * (tk[:-1] + tk[1:])
         U = np.clip(control_on(tm) / m.u_scale, -1.0, 1.0)

@@ -43,8 +43,8 @@ from planner.robot.model import Robot
 
 __all__ = [
     "Baseline", "BoundaryState", "Margins", "PlannerSettings", "Problem", "ProblemFile", "REFERENCE_FIGURES",
-    "Reference", "RobotFile", "goal_pose_array", "load_problem", "load_robot", "load_robot_file", "problem_paths",
-    "require_boundaries", "robot_from_spec",
+    "Reference", "RobotFile", "circle_obstacle", "goal_pose_array", "load_problem", "load_robot", "load_robot_file",
+    "problem_paths", "require_boundaries", "robot_from_spec",
 ]
 
 # the schema's defaults, the dataclasses' defaults
@@ -335,8 +335,8 @@ def _window(spec) -> TimeWindow:
                       not_after_s=None if spec.not_after_s is None else float(spec.not_after_s))
 
 
-def _circle(spec) -> CircleObstacle:
-    """A circle obstacle entry, static or moving."""
+def circle_obstacle(spec) -> CircleObstacle:
+    """The :class:`CircleObstacle` of a validated ``obstacles:`` entry with a circle (static or moving)."""
     def vector(v):
         return (0.0, 0.0) if v is None else (float(v.x), float(v.y))
 
@@ -369,7 +369,7 @@ def load_problem(path) -> Problem:
                                  heading_rad=radians(w.heading, w.heading_deg), tolerance_m=float(w.tolerance),
                                  window=_window(w))
                         for w in spec.waypoints),
-        obstacles=tuple(PolygonObstacle(vertices=vertices(o.polygon)) if o.circle is None else _circle(o)
+        obstacles=tuple(PolygonObstacle(vertices=vertices(o.polygon)) if o.circle is None else circle_obstacle(o)
                         for o in spec.obstacles),
         keep_in=None if spec.keep_in is None else KeepIn(vertices=vertices(spec.keep_in.polygon)),
         segments=tuple(Segment(index=s.index, max_speed_m_s=s.max_speed, max_omega_rad_s=s.max_omega,

@@ -26,11 +26,15 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from planner.check.field import check_field
 from planner.check.verdict import verify
-from planner.errors import InfeasibleProblem
+from planner.errors import InfeasibleProblem, ProblemFileError
 from planner.motion.baselines import Samples
 from planner.ocp.transcription import Collocation
-from planner.problem.frozen import BoundaryState, Problem, require_boundaries
+from planner.problem.frozen import BoundaryState, Problem, circle_obstacle, require_boundaries
+from planner.problem.layout import CircleObstacle
+from planner.problem.schema import ObstacleSpec
+from planner.problem.yaml_errors import validate
 from planner.replan.check import MeshCheck
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.robot.model import HEADING, POSE, TWIST, to_world
@@ -151,6 +155,38 @@ def boundary_state(value, default: BoundaryState, which: str) -> BoundaryState:
                          phi_free=default.phi_free)
 
 
+def circle_obstacles(items, max_obstacles: int) -> tuple:
+    """The circles of an :meth:`Replanner.update`'s ``obstacles``: :class:`CircleObstacle` objects or
+    the problem file's dicts (``{circle: {x, y, radius}, velocity: {x, y}, ...}``).
+
+    Raises
+    ------
+    ValueError
+        More than ``max_obstacles``, a polygon, or a bad entry: naming ``obstacles[i]`` and the key.
+    """
+    items = list(items)
+    if len(items) > max_obstacles:
+        raise ValueError(f"obstacles: {len(items)} given, but the re-planner has places for {max_obstacles} "
+                         "(Replanner(..., max_obstacles=K), fixed when it is built)")
+    out = []
+    for i, item in enumerate(items):
+        if isinstance(item, CircleObstacle):
+            out.append(item)
+            continue
+        if not isinstance(item, Mapping):
+            raise ValueError(f"obstacles[{i}]: expected a dict {{circle: {{x, y, radius}}, velocity: {{x, y}}}} or "
+                             f"a CircleObstacle, got {type(item).__name__}")
+        try:
+            spec = validate(f"obstacles[{i}]", ObstacleSpec, dict(item))
+        except ProblemFileError as exc:
+            raise ValueError(f"obstacles[{i}].{exc.field}: {exc.reason}" if exc.field else
+                             f"obstacles[{i}]: {exc.reason}") from None
+        if spec.circle is None:
+            raise ValueError(f"obstacles[{i}].polygon: the re-planner's obstacles are circles")
+        out.append(circle_obstacle(spec))
+    return tuple(out)
+
+
 def held_problem(problem: Problem) -> Problem:
     """``problem`` with held voltages (``planner.control: hold``) where the settings have that choice."""
     if getattr(problem.settings, "control", "hold") != "hold":
@@ -244,13 +280,18 @@ class Replanner:
         When the check finds a limit exceeded between the collocation points, re-solve once (warm,
         on the same NLP) with that limit tightened in the intervals where it was
         (:func:`planner.solve.backoff.tightened_scales`); the backed-off plan is kept when verified.
+    max_obstacles : int
+        Places for this many circle obstacles (static or moving) that each :meth:`update` may
+        change (``obstacles=``): their positions and motions are the NLP's parameters, so nothing is
+        recompiled; an empty place has no rows that act. The problem's own circles fill them first.
+        0 (default): the problem's obstacles are fixed in the NLP.
     """
 
     def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
                  options: SolverOptions | None = None, solver: str = "ipopt", check: bool = True,
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
-                 backoff: bool = True):
+                 backoff: bool = True, max_obstacles: int = 0):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         require_boundaries(problem, "re-plan between")
@@ -266,7 +307,13 @@ class Replanner:
         if degree is None:
             degree = 1 if scheme == "hermite_simpson" else 3
         self.method = Collocation(intervals, degree, scheme)
-        job = Job(self.planner, problem)
+        if not (isinstance(max_obstacles, int) and max_obstacles >= 0):
+            raise ValueError(f"max_obstacles must be an integer >= 0, got {max_obstacles!r}")
+        self.max_obstacles = max_obstacles
+        layout = problem.field_layout
+        self._fixed = tuple(o for o in layout.obstacles if not (max_obstacles and isinstance(o, CircleObstacle)))
+        self.obstacles = circle_obstacles((o for o in layout.obstacles if o not in self._fixed), max_obstacles)
+        job = Job(self.planner, problem, obstacle_slots=max_obstacles)
         self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
         self.tol = float(tol)
@@ -323,7 +370,7 @@ class Replanner:
 
         return self.nlp.guess(T_new, state_at, control_on)
 
-    def update(self, start=None, goal=None, shift_s: float | None = None) -> ReplanResult:
+    def update(self, start=None, goal=None, shift_s: float | None = None, obstacles=None) -> ReplanResult:
         """Plan from ``start`` to ``goal`` (dicts of :data:`STATE_KEYS` or :class:`BoundaryState`).
 
         Parameters
@@ -333,6 +380,10 @@ class Replanner:
         shift_s : float, optional
             The start is the previous plan's state this much later [s]: restart from the previous
             point shifted in time (the multipliers are kept as they are).
+        obstacles : list of dict or CircleObstacle, optional
+            The circles now (at most ``max_obstacles``; a problem file's ``obstacles:`` entries,
+            positions at the new plan's ``t = 0``); they replace the previous ones and stay until
+            the next update that gives them. ``None``: unchanged.
 
         Returns
         -------
@@ -342,21 +393,25 @@ class Replanner:
         Raises
         ------
         ValueError
-            An unknown key or a non-number (a programming error, not a bad state).
+            An unknown key or a non-number (a programming error, not a bad state); more obstacles
+            than ``max_obstacles`` or a bad obstacle entry (naming ``obstacles[i]`` and the key).
         """
         t0 = time.perf_counter()
         s = boundary_state(start, self.problem.start, "start")
         g = boundary_state(goal, self.problem.goal, "goal")
+        if obstacles is not None:
+            self.obstacles = circle_obstacles(obstacles, self.max_obstacles)
         values = np.array(s.pose + s.velocity + g.velocity + (g.pose[:2] if g.phi_free else g.pose), float)
         if not np.all(np.isfinite(values)):
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason="non-finite start or goal value",
                                 solve_time_s=time.perf_counter() - t0)
-        q = self.problem.replace(start=s, goal=g)
+        layout = dataclasses.replace(self.problem.field_layout, obstacles=self._fixed + self.obstacles)
+        q = self.problem.replace(start=s, goal=g, field_layout=layout)
         try:
             check_boundaries(q, self.planner.cset)
         except InfeasibleProblem as exc:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason=str(exc), solve_time_s=time.perf_counter() - t0)
-        job = Job(self.planner, q)
+        job = Job(self.planner, q, obstacle_slots=self.max_obstacles)
         if job.no_motion():
             return ReplanResult(status=ReplanStatus.OK, duration_s=0.0, verified=self.check,
                                 reason="" if self.check else "check off", solve_time_s=time.perf_counter() - t0)
@@ -414,6 +469,7 @@ class Replanner:
         g = job.problem.goal
         ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
                      self.options.tolerances, self.checker.description, job.problem.field)
+        ver = check_field(ver, sim, job.problem, np.array([0.0, times[-1]]), self.options.tolerances)
         return sim, ver
 
     def _backed_off(self, job: Job, sol, sim, ver, times):
@@ -448,5 +504,5 @@ class Replanner:
         return t, X, acc
 
 
-__all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "held_planner", "held_problem",
-           "replanner_options"]
+__all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "circle_obstacles",
+           "held_planner", "held_problem", "replanner_options"]

@@ -25,11 +25,12 @@ from planner.check.verification import LimitCheck, Verification
 from planner.errors import InfeasibleProblem
 from planner.linsolve.kkt import resolved
 from planner.motion.baselines import CubicTrajectory
-from planner.ocp.field_limits import field_constraints
+from planner.ocp.field_limits import ObstacleSlot, field_constraints
 from planner.ocp.limits import Boundary, FieldLimit, GoalState, StartState
 from planner.ocp.models import constraint_set
 from planner.ocp.transcription import NLP, Collocation
 from planner.problem.frozen import Problem, goal_pose_array
+from planner.problem.layout import CircleObstacle
 from planner.result import ControlPlan, PlanResult, Provenance, SolverStats, Status, Trajectory, segment_summaries
 from planner.robot.model import HEADING, TWIST
 from planner.solve import strategy
@@ -225,9 +226,23 @@ class Job:
     log : SolveLog
     linear_solver_fallbacks : int
         IPOPT solves that did not converge with omniplan's LDLᵀ and were solved again with MUMPS.
+    slotted : tuple of CircleObstacle
+        With ``obstacle_slots``: the field's circles, given to the NLP's slots as parameters.
+
+    Parameters
+    ----------
+    obstacle_slots : int
+        Places for this many circle obstacles given as NLP parameters
+        (:class:`~planner.ocp.field_limits.ObstacleSlot`): the field's circles go there instead of
+        into constant rows, so that the same NLP takes other circles (the re-planner's). 0: none.
+
+    Raises
+    ------
+    ValueError
+        More circles in the field than ``obstacle_slots`` (when it is > 0).
     """
 
-    def __init__(self, planner: Planner, problem: Problem):
+    def __init__(self, planner: Planner, problem: Problem, obstacle_slots: int = 0):
         self.planner = planner
         self.problem = problem
         self.robot = planner.robot
@@ -235,9 +250,19 @@ class Job:
         self.options = planner.options
         self.goal_pose = goal_pose_array(problem)
         self.layout = problem.field_layout
+        constant, self.slotted, slots = self.layout, (), ()
+        if obstacle_slots:
+            self.slotted = tuple(o for o in self.layout.obstacles if isinstance(o, CircleObstacle))
+            if len(self.slotted) > obstacle_slots:
+                raise ValueError(f"obstacles: {len(self.slotted)} circles, but there are places for "
+                                 f"{obstacle_slots} (max_obstacles)")
+            constant = dataclasses.replace(self.layout, obstacles=tuple(
+                o for o in self.layout.obstacles if not isinstance(o, CircleObstacle)))
+            slots = tuple(ObstacleSlot(k, self.robot.footprint_radius_m + self.options.obstacle_margin_m)
+                          for k in range(int(obstacle_slots)))
         self.constraints = (planner.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
-                            + field_constraints(self.layout, self.robot.footprint_radius_m,
-                                                self.options.obstacle_margin_m))
+                            + field_constraints(constant, self.robot.footprint_radius_m,
+                                                self.options.obstacle_margin_m) + slots)
         self.log = strategy.SolveLog()
         self.linear_solver_fallbacks = 0   # IPOPT solves redone with MUMPS (SolveCall.attempt)
         self._cubic = None
@@ -306,7 +331,7 @@ class Job:
         model, g = self.planner.model, self.problem.goal
         return Boundary(x_start=self.x_start(model), x_goal=model.boundary_state(self.goal_pose, g.velocity),
                         goal_velocity_world=np.asarray(g.velocity, float), margins=margins, field=self.problem.field,
-                        interval_scale=interval_scale)
+                        interval_scale=interval_scale, obstacles=self.slotted)
 
     def no_motion(self) -> bool:
         """Start equals goal, both at rest."""

@@ -1,0 +1,106 @@
+"""Obstacles in the re-planner: circles (static or moving) as NLP parameters, changed per update.
+
+Each plan's clearance is re-computed here from its re-simulated states against the circles'
+closed-form motion; an obstacle put on the previous plan's way makes the new plan go around it
+(the old one would hit it); removing it gives back the plan without it (empty places cost nothing
+in the plan); a start inside a circle is INFEASIBLE with the reason; bad entries name the key."""
+
+import numpy as np
+import pytest
+
+from planner.replan.replanner import Replanner, ReplanStatus
+
+
+@pytest.fixture(scope="module")
+def rp(table3):
+    return Replanner(table3, intervals=60, max_obstacles=3)
+
+
+def _gap(plan, center0, velocity, radius, R):
+    c = np.asarray(center0) + np.outer(plan.t_s, velocity)
+    return np.hypot(*(plan.states[:, :2] - c).T) - radius - R
+
+
+def test_a_circle_on_the_way_is_gone_around_and_removing_it_gives_the_plan_back(rp, table3):
+    R = table3.robot.footprint_radius_m
+    free = rp.update(obstacles=[])
+    assert free.verified
+    mid = free.sample(free.duration_s / 2).pose[0, :2]
+    assert _gap(free, mid, (0, 0), 0.1, R).min() < -0.1           # the free plan runs through it
+    around = rp.update(obstacles=[{"circle": {"x": float(mid[0]), "y": float(mid[1]), "radius": 0.1}}])
+    assert around.status is ReplanStatus.OK and around.verified, around.reason
+    assert _gap(around, mid, (0, 0), 0.1, R).min() >= -1e-3
+    assert around.check.min_clearance_m == pytest.approx(_gap(around, mid, (0, 0), 0.1, R).min(), abs=1e-9)
+    assert around.duration_s > free.duration_s
+    back = rp.update(obstacles=[])
+    assert back.duration_s == pytest.approx(free.duration_s, rel=1e-4)
+
+
+def test_a_moving_circle_is_avoided_where_it_will_be(rp, table3):
+    R = table3.robot.footprint_radius_m
+    free = rp.update(obstacles=[])
+    t_mid = free.duration_s / 2
+    mid = free.sample(t_mid).pose[0, :2]
+    v = (1.0 / t_mid, 0.0)                                        # it reaches the middle of the way then
+    c0 = (float(mid[0]) - 1.0, float(mid[1]))
+    assert _gap(free, c0, v, 0.1, R).min() < -0.1
+    plan = rp.update(obstacles=[{"circle": {"x": c0[0], "y": c0[1], "radius": 0.1}, "velocity": {"x": v[0], "y": 0}}])
+    assert plan.verified, plan.reason
+    assert _gap(plan, c0, v, 0.1, R).min() >= -1e-3
+    # the same circle held still where it starts is not in the way: the motion is what is avoided
+    assert _gap(free, c0, (0, 0), 0.1, R).min() > 0
+
+
+def test_empty_places_have_constant_rows(rp, table3):
+    """An empty place's rows are the constant 1 with a zero Jacobian at any point (nothing acts);
+    a filled one's are not. The first cold solves with three empty places and with none end
+    within 0.2 % (two local optima of a non-convex NLP, not the same iterates)."""
+    import casadi as ca
+
+    from planner.ocp.field_limits import ObstacleSlot
+
+    nlp = rp.nlp
+    assert nlp.parameter_count == 3 * 9
+    rows = [b.rows for b in nlp.blocks if isinstance(b.constraint, ObstacleSlot)]
+    assert len(rows) == 3
+    V, P = nlp._nlp["x"], nlp._nlp["p"]
+    g = ca.Function("g", [V, P], [nlp._nlp["g"], ca.jacobian(nlp._nlp["g"], V)])
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=V.shape[0])
+    from planner.problem.layout import CircleObstacle
+    from planner.solve.compiled import Job
+
+    job = Job(rp.planner, rp.problem, obstacle_slots=3)
+    empty = nlp.bounds(job.boundary(rp.margins))["p"]
+    job.slotted = (CircleObstacle(center=(0.1, 0.2), radius_m=0.1, velocity_m_s=(1.0, 0.0)),)
+    filled = nlp.bounds(job.boundary(rp.margins))["p"]
+    ge, Je = (np.asarray(a) for a in g(x, empty))
+    gf, Jf = (np.asarray(a) for a in g(x, filled))
+    for r in rows:
+        assert np.all(ge[r] == 1.0) and not np.any(Je[r])
+    assert not np.allclose(gf[rows[0]], 1.0) and np.any(Jf[rows[0]])
+    assert np.all(gf[rows[1]] == 1.0) and np.all(gf[rows[2]] == 1.0)
+    plain = Replanner(table3, intervals=60)
+    assert rp.first_duration_s == pytest.approx(plain.first_duration_s, rel=2e-3)
+
+
+def test_a_start_inside_a_circle_is_infeasible_with_the_reason(rp, table3):
+    x, y = table3.start.pose[:2]
+    r = rp.update(obstacles=[{"circle": {"x": float(x), "y": float(y), "radius": 0.1}}])
+    assert r.status is ReplanStatus.INFEASIBLE and "obstacles[0]" in r.reason and "start" in r.reason
+    assert rp.update(obstacles=[]).verified
+
+
+@pytest.mark.parametrize("obstacles, words", [
+    ([{"circle": {"x": 0, "y": 0, "radius": 0.1}, "velocity": {"x": 1}}], "obstacles[0].velocity.y"),
+    ([{"circle": {"x": 0, "y": 0, "radius": -1}}], "obstacles[0].circle.radius"),
+    ([{"circle": {"x": 0, "y": 0, "radius": 0.1}, "until_s": -1, "velocity": {"x": 1, "y": 0}}],
+     "obstacles[0].until_s"),
+    ([{"polygon": [[0, 0], [1, 0], [0, 1]]}], "obstacles[0].polygon"),
+    ([{"circle": {"x": 5, "y": 5, "radius": 0.1}}] * 4, "places for 3"),
+    (["a circle"], "obstacles[0]: expected a dict"),
+])
+def test_bad_obstacles_are_errors_naming_the_entry(rp, obstacles, words):
+    with pytest.raises(ValueError) as info:
+        rp.update(obstacles=obstacles)
+    assert words in str(info.value)
