@@ -1,6 +1,6 @@
 """Benchmark of :class:`~planner.replan.replanner.Replanner`: update latency, verification and optimality.
 
-Four scenarios, seeded:
+Five scenarios, seeded:
 
 ``goal_moves``
     The start stays the problem's; between updates the goal takes a uniform random step of up to
@@ -19,6 +19,16 @@ Four scenarios, seeded:
     it out); the goal stays. When less than 0.3 s of motion
     remain (or an update fails) the start resets to the problem's and the re-planner to its first
     solution.
+``opponents``
+    An SSL-size field, 9 m x 6 m: the robot crosses it (from rest at x = -3.5 m to rest at
+    x = +3.5 m, y uniform within 2 m of the centre line), its start the previous plan 20 ms later
+    plus noise (as ``mpc``), among 3-6 circles of radius 0.09 m (other robots) that move at up to
+    2 m/s, bounce off the field's edges and, with a chance of :data:`OPPONENT_TURN_CHANCE` per
+    update, take a new direction and speed. Each update passes their positions and velocities
+    (a constant-velocity prediction) as ``obstacles``; the re-planner has
+    :data:`OPPONENTS_MAX` places. A crossing ends when less than 0.3 s of motion remain or an
+    update fails (an opponent on the start: INFEASIBLE), and the next one starts from the side
+    it reached.
 
 Every ``reference_every``-th update (and the first) is compared with a cold multi-start
 :meth:`Planner.solve <planner.solve.compiled.Planner.solve>` of the same boundary conditions on the same
@@ -36,13 +46,17 @@ from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, bounda
 from planner.robot.model import to_body
 from planner.solve.compiled import Planner
 
-SCENARIOS = ("goal_moves", "goal_jumps", "mpc", "moving_start")
+SCENARIOS = ("goal_moves", "goal_jumps", "mpc", "moving_start", "opponents")
 #: ``moving_start``: a new goal every this many updates.
 MOVING_GOAL_EVERY = 10
 #: The MPC period [s] and the remaining duration below which an episode restarts [s].
 MPC_DT_S, MPC_MIN_REMAINING_S = 0.02, 0.3
 #: Noise of the measured start: position [m], heading [rad], velocity [m/s], angular velocity [rad/s].
 MPC_NOISE = (2e-3, 1e-2, 1e-2, 1e-2)
+#: ``opponents``: the field's half sizes [m], the opponents' radius [m] and top speed [m/s], the
+#: chance per update that one takes a new direction and speed, and the re-planner's places.
+OPPONENT_FIELD_M, OPPONENT_RADIUS_M, OPPONENT_SPEED_M_S = (4.5, 3.0), 0.09, 2.0
+OPPONENT_TURN_CHANCE, OPPONENTS_MAX = 0.05, 6
 
 
 def _state_dict(b) -> dict:
@@ -139,14 +153,70 @@ class _MovingStart:
         return _measured_start(self.problem, self.rng, plan), self.goal, MPC_DT_S, False
 
 
+class _Opponents:
+    """Crossings of the ``opponents`` scenario: the robot's starts and goals, and the circles."""
+
+    def __init__(self, problem, rng):
+        self.problem, self.rng, self.side = problem, rng, -1.0
+        self.free = problem.goal.phi_free
+        n = int(rng.integers(3, OPPONENTS_MAX + 1))
+        self.xy = rng.uniform(-1.0, 1.0, (n, 2)) * (np.array(OPPONENT_FIELD_M) - OPPONENT_RADIUS_M)
+        self.v = np.array([self._velocity() for _ in range(n)])
+        self.start, self.goal = None, None
+
+    def _velocity(self) -> np.ndarray:
+        a, speed = self.rng.uniform(-np.pi, np.pi), self.rng.uniform(0.0, OPPONENT_SPEED_M_S)
+        return speed * np.array([np.cos(a), np.sin(a)])
+
+    def _move(self) -> None:
+        """The circles 20 ms on: straight, bouncing off the field's edges, now and then turning."""
+        self.xy += self.v * MPC_DT_S
+        half = np.array(OPPONENT_FIELD_M) - OPPONENT_RADIUS_M
+        out = np.abs(self.xy) > half
+        self.v[out] *= -1.0
+        self.xy = np.clip(self.xy, -half, half)
+        for k in np.flatnonzero(self.rng.random(len(self.v)) < OPPONENT_TURN_CHANCE):
+            self.v[k] = self._velocity()
+
+    def _crossing(self) -> tuple:
+        """A new crossing from the side reached last: start at rest, goal on the other side."""
+        self.side = -self.side
+        y0, y1 = self.rng.uniform(-2.0, 2.0, 2)
+        phi = float(self.rng.uniform(-np.pi, np.pi))
+        start = {"x": -3.5 * self.side, "y": float(y0), "phi": phi, "vx": 0.0, "vy": 0.0, "omega": 0.0}
+        goal = {"x": 3.5 * self.side, "y": float(y1)} | ({} if self.free else {"phi": phi})
+        return start, goal
+
+    def obstacles(self) -> list:
+        """The circles now, as the problem file's dicts (their positions and velocities)."""
+        return [{"circle": {"x": float(p[0]), "y": float(p[1]), "radius": OPPONENT_RADIUS_M},
+                 "velocity": {"x": float(v[0]), "y": float(v[1])}} for p, v in zip(self.xy, self.v, strict=True)]
+
+    def next(self, plan):
+        self._move()
+        ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+        if self.goal is None or not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
+            self.start, self.goal = self._crossing()
+            return self.start, self.goal, None, False
+        return _measured_start(self.problem, self.rng, plan), self.goal, MPC_DT_S, False
+
+
 #: The scenario generators, by name.
-_GENERATORS = {"goal_moves": _GoalMoves, "goal_jumps": _GoalJumps, "mpc": _Mpc, "moving_start": _MovingStart}
+_GENERATORS = {"goal_moves": _GoalMoves, "goal_jumps": _GoalJumps, "mpc": _Mpc, "moving_start": _MovingStart,
+               "opponents": _Opponents}
 
 
-def _reference_ratio(reference: Planner, problem, method, start, goal, plan) -> float:
-    """``plan.duration_s`` over a cold multi-start solve's (refinement off) on ``method``."""
+def _reference_ratio(reference: Planner, problem, method, start, goal, plan, obstacles=None) -> float:
+    """``plan.duration_s`` over a cold multi-start solve's (refinement off) on ``method`` (among the
+    same ``obstacles``)."""
+    import dataclasses
+
+    from planner.replan.replanner import circle_obstacles
+
     q = held_problem(problem).replace(start=boundary_state(start, problem.start, "start"),
                         goal=boundary_state(goal, problem.goal, "goal"))
+    if obstacles:
+        q = q.replace(field_layout=dataclasses.replace(q.field_layout, obstacles=circle_obstacles(obstacles, 99)))
     cold = reference.solve(q, method=method, refine=False)
     return plan.duration_s / cold.duration_s if cold.duration_s > 0 else float("nan")
 
@@ -195,17 +265,22 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario must be one of {SCENARIOS}, got {scenario!r}")
     t0 = time.perf_counter()
+    if scenario == "opponents":
+        replanner_kw = {"max_obstacles": OPPONENTS_MAX, **replanner_kw}
     rp = Replanner(problem, intervals=intervals, solver=solver, check=check, **replanner_kw)
     build_s = time.perf_counter() - t0
     rng = np.random.default_rng(seed)
     gen = _GENERATORS[scenario](problem, rng)
     reference, method = held_planner(problem), rp.method   # the reference solves on the same mesh
-    ms, its, statuses, ratios, split, plan, fallbacks = [], [], [], [], [], None, 0
+    ms, its, statuses, ratios, split, plan, fallbacks, clearances = [], [], [], [], [], None, 0, []
     for i in range(count):
         start, goal, dt, reset = gen.next(plan)
+        obstacles = gen.obstacles() if hasattr(gen, "obstacles") else None
         if reset:
             rp.reset()
-        plan = rp.update(start=start, goal=goal, shift_s=dt if shift else None)
+        plan = rp.update(start=start, goal=goal, shift_s=dt if shift else None, obstacles=obstacles)
+        if plan.check is not None and np.isfinite(plan.check.min_clearance_m):
+            clearances.append(plan.check.min_clearance_m)
         ms.append(1e3 * plan.solve_time_s)
         its.append(plan.iterations)
         statuses.append(plan.status.value)
@@ -213,7 +288,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
         split.append([1e3 * plan.timings_s.get(k, 0.0) for k in ("bounds", "solve", "check")])
         solved = plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
         if reference_every and i % reference_every == 0 and solved:
-            ratios.append(_reference_ratio(reference, problem, method, start, goal, plan))
+            ratios.append(_reference_ratio(reference, problem, method, start, goal, plan, obstacles))
     verified = sum(s == ReplanStatus.OK.value for s in statuses) if check else 0
     med_split = np.median(np.asarray(split), axis=0)
     return {"problem": problem.name, "scenario": scenario, "count": int(count), **_percentiles(ms),
@@ -233,8 +308,9 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
             "fallbacks": int(fallbacks), "time_split_ms_median": dict(zip(("bounds", "solve", "check"),
                                                                 map(float, med_split), strict=True)),
             "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
+            "min_clearance_m": float(np.min(clearances)) if clearances else None,
             "wall_s": time.perf_counter() - t0}
 
 
-__all__ = ["MOVING_GOAL_EVERY", "MPC_DT_S", "MPC_MIN_REMAINING_S", "MPC_NOISE", "SCENARIOS",
-           "run_benchmark"]
+__all__ = ["MOVING_GOAL_EVERY", "MPC_DT_S", "MPC_MIN_REMAINING_S", "MPC_NOISE", "OPPONENTS_MAX", "OPPONENT_FIELD_M",
+           "OPPONENT_RADIUS_M", "OPPONENT_SPEED_M_S", "OPPONENT_TURN_CHANCE", "SCENARIOS", "run_benchmark"]

@@ -54,6 +54,45 @@ def test_moving_start_follows_the_plan_and_jumps_the_goal(table3):
     assert gen.goal != before            # less than 0.3 s left: the goal jumps, the start is not reset
 
 
+def test_opponents_move_straight_bounce_inside_the_field_and_are_passed_as_circles(table3):
+    gen = rb._GENERATORS["opponents"](table3, np.random.default_rng(3))
+    n = len(gen.xy)
+    assert 3 <= n <= rb.OPPONENTS_MAX
+    assert np.all(np.hypot(*gen.v.T) <= rb.OPPONENT_SPEED_M_S)
+    half = np.array(rb.OPPONENT_FIELD_M) - rb.OPPONENT_RADIUS_M
+    start, goal, dt, reset = gen.next(None)                       # a first crossing, from rest
+    assert start["vx"] == start["vy"] == 0.0 and abs(start["x"]) == 3.5 and goal["x"] == -start["x"]
+    straight = 0
+    for _ in range(500):
+        xy, v = gen.xy.copy(), gen.v.copy()
+        gen.next(None)
+        assert np.all(np.abs(gen.xy) <= half + 1e-12)
+        moved = np.all(np.isclose(gen.xy, xy + v * rb.MPC_DT_S), axis=1)
+        straight += int(moved.sum())
+    assert straight > 0.8 * 500 * n                              # mostly straight; bounces and turns are rare
+    obs = gen.obstacles()
+    assert len(obs) == n and obs[0]["circle"]["radius"] == rb.OPPONENT_RADIUS_M
+    assert (obs[0]["circle"]["x"], obs[0]["velocity"]["y"]) == (gen.xy[0, 0], gen.v[0, 1])
+    plan = _Plan((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), duration_s=2.0)
+    start, goal2, dt, _ = gen.next(plan)                          # a plan under way: its state 20 ms on
+    assert dt == rb.MPC_DT_S and goal2 == gen.goal and abs(start["x"] - 1.02) < 5 * rb.MPC_NOISE[0]
+
+
+@pytest.mark.slow
+def test_the_opponents_scenario_keeps_clear_of_them(ssl4_cross):
+    rep = rb.run_benchmark(ssl4_cross, count=15, scenario="opponents", intervals=40, reference_every=0)
+    assert rep["scenario"] == "opponents" and rep["verified_fraction"] > 0.5
+    assert rep["min_clearance_m"] is not None and rep["min_clearance_m"] >= -1e-3
+
+
+@pytest.fixture(scope="module")
+def ssl4_cross():
+    from planner.problem.frozen import load_problem
+    from tests.conftest import ROOT
+
+    return load_problem(ROOT / "problems" / "ssl4_cross.yaml")
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", rb.SCENARIOS)
 def test_each_scenario_runs_and_reports(table3, scenario):
