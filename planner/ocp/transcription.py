@@ -26,6 +26,7 @@ import numpy as np
 
 from planner.linsolve.kkt import nlpsol
 from planner.ocp.derivatives import MappedCall, assembled_derivatives
+from planner.ocp.variables import RowBlock, VariableLayout
 
 #: Transcription schemes: Radau and Legendre collocation of any degree, and (as an extra)
 #: separated Hermite-Simpson (degree 1: the midpoint state is the one collocation variable).
@@ -134,75 +135,6 @@ class Collocation:
         return NLP(self, model, tuple(constraints))
 
 
-class _Layout:
-    """Offsets of the decision vector ``V = [H (1 x N), X (nx x N+1), Xc (nx x dN), U (nu x N)]``,
-    and ``T (1 x N)`` at its end when a constraint depends on the time.
-
-    ``H`` holds the interval lengths [s] (kept equal by constraints, so that no single variable
-    couples every interval: the KKT matrix stays banded); ``T`` the intervals' start times [s]
-    (``T_0 = 0``, ``T_{k+1} = T_k + H_k`` by linear rows: the time at a point is then a function of
-    its own interval's variables, not a sum over the mesh); matrices are stored column-major.
-    """
-
-    def __init__(self, nx, nu, N, d, timed: bool = False):
-        self.nx, self.nu, self.N, self.d = nx, nu, N, d
-        self.sizes = {"H": N, "X": nx * (N + 1), "Xc": nx * d * N, "U": nu * N}
-        self.shapes = {"H": (1, N), "X": (nx, N + 1), "Xc": (nx, d * N), "U": (nu, N)}
-        if timed:
-            self.sizes["T"], self.shapes["T"] = N, (1, N)
-        off = 0
-        self.slices = {}
-        for k in self.sizes:
-            self.slices[k] = slice(off, off + self.sizes[k])
-            off += self.sizes[k]
-        self.size = off
-
-    @property
-    def timed(self) -> bool:
-        """Whether ``V`` holds the intervals' start times ``T``."""
-        return "T" in self.sizes
-
-    def split(self, V):
-        """Symbolic or numeric views ``{name: matrix}`` of ``V``."""
-        out = {}
-        for k, s in self.slices.items():
-            part = V[s]
-            out[k] = ca.reshape(part, *self.shapes[k]) if isinstance(V, (ca.MX, ca.SX, ca.DM)) else \
-                np.asarray(part).reshape(self.shapes[k], order="F")
-        return out
-
-    def join(self, **parts) -> np.ndarray:
-        """Numeric ``V`` from ``H`` and the matrices ``X``, ``Xc``, ``U`` (and ``T`` when timed; shapes
-        as in :attr:`shapes`)."""
-        V = np.zeros(self.size)
-        for k, s in self.slices.items():
-            V[s] = np.broadcast_to(np.asarray(parts[k], float), self.shapes[k]).ravel(order="F") \
-                if np.ndim(parts[k]) == 0 else np.asarray(parts[k], float).reshape(self.shapes[k]).ravel(order="F")
-        return V
-
-
-@dataclasses.dataclass(frozen=True)
-class RowBlock:
-    """Where one constraint's rows sit in the NLP's ``g``.
-
-    Attributes
-    ----------
-    constraint : Constraint
-    rows : slice
-        Its rows in ``g``.
-    per_evaluation : int
-        Rows of one evaluation (one state and control).
-    intervals : tuple of int or None
-        ``(first, stop)``: the mesh intervals its rows cover, in order and the same number of rows
-        each; ``None`` for rows at one point (a node, a phase's first point).
-    """
-
-    constraint: object
-    rows: slice
-    per_evaluation: int
-    intervals: tuple | None = None
-
-
 def _timed(constraint) -> bool:
     """Whether a constraint's rows depend on the time (:attr:`~planner.ocp.limits.Constraint.uses_time`)."""
     return bool(getattr(constraint, "uses_time", False))
@@ -253,7 +185,7 @@ class NLP:
         rows = [c for c in constraints if c.where in (Where.POINTS, Where.INTERVAL)
                 and self._row(c, Xk * xs, u, t0, "sx") is not None]
         timed = any(_timed(c) for c in rows)
-        self.layout = _Layout(nx, nu, N, d, timed=timed)
+        self.layout = VariableLayout(nx, nu, N, d, timed=timed)
         gtimes = [t0 + float(tau) * h for tau in self.method.point_taus()]
         self._gpts = (gpts, gtimes)
         everywhere = [c for c in rows if c.phase is None]
