@@ -154,3 +154,35 @@ def test_the_window_bound_is_below_every_real_arrival(name):
         else:
             lay_k = dataclasses.replace(lay, goal_window=window)
         check_windows(problem.replace(field_layout=lay_k), constraint_set(problem.settings.constraints))
+
+
+ACCEL = """obstacles:
+  - {circle: {x: 1.5, y: -1.2, radius: 0.12}, velocity: {x: 0, y: 0.4}, acceleration: {x: 0, y: 1.5}, until_s: 1.1}
+"""
+
+
+def _accel_disc_at(t):
+    """The accelerating disc, written here: y = -1.2 + 0.4 s + 0.75 s^2, s = min(t, 1.1), then still."""
+    s = np.minimum(np.asarray(t, float), 1.1)
+    return np.column_stack([np.full_like(s, 1.5), -1.2 + 0.4 * s + 0.75 * s**2])
+
+
+@pytest.mark.slow
+def test_an_accelerating_disc_that_stops_on_the_way_is_avoided_where_it_stops(tmp_path):
+    """It accelerates towards the straight way and stands still from 1.1 s on at y = 0.1475 m, closer
+    to the way than its radius plus the footprint: the plan must pass clear of both its motion and
+    where it stays (re-simulated by a second integrator), and the reference agrees on the duration."""
+    problem = load_problem(_write(tmp_path, "accel.yaml", CROSSING + ACCEL))
+    R = problem.robot.footprint_radius_m
+    stop = _accel_disc_at([5.0])[0]
+    assert stop == pytest.approx((1.5, -1.2 + 0.44 + 0.9075))
+    plan = solve(problem)
+    assert plan.verified, plan.check.reasons
+    sim = _independent_resim(plan, problem)
+    gap = np.hypot(*(sim.states[:, :2] - _accel_disc_at(sim.t_s)).T) - 0.12 - R
+    assert gap.min() >= -1e-3
+    # it had to go around the stopped disc: the straight line would overlap it
+    assert abs(stop[1]) < 0.12 + R
+    ref = reference_solve(problem, plan=plan, substeps=2, obstacle_margin_m=0.003)
+    assert ref.converged and ref.min_clearance_m >= -1e-6
+    assert 0.97 * ref.duration_s <= plan.duration_s <= 1.02 * ref.duration_s
