@@ -312,7 +312,7 @@ def plot_actuators(result, robot: Robot | None = None, title: str | None = None)
 
 
 def animate_motions(motions, robot: Robot, path, frames: int = 60, fps: int = 15, outline: str = "circle",
-                    dpi: int = 80) -> Path:
+                    dpi: int = 80, layout=None) -> Path:
     """Write a GIF of the motions (matplotlib's Pillow writer), all on the same axes and clock.
 
     Parameters
@@ -329,6 +329,9 @@ def animate_motions(motions, robot: Robot, path, frames: int = 60, fps: int = 15
     outline : {"circle", "polygon", "triangle"}
         As in :func:`plot_paths` (the wheels are drawn too).
     dpi : int
+    layout : FieldLayout, optional
+        Drawn too: its static obstacles and keep-in region, and each moving circle where it stands
+        at each frame's time.
 
     Returns
     -------
@@ -349,14 +352,20 @@ def animate_motions(motions, robot: Robot, path, frames: int = 60, fps: int = 15
         s = samples_of(m)
         ax.plot(s.pose[:, 0], s.pose[:, 1], color=motion_color(k), lw=1, alpha=0.35)
         poses[label] = m.sample(times).pose
-    allp = np.vstack(list(poses.values()))
-    ax.set_xlim(allp[:, 0].min() - 2 * R, allp[:, 0].max() + 2 * R)
-    ax.set_ylim(allp[:, 1].min() - 2 * R, allp[:, 1].max() + 2 * R)
+    allp = np.vstack(list(poses.values()))[:, :2]
+    lo, hi = allp.min(axis=0) - 2 * R, allp.max(axis=0) + 2 * R
+    if layout is not None and layout.moving_obstacles:   # where the circles pass, up to 1.5 m around the paths
+        near = np.vstack([o.center_at(times) for o in layout.moving_obstacles])
+        lo = np.maximum(np.minimum(lo, near.min(axis=0)), lo - 1.5)
+        hi = np.minimum(np.maximum(hi, near.max(axis=0)), hi + 1.5)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("$x_w$ [m]")
     ax.set_ylabel("$y_w$ [m]")
     ax.grid(alpha=0.3)
     clock = ax.set_title("")
+    moving = _draw_animated_layout(ax, layout, R)
     artists = {}
     for k, label in enumerate(poses):
         (trail,) = ax.plot([], [], color=motion_color(k), lw=2, label=label)
@@ -369,9 +378,29 @@ def animate_motions(motions, robot: Robot, path, frames: int = 60, fps: int = 15
                 p = poses[label]
                 trail.set_data(p[: i + 1, 0], p[: i + 1, 1])
                 move_robot(drawn, robot, p[i], outline)
+            for ob, disc in moving:
+                disc.set_center(tuple(float(c) for c in ob.center_at(float(t))))
             clock.set_text(f"t = {t:.2f} s")
             writer.grab_frame()
     return path
+
+
+def _draw_animated_layout(ax, layout, footprint_radius_m: float) -> list:
+    """A layout's static part on ``ax``, and ``(obstacle, disc patch)`` of each moving circle (placed
+    at ``t = 0``; the animation moves them)."""
+    if layout is None or layout.empty:
+        return []
+    from matplotlib.patches import Circle
+
+    from planner.plots.field import OBSTACLE_EDGE, OBSTACLE_FACE, draw_field
+
+    draw_field(ax, layout.without_moving(), footprint_radius_m)
+    out = []
+    for ob in layout.moving_obstacles:
+        disc = Circle(tuple(ob.center), ob.radius_m, fc=OBSTACLE_FACE, ec=OBSTACLE_EDGE, zorder=2,
+                      gid="obstacle moving")
+        out.append((ob, ax.add_patch(disc)))
+    return out
 
 
 # ------------------------------------------------------------------------------ writer
@@ -388,7 +417,8 @@ def write_solution_plots(problem, motions: dict, directory, *, animate: bool = F
     directory : str or Path
         Created when missing.
     animate : bool
-        Also write ``motion.gif``.
+        Also write ``motion.gif`` (always when the field has moving obstacles: it shows them
+        moving with the robot).
 
     Returns
     -------
@@ -410,6 +440,7 @@ def write_solution_plots(problem, motions: dict, directory, *, animate: bool = F
             out.append(save(plot_actuators(m, robot, title=f"{problem.name}, {label}, "
                                                            f"$\\Delta t$ = {float(m.duration_s):.3f} s"),
                             directory / f"actuators_{slug(label)}.png"))
-    if animate:
-        out.append(animate_motions(motions, robot, directory / "motion.gif"))
+    layout = getattr(problem, "field_layout", None)
+    if animate or (layout is not None and layout.moving_obstacles):
+        out.append(animate_motions(motions, robot, directory / "motion.gif", layout=layout))
     return out
