@@ -311,6 +311,8 @@ class Replanner:
             raise ValueError(f"max_obstacles must be an integer >= 0, got {max_obstacles!r}")
         self.max_obstacles = max_obstacles
         layout = problem.field_layout
+        if layout.waypoints:   # one phase per segment, in proportion to the guess's segment durations
+            self.method = Job(self.planner, problem).phased(self.method)
         self._fixed = tuple(o for o in layout.obstacles if not (max_obstacles and isinstance(o, CircleObstacle)))
         self.obstacles = circle_obstacles((o for o in layout.obstacles if o not in self._fixed), max_obstacles)
         job = Job(self.planner, problem, obstacle_slots=max_obstacles)
@@ -467,16 +469,17 @@ class Replanner:
         """The dense re-simulation of held voltages and its verdict over the job's constraint list."""
         sim = self.checker.run(job.x_start(self.nlp.model), times, voltages_V)
         g = job.problem.goal
+        phase_times = np.asarray(times, float)[self.method.phase_starts]
         ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
-                     self.options.tolerances, self.checker.description, job.problem.field)
-        ver = check_field(ver, sim, job.problem, np.array([0.0, times[-1]]), self.options.tolerances)
+                     self.options.tolerances, self.checker.description, job.problem.field, phase_times)
+        ver = check_field(ver, sim, job.problem, phase_times, self.options.tolerances)
         return sim, ver
 
     def _backed_off(self, job: Job, sol, sim, ver, times):
         """One warm re-solve with the limits the check found exceeded tightened where they were;
         ``(sol, values, times, sim, verdict)`` when it converges and verifies, else None."""
         probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
-                         phase_times_s=np.array([0.0, times[-1]]))
+                         phase_times_s=np.asarray(times, float)[self.method.phase_starts])
         scale = tightened_scales(job, probe)
         if scale is None:
             return None

@@ -104,3 +104,32 @@ def test_bad_obstacles_are_errors_naming_the_entry(rp, obstacles, words):
     with pytest.raises(ValueError) as info:
         rp.update(obstacles=obstacles)
     assert words in str(info.value)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["field_stop_and_turn", "field_lane"])
+def test_waypoints_and_segment_limits_are_re_planned_on_one_phase_per_segment(name):
+    """A field with waypoints (and segment limits, keep-in): the re-planner's mesh has one phase per
+    segment; a moved goal is verified (waypoints reached, segment limits measured) and within 1 % of
+    a cold multi-start of the same boundary conditions on the same mesh."""
+    from planner.problem.frozen import BoundaryState, load_problem
+    from planner.replan.replanner import held_planner, held_problem
+    from tests.conftest import ROOT
+
+    problem = load_problem(ROOT / "problems" / f"{name}.yaml")
+    rp = Replanner(problem, intervals=60)
+    assert len(rp.method.phase_counts) == len(problem.field_layout.waypoints) + 1
+    gx, gy, gphi = problem.goal.pose
+    plan = rp.update(goal={"x": gx + 0.05, "y": gy - 0.05})
+    assert plan.verified, plan.reason
+    assert max(plan.check.waypoint_errors_m) <= 2e-3
+    for seg in problem.field_layout.segments:    # each segment limit measured on the re-simulation
+        if seg.max_speed_m_s is not None:
+            entry = plan.check.limits[f"segment_speed[{seg.index}]"]
+            assert entry.checked and entry.ratio <= 1.005
+    q = held_problem(problem).replace(goal=BoundaryState(pose=(gx + 0.05, gy - 0.05, gphi),
+                                                         velocity=problem.goal.velocity,
+                                                         phi_free=problem.goal.phi_free))
+    cold = held_planner(q).solve(q, method=rp.method, refine=False)
+    assert cold.verified
+    assert plan.duration_s <= 1.01 * cold.duration_s
