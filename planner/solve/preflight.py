@@ -98,32 +98,27 @@ def check_boundaries(problem: Problem, cset: ConstraintSet) -> None:
     check_windows(problem, cset)
 
 
-#: Directions sampled for :func:`speed_bound_m_s` (the bound covers the directions between them).
-_DIRECTIONS = 360
-
-
 def speed_bound_m_s(robot) -> float:
-    """An upper bound on the robot's translational speed [m/s] under its wheel-speed limit.
+    """The robot's top translational speed [m/s] under its wheel-speed limit, at any turn rate.
 
-    The largest ``s`` with ``|B (s d, omega)| <= u`` for some turn rate, over :data:`_DIRECTIONS`
-    directions ``d`` (a linear program each), divided by ``cos(pi / _DIRECTIONS)``: the speed
-    polytope is convex and contains the origin, so its largest radius is at most that much above
-    the largest sampled one.
+    The twists with every wheel within its limit, ``|B (vx, vy, omega)| <= u``, form a convex
+    polytope; the largest ``|(vx, vy)|`` over it (a convex function) is at one of its vertices,
+    each where three wheels are at ``+-u``: every such point is solved for and kept when the other
+    wheels are within their limit. Exact, not a sample.
     """
-    from scipy.optimize import linprog
+    import itertools
 
     B, u = np.asarray(robot.body_to_wheel, float), float(robot.wheel_speed_limit_rad_s)
     best = 0.0
-    for a in np.linspace(0.0, 2.0 * np.pi, _DIRECTIONS, endpoint=False):
-        d = np.array([np.cos(a), np.sin(a)])
-        A = np.column_stack([B[:, :2] @ d, B[:, 2]])            # wheel speeds of (s, omega)
-        r = linprog([-1.0, 0.0], A_ub=np.vstack([A, -A]), b_ub=np.full(2 * len(B), u),
-                    bounds=[(0, None), (None, None)], method="highs")
-        if r.status == 0:
-            best = max(best, -float(r.fun))
-        elif r.status == 3:   # unbounded: a layout that cannot limit the speed; no bound
-            return float("inf")
-    return best / float(np.cos(np.pi / _DIRECTIONS))
+    for rows in itertools.combinations(range(len(B)), 3):
+        A = B[list(rows)]
+        if abs(np.linalg.det(A)) < 1e-12:
+            continue
+        for signs in itertools.product((-u, u), repeat=3):
+            x = np.linalg.solve(A, np.array(signs))
+            if np.all(np.abs(B @ x) <= u * (1.0 + 1e-9)):
+                best = max(best, float(np.hypot(x[0], x[1])))
+    return best
 
 
 def _time_bound_s(distance_m: float, v_max: float, v0: float, a_max: float) -> float:
