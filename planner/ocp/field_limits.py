@@ -51,6 +51,14 @@ def _ccw(vertices) -> np.ndarray:
     return v if area > 0 else v[::-1]
 
 
+def _predicted(c0, v, a, until_s, t):
+    """A circle's predicted centre at time ``t`` [s] (CasADi): ``c0 + v s + a s^2 / 2`` with
+    ``s = min(max(t, 0), until_s)`` (:meth:`planner.problem.layout.CircleObstacle.center_at`'s
+    motion, written for the rows)."""
+    s = ca.fmax(ca.fmin(t, until_s), 0.0)
+    return c0 + v * s + 0.5 * a * s**2
+
+
 class _StateRows(Constraint):
     """A state-only row constraint ``g(x) >= 1`` (or ``<= hi``) at every constraint point."""
 
@@ -98,9 +106,8 @@ class CircleClearance(_StateRows):
 
     def center_at(self, t):
         """The centre at time ``t`` (CasADi or float) [m], shape (2,)."""
-        s = t if self.until_s is None else ca.fmin(t, self.until_s)
-        s = ca.fmax(s, 0.0)
-        return ca.DM(self.center) + ca.DM(self.velocity_m_s) * s + 0.5 * ca.DM(self.acceleration_m_s2) * s**2
+        until = ObstacleSlot.NEVER_S if self.until_s is None else self.until_s
+        return _predicted(ca.DM(self.center), ca.DM(self.velocity_m_s), ca.DM(self.acceleration_m_s2), until, t)
 
     def expression(self, model, x, u, t=0.0):
         r = self.radius_m + self.footprint_radius_m
@@ -142,13 +149,12 @@ class ObstacleSlot(_StateRows):
 
     def expression(self, model, x, u, t=0.0, theta=None):
         c0, v, a, until, r, used = theta[0:2], theta[2:4], theta[4:6], theta[6], theta[7], theta[8]
-        s = ca.fmax(ca.fmin(t, until), 0.0)
-        d = x[POSITION] - (c0 + v * s + 0.5 * a * s**2)
+        d = x[POSITION] - _predicted(c0, v, a, until, t)
         return 1.0 + used * (ca.sumsqr(d) / (r + self.footprint_radius_m) ** 2 - 1.0)
 
     def parameter_values(self, boundary) -> np.ndarray:
         """This slot's numbers for ``boundary.obstacles`` (an empty slot: unused, radius 1 m)."""
-        obstacles = getattr(boundary, "obstacles", ()) or ()
+        obstacles = boundary.obstacles
         if self.index >= len(obstacles):
             return np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.NEVER_S, 1.0, 0.0])
         ob = obstacles[self.index]
