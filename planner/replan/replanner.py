@@ -28,14 +28,13 @@ import numpy as np
 
 from planner.check.field import check_field
 from planner.check.verdict import verify
-from planner.errors import InfeasibleProblem, ProblemFileError
+from planner.errors import InfeasibleProblem
 from planner.motion.baselines import Samples
 from planner.ocp.transcription import Collocation
-from planner.problem.frozen import BoundaryState, Problem, circle_obstacle, require_boundaries
+from planner.problem.frozen import BoundaryState, Problem, require_boundaries
 from planner.problem.layout import CircleObstacle
-from planner.problem.schema import ObstacleSpec
-from planner.problem.yaml_errors import validate
 from planner.replan.check import MeshCheck
+from planner.replan.obstacles import circle_obstacles
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.robot.model import HEADING, POSE, TWIST, to_world
 from planner.solve.attempt import guess_from_motion
@@ -153,38 +152,6 @@ def boundary_state(value, default: BoundaryState, which: str) -> BoundaryState:
         raise ValueError(f"{which}: every value must be a number, got {dict(value)!r}") from None
     return BoundaryState(pose=(v["x"], v["y"], v["phi"]), velocity=(v["vx"], v["vy"], v["omega"]),
                          phi_free=default.phi_free)
-
-
-def circle_obstacles(items, max_obstacles: int) -> tuple:
-    """The circles of an :meth:`Replanner.update`'s ``obstacles``: :class:`CircleObstacle` objects or
-    the problem file's dicts (``{circle: {x, y, radius}, velocity: {x, y}, ...}``).
-
-    Raises
-    ------
-    ValueError
-        More than ``max_obstacles``, a polygon, or a bad entry: naming ``obstacles[i]`` and the key.
-    """
-    items = list(items)
-    if len(items) > max_obstacles:
-        raise ValueError(f"obstacles: {len(items)} given, but the re-planner has places for {max_obstacles} "
-                         "(Replanner(..., max_obstacles=K), fixed when it is built)")
-    out = []
-    for i, item in enumerate(items):
-        if isinstance(item, CircleObstacle):
-            out.append(item)
-            continue
-        if not isinstance(item, Mapping):
-            raise ValueError(f"obstacles[{i}]: expected a dict {{circle: {{x, y, radius}}, velocity: {{x, y}}}} or "
-                             f"a CircleObstacle, got {type(item).__name__}")
-        try:
-            spec = validate(f"obstacles[{i}]", ObstacleSpec, dict(item))
-        except ProblemFileError as exc:
-            raise ValueError(f"obstacles[{i}].{exc.field}: {exc.reason}" if exc.field else
-                             f"obstacles[{i}]: {exc.reason}") from None
-        if spec.circle is None:
-            raise ValueError(f"obstacles[{i}].polygon: the re-planner's obstacles are circles")
-        out.append(circle_obstacle(spec))
-    return tuple(out)
 
 
 def held_problem(problem: Problem) -> Problem:

@@ -211,7 +211,7 @@ def _reference_ratio(reference: Planner, problem, method, start, goal, plan, obs
     same ``obstacles``)."""
     import dataclasses
 
-    from planner.replan.replanner import circle_obstacles
+    from planner.replan.obstacles import circle_obstacles
 
     q = held_problem(problem).replace(start=boundary_state(start, problem.start, "start"),
                         goal=boundary_state(goal, problem.goal, "goal"))
@@ -225,6 +225,29 @@ def _percentiles(ms) -> dict:
     a = np.asarray(ms, float)
     return {"p50_ms": float(np.percentile(a, 50)), "p90_ms": float(np.percentile(a, 90)),
             "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max()), "mean_ms": float(a.mean())}
+
+
+def _summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances, check, reference_every) -> dict:
+    """The figures of one benchmark run's updates (latencies [ms], iterations, statuses, ratios)."""
+    count = len(ms)
+    verified = sum(s == ReplanStatus.OK.value for s in statuses) if check else 0
+    med_split = np.median(np.asarray(split), axis=0)
+    return {"problem": problem.name, "scenario": scenario, "count": int(count), **_percentiles(ms),
+            "verified_fraction": verified / count, "check": check,
+            "check_integrator": rp.checker.description if check else None,
+            "duration_ratio_median": float(np.median(ratios)) if ratios else None,
+            "duration_ratio_min": float(np.min(ratios)) if ratios else None,
+            "duration_ratio_max": float(np.max(ratios)) if ratios else None,
+            "duration_ratio_samples": {"count": len(ratios), "every": int(reference_every),
+                                       "reference": "cold Planner.solve, default multi-start, refine=False, "
+                                                    "same mesh, held voltages, tol 1e-8"},
+            "linear_solver": resolved(rp.options.linear_solver), "tol": rp.tol,
+            "scheme": rp.method.scheme, "degree": rp.method.degree,
+            "iterations_median": float(np.median(its)),
+            "iterations_p99": float(np.percentile(its, 99)),
+            "status_counts": {s: statuses.count(s) for s in sorted(set(statuses))},
+            "time_split_ms_median": dict(zip(("bounds", "solve", "check"), map(float, med_split), strict=True)),
+            "min_clearance_m": float(np.min(clearances)) if clearances else None}
 
 
 def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", intervals: int = 100,
@@ -289,26 +312,9 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
         solved = plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
         if reference_every and i % reference_every == 0 and solved:
             ratios.append(_reference_ratio(reference, problem, method, start, goal, plan, obstacles))
-    verified = sum(s == ReplanStatus.OK.value for s in statuses) if check else 0
-    med_split = np.median(np.asarray(split), axis=0)
-    return {"problem": problem.name, "scenario": scenario, "count": int(count), **_percentiles(ms),
-            "verified_fraction": verified / count, "check": check,
-            "check_integrator": rp.checker.description if check else None,
-            "duration_ratio_median": float(np.median(ratios)) if ratios else None,
-            "duration_ratio_min": float(np.min(ratios)) if ratios else None,
-            "duration_ratio_max": float(np.max(ratios)) if ratios else None,
-            "duration_ratio_samples": {"count": len(ratios), "every": int(reference_every),
-                                       "reference": "cold Planner.solve, default multi-start, refine=False, "
-                                                    "same mesh, held voltages, tol 1e-8"},
-            "solver": solver, "linear_solver": resolved(rp.options.linear_solver), "tol": rp.tol,
-            "intervals": int(intervals), "scheme": rp.method.scheme, "degree": rp.method.degree,
-            "iterations_median": float(np.median(its)),
-            "iterations_p99": float(np.percentile(its, 99)),
-            "status_counts": {s: statuses.count(s) for s in sorted(set(statuses))},
-            "fallbacks": int(fallbacks), "time_split_ms_median": dict(zip(("bounds", "solve", "check"),
-                                                                map(float, med_split), strict=True)),
+    return {**_summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances, check, reference_every),
+            "solver": solver, "intervals": int(intervals), "fallbacks": int(fallbacks),
             "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
-            "min_clearance_m": float(np.min(clearances)) if clearances else None,
             "wall_s": time.perf_counter() - t0}
 
 
