@@ -64,6 +64,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--check-backend", choices=["rk4", "cvodes"], default="rk4", help="integrator of the check")
     r.add_argument("--no-check", action="store_true", help="switch the re-simulation check off")
     r.add_argument("--shift", action="store_true", help="mpc: shift the warm point by the 20 ms advance")
+    r.add_argument("--deadline-ms", type=_tolerance, default=None, metavar="D",
+                   help="return every update within D ms: the optimum, else the shifted previous plan, else a "
+                        "stop (counted in source_counts)")
     r.add_argument("--json", action="store_true", help="one JSON object on stdout")
     r.set_defaults(func=run)
     return r
@@ -84,6 +87,7 @@ def run(args) -> int:
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
                         check_backend=args.check_backend, scheme=args.scheme, options=options,
+                        deadline_ms=args.deadline_ms,
                         **({} if args.tol is None else {"tol": args.tol}))
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))
@@ -95,6 +99,11 @@ def run(args) -> int:
               f"max {rep['max_ms']:.1f} ms; verified {100 * rep['verified_fraction']:.1f} %; "
               f"{rep['iterations_median']:.0f} iterations (median); duration / cold "
               f"{'n/a' if ratio is None else f'{ratio:.4f}'} (median of {rep['duration_ratio_samples']['count']})")
+        d = rep["deadline"]
+        if d is not None and d["updates"]:
+            print(f"  deadline {d['deadline_ms']:g} ms, {d['updates']} updates ({d['exempt']} new tasks without): "
+                  f"p50 {d['p50_ms']:.1f} ms, max {d['max_ms']:.1f} ms; sources "
+                  + ", ".join(f"{k} {v}" for k, v in d["source_counts"].items()))
     return 0
 
 

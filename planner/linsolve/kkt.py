@@ -120,8 +120,8 @@ class FallbackSolver:
     def __call__(self, **arguments) -> dict:
         sol = self.primary(**arguments)
         stats = dict(self.primary.stats())
-        if converged(stats):
-            self._stats = {**stats, "linear_solver": "ldl"}
+        if converged(stats) or stats.get("return_status") == "User_Requested_Stop":
+            self._stats = {**stats, "linear_solver": "ldl"}   # a stop asked for is no failure of the LDLᵀ
             return sol
         if self._fallback is None:
             self._fallback = self._build(with_mumps(self._options))

@@ -365,6 +365,11 @@ class NLP:
             self._solvers[key] = nlpsol(lambda o: ca.nlpsol("omniplan", "ipopt", problem, {**o, **extra}), options)
         return self._solvers[key]
 
+    @property
+    def shapes(self) -> dict:
+        """Shapes of the decision vector, the constraint rows and the parameter: ``{"x", "g", "p"}``."""
+        return {k: tuple(self._nlp[k].shape) for k in ("x", "g", "p")}
+
     @cached_property
     def expanded(self) -> dict:
         """The NLP expanded to SX once, with common subexpressions eliminated (CasADi's ``cse``), for

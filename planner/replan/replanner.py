@@ -19,139 +19,36 @@ a bad state is a status with a reason, never an exception.
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 import time
-from collections.abc import Mapping
 
 import numpy as np
 
 from planner.check.field import check_field
 from planner.check.verdict import verify
 from planner.errors import InfeasibleProblem
-from planner.motion.baselines import Samples
 from planner.ocp.transcription import Collocation
-from planner.problem.frozen import BoundaryState, Problem, require_boundaries
+from planner.problem.frozen import Problem, require_boundaries
 from planner.problem.layout import CircleObstacle
 from planner.replan.check import MeshCheck
+from planner.replan.deadline import (
+    STOP_INTERVALS,
+    DeadlineBudget,
+    WallClockStop,
+    limits_kept,
+    shifted_schedule,
+    stop_sweep,
+    stopping_plan,
+)
 from planner.replan.obstacles import circle_obstacles
+from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
-from planner.robot.model import HEADING, POSE, TWIST, to_world
+from planner.robot.model import HEADING, TWIST, to_world
 from planner.solve.attempt import guess_from_motion
 from planner.solve.backoff import tightened_scales
 from planner.solve.compiled import Job, Planner
 from planner.solve.options import SolverOptions
-from planner.solve.preflight import check_boundaries
-
-#: Keys of a start or goal dict (world frame: m, m, rad, m/s, m/s, rad/s).
-STATE_KEYS = ("x", "y", "phi", "vx", "vy", "omega")
-
-
-class ReplanStatus(str, enum.Enum):
-    """Outcome of one :meth:`Replanner.update`."""
-
-    OK = "ok"                          #: solved; verified unless the check is off
-    UNVERIFIED = "unverified"          #: solved, but the re-simulation check failed
-    NOT_CONVERGED = "not_converged"    #: the solver failed (also from the cubic guess, if tried)
-    INFEASIBLE = "infeasible"          #: bad boundary conditions, found before any solve
-
-
-@dataclasses.dataclass(frozen=True, kw_only=True)
-class ReplanResult:
-    """One re-planned motion.
-
-    Attributes
-    ----------
-    status : ReplanStatus
-    reason : str
-        Why it is not OK (or a note: "check off"); "" when OK and verified.
-    duration_s : float
-        Duration ``T`` [s] (``nan`` without a solution).
-    verified : bool
-        The re-simulation check ran and passed (never True with the check off).
-    solve_time_s : float
-        Wall time of the update (bounds, solve, check) [s].
-    iterations : int
-        Solver iterations (the fallback's included).
-    times_s : ndarray, shape (K+1,)
-        Control switching times [s].
-    voltages_V : ndarray, shape (K, N)
-        Held voltages [V].
-    t_s : ndarray, shape (n,)
-        Times of ``states`` [s]: the check grid, or the mesh and collocation points with the check off.
-    states : ndarray, shape (n, 6)
-        ``(x, y, phi, vx_body, vy_body, omega)`` [m, m, rad, m/s, m/s, rad/s].
-    accelerations : ndarray, shape (n, 3)
-        World accelerations [m/s^2, m/s^2, rad/s^2].
-    check : Verification or None
-        The check's figures (None with the check off or without a solution).
-    timings_s : dict
-        ``bounds``, ``solve``, ``check`` wall times [s].
-    fallback : bool
-        Whether the solve from the cubic guess was needed.
-    """
-
-    status: ReplanStatus
-    reason: str = ""
-    duration_s: float = math.nan
-    verified: bool = False
-    solve_time_s: float = 0.0
-    iterations: int = 0
-    times_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
-    voltages_V: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 0)))
-    t_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
-    states: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 6)))
-    accelerations: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
-    check: object = None
-    timings_s: dict = dataclasses.field(default_factory=dict)
-    fallback: bool = False
-
-    def sample(self, t) -> Samples:
-        """World-frame samples at times ``t`` [s], shape (n,) (clipped to ``[0, T]``; linear
-        interpolation of :attr:`states`; ``nan`` without a solution)."""
-        t = np.atleast_1d(np.asarray(t, float))
-        if len(self.t_s) == 0:
-            nan = np.full((len(t), 3), np.nan)
-            return Samples(t, nan, nan.copy(), nan.copy())
-        tc = np.clip(t, 0.0, self.t_s[-1])
-        X = self.states
-        vel = to_world(X[:, HEADING], X[:, TWIST])
-
-        def interp(Y):
-            return np.column_stack([np.interp(tc, self.t_s, Y[:, i]) for i in range(Y.shape[1])])
-
-        return Samples(t, interp(X[:, POSE]), interp(vel), interp(self.accelerations))
-
-
-def boundary_state(value, default: BoundaryState, which: str) -> BoundaryState:
-    """A :class:`BoundaryState` from a dict of :data:`STATE_KEYS` (missing keys: ``default``'s).
-
-    Raises
-    ------
-    ValueError
-        Unknown keys, a non-number, or a heading given for a goal whose heading is free (or the
-        reverse): the compiled NLP has one heading mode.
-    """
-    if value is None:
-        return default
-    if isinstance(value, BoundaryState):
-        if value.phi_free != default.phi_free:
-            raise ValueError(f"{which}: phi_free={value.phi_free}, but the compiled NLP has {default.phi_free}")
-        return value
-    if not isinstance(value, Mapping):
-        raise ValueError(f"{which}: expected a dict of {STATE_KEYS} or a BoundaryState, got {type(value).__name__}")
-    unknown = sorted(set(value) - set(STATE_KEYS))
-    if unknown:
-        raise ValueError(f"{which}: unknown key(s) {unknown}; expected some of {STATE_KEYS}")
-    if default.phi_free and "phi" in value:
-        raise ValueError(f"{which}: the problem's goal heading is free; 'phi' cannot be given")
-    old = dict(zip(STATE_KEYS, tuple(default.pose) + tuple(default.velocity), strict=True))
-    try:
-        v = {k: float(value.get(k, old[k])) for k in STATE_KEYS}
-    except (TypeError, ValueError):
-        raise ValueError(f"{which}: every value must be a number, got {dict(value)!r}") from None
-    return BoundaryState(pose=(v["x"], v["y"], v["phi"]), velocity=(v["vx"], v["vy"], v["omega"]),
-                         phi_free=default.phi_free)
+from planner.solve.preflight import check_boundaries, duration_lower_bound_s, speed_bound_m_s
 
 
 def held_problem(problem: Problem) -> Problem:
@@ -286,20 +183,51 @@ class Replanner:
         self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
         self.tol = float(tol)
-        self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol)
+        self._clock = WallClockStop(self.nlp.shapes) if solver.startswith("ipopt") else None
+        self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol, callback=self._clock)
         self._cold = build_cold_solver(self.nlp, self.options, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
         self.checker = MeshCheck(problem.robot, intervals, ppi, backend=check_backend)
-        self._point = None
+        import planner.field.geometry  # noqa: F401  (the preflight's field check, with shapely: now, not in an update)
+        self._stop = stop_sweep(problem.robot, STOP_INTERVALS)
+        self._stop_check = MeshCheck(problem.robot, STOP_INTERVALS, 3, backend=check_backend)
+        self._v_max = speed_bound_m_s(problem.robot)
+        self._point = self._followed = None
+        self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         first = self._cold_solve(job)
         if not converged(first[1]):
             raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
                                     f"{first[1].get('return_status')}")
         self._keep(first[0])
+        t0 = time.perf_counter()        # one warm solve from the first point: what an iteration costs
+        b = self._bounds(job, float(self.nlp.unpack(first[0]["x"])["T"]))
+        self._warm(x0=self._point[0], lam_x0=self._point[1], lam_g0=self._point[2], **b)
+        its = int(self._warm.stats().get("iter_count", 0))
+        iteration_s = (time.perf_counter() - t0) / (its + 1)
+        if self._clock is not None and its > 0:
+            iteration_s = self._clock.iteration_s
         self._first_point = self._point
         self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
+        self.budget = self._measured_budget(job, first[0], iteration_s)
+
+    def _measured_budget(self, job: Job, sol, iteration_s: float) -> DeadlineBudget:
+        """A :class:`DeadlineBudget` from one check of the first plan and one stop from its middle."""
+        v = self.nlp.unpack(sol["x"])
+        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        t0 = time.perf_counter()
+        sim, _ = self._checked(job, times, v["U"])
+        t1 = time.perf_counter()
+        self._stopping(job, sim.states[len(sim.states) // 2])
+        return DeadlineBudget(iteration_s=iteration_s, check_s=t1 - t0, stop_s=time.perf_counter() - t1)
+
+    def _stopping(self, job: Job, x0):
+        """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins."""
+        robot, m = self.problem.robot, self.problem.settings.margins
+        traction = robot.traction_limit_N * (1.0 - m.friction) if self.planner.cset.traction else None
+        return stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
+                             robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
 
     # ----------------------------------------------------------------- solving
     def _keep(self, sol) -> None:
@@ -308,6 +236,7 @@ class Replanner:
     def reset(self) -> None:
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
         self._point = self._first_point
+        self._followed, self._kept_last = None, True
 
     def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:
         return self.nlp.bounds(job.boundary(self.margins, interval_scale), (1e-3, 50 * T_s + 10))
@@ -339,7 +268,8 @@ class Replanner:
 
         return self.nlp.guess(T_new, state_at, control_on)
 
-    def update(self, start=None, goal=None, shift_s: float | None = None, obstacles=None) -> ReplanResult:
+    def update(self, start=None, goal=None, shift_s: float | None = None, obstacles=None,
+               deadline_ms: float | None = None) -> ReplanResult:
         """Plan from ``start`` to ``goal`` (dicts of :data:`STATE_KEYS` or :class:`BoundaryState`).
 
         Parameters
@@ -353,6 +283,14 @@ class Replanner:
             The circles now (at most ``max_obstacles``; a problem file's ``obstacles:`` entries,
             positions at the new plan's ``t = 0``); they replace the previous ones and stay until
             the next update that gives them. ``None``: unchanged.
+        deadline_ms : float, optional
+            Return within this many milliseconds of the call [ms] (IPOPT variants only): IPOPT is
+            stopped early enough to check what there is (:class:`~planner.replan.deadline.DeadlineBudget`);
+            the converged optimum if it verifies (``source`` ``"optimum"``), else the previous plan from
+            ``shift_s`` on if it still reaches the goal within every limit and clearance (``"shifted"``),
+            else the fastest stop (``"stop"``, status STOPPING; ``verified``: its limits hold). No cold
+            fallback solve. The next warm start is the last converged point (a stopped iterate is
+            not kept: measured, IPOPT restarted from one did not converge in 17 iterations).
 
         Returns
         -------
@@ -366,6 +304,13 @@ class Replanner:
             than ``max_obstacles`` or a bad obstacle entry (naming ``obstacles[i]`` and the key).
         """
         t0 = time.perf_counter()
+        t_end = None
+        if deadline_ms is not None:
+            if not (isinstance(deadline_ms, (int, float)) and math.isfinite(deadline_ms) and deadline_ms > 0):
+                raise ValueError(f"deadline_ms must be a number > 0, got {deadline_ms!r}")
+            if self._clock is None:
+                raise ValueError(f"deadline_ms needs an IPOPT solver variant, not {self.solver_name!r}")
+            t_end = t0 + 1e-3 * float(deadline_ms)
         s = boundary_state(start, self.problem.start, "start")
         g = boundary_state(goal, self.problem.goal, "goal")
         if obstacles is not None:
@@ -384,34 +329,93 @@ class Replanner:
         if job.no_motion():
             return ReplanResult(status=ReplanStatus.OK, duration_s=0.0, verified=self.check,
                                 reason="" if self.check else "check off", solve_time_s=time.perf_counter() - t0)
-        return self._solve(job, t0, shift_s)
+        bound = duration_lower_bound_s(q, self.planner.cset, self._v_max)
+        res = self._solve(job, t0, shift_s if self._kept_last else None, shift_s, t_end)
+        res = dataclasses.replace(res, duration_lower_bound_s=bound)
+        self._followed = (res.times_s, res.voltages_V) if res.status == ReplanStatus.OK else None
+        self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
+        return res
 
-    def _solve(self, job: Job, t0: float, shift_s) -> ReplanResult:
+    def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None) -> ReplanResult:
+        """One update's solve from the kept point (advanced by ``warm_shift_s`` [s]); ``shift_s``: how
+        far the start is along the previous plan returned (the shifted fallback's), ``t_end``: the deadline."""
         x, lam_x, lam_g = self._point
         b = self._bounds(job, float(self.nlp.unpack(x)["T"]))
-        if shift_s:
-            x = self.shifted(float(shift_s))
+        if warm_shift_s:
+            x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
-        sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
+        if self._clock is not None:
+            self._clock.reset(math.inf if t_end is None else t_end - self.budget.reserve_s)
+        try:
+            sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
+        finally:
+            if self._clock is not None:
+                self._clock.stop_at_s = math.inf
         stats = self._warm.stats()
         iterations, fell_back = int(stats.get("iter_count", 0)), False
-        if not converged(stats) and self.fallback:
+        if self._clock is not None and self._clock.calls > 1:
+            self.budget.observe("iteration", self._clock.iteration_s)
+        if not converged(stats) and self.fallback and t_end is None:
             sol, stats = self._cold_solve(job)
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
         t2 = time.perf_counter()
         timings = {"bounds": t1 - t0, "solve": t2 - t1, "check": 0.0}
         if not converged(stats):
-            return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=f"solver: {stats.get('return_status')}",
+            reason = f"solver: {stats.get('return_status')}"
+            if t_end is not None:
+                if stats.get("return_status") == "User_Requested_Stop":
+                    reason = f"the optimum was not reached by the deadline ({iterations} iterations)"
+                return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
+            return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,
                                 iterations=iterations, solve_time_s=time.perf_counter() - t0, timings_s=timings,
                                 fallback=fell_back)
         self._keep(sol)
-        return self._result(job, sol, t0, timings, iterations, fell_back)
+        res = self._result(job, sol, t0, timings, iterations, fell_back, t_end)
+        if t_end is not None and res.status != ReplanStatus.OK:
+            return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}")
+        return res
 
-    def _result(self, job: Job, sol, t0: float, timings: dict, iterations: int, fell_back: bool) -> ReplanResult:
+    def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
+                           why: str) -> ReplanResult:
+        """The shifted previous plan if it verifies, else the fastest stop (``update(deadline_ms=)``)."""
+        t1 = time.perf_counter()
+        x0 = job.x_start(self.nlp.model)
+        common = {"iterations": iterations, "timings_s": timings}
+        sched = None
+        if self._followed is not None and shift_s and not job.problem.field_layout.waypoints:
+            sched = shifted_schedule(*self._followed, float(shift_s), self.method.intervals)
+        if sched is not None:
+            sim, ver = self._checked(job, *sched)
+            self.budget.observe("check", time.perf_counter() - t1)
+            if ver.verified:
+                timings["check"] = time.perf_counter() - t1
+                timings["total"] = time.perf_counter() - t0
+                return ReplanResult(status=ReplanStatus.OK, reason=why, duration_s=float(sched[0][-1]),
+                                    verified=True, solve_time_s=timings["total"], times_s=sched[0],
+                                    voltages_V=sched[1], t_s=sim.t_s, states=sim.states,
+                                    accelerations=sim.accelerations, check=ver, source="shifted", **common)
+            why = f"{why}; the shifted plan: {'; '.join(ver.reasons)}"
+        t2 = time.perf_counter()
+        stop = self._stopping(job, x0)
+        self.budget.observe("stop", time.perf_counter() - t2)
+        timings["check"] = time.perf_counter() - t1
+        timings["total"] = time.perf_counter() - t0
+        if stop is None:
+            return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; no stop keeps the limits from here",
+                                solve_time_s=timings["total"], **common)
+        times, U, sim, ver = stop
+        kept = limits_kept(ver, self.options.tolerances.ratio)
+        return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; a stop (reaches no goal)",
+                            duration_s=float(times[-1]), verified=kept, solve_time_s=timings["total"],
+                            times_s=times, voltages_V=U, t_s=sim.t_s, states=sim.states,
+                            accelerations=sim.accelerations, check=ver, source="stop", **common)
+
+    def _result(self, job: Job, sol, t0: float, timings: dict, iterations: int, fell_back: bool,
+                t_end: float | None = None) -> ReplanResult:
         v = self.nlp.unpack(sol["x"])
         times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
         common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, "voltages_V": v["U"],
-                  "fallback": fell_back}
+                  "fallback": fell_back, "source": "optimum"}
         if not self.check:
             t, X, acc = self._mesh_states(v)
             timings["total"] = time.perf_counter() - t0
@@ -419,7 +423,9 @@ class Replanner:
                                 accelerations=acc, solve_time_s=timings["total"], timings_s=timings, **common)
         t1 = time.perf_counter()
         sim, ver = self._checked(job, times, v["U"])
-        if not ver.verified and self.backoff:
+        self.budget.observe("check", time.perf_counter() - t1)
+        room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s < t_end
+        if not ver.verified and self.backoff and room:
             backed = self._backed_off(job, sol, sim, ver, times)
             if backed is not None:
                 sol, v, times, sim, ver = backed

@@ -108,9 +108,11 @@ def _sqp(nlp, options: SolverOptions, qpsol: str, max_iter: int) -> ca.Function:
     return ca.nlpsol("omniplan_sqp", "sqpmethod", _problem(nlp, options), opts)
 
 
-def build_solver(nlp, options: SolverOptions, variant: str = "ipopt", tol: float = WARM_TOL) -> ca.Function:
+def build_solver(nlp, options: SolverOptions, variant: str = "ipopt", tol: float = WARM_TOL,
+                 callback: ca.Callback | None = None) -> ca.Function:
     """The warm-restart solver ``variant`` (:data:`VARIANTS`) of ``nlp``; ``tol``: IPOPT's tolerance
-    of the IPOPT variants (:data:`WARM_TOL`).
+    of the IPOPT variants (:data:`WARM_TOL`); ``callback``: IPOPT's ``iteration_callback`` (e.g.
+    :class:`planner.replan.deadline.WallClockStop`; the IPOPT variants only).
 
     Raises
     ------
@@ -119,12 +121,13 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt", tol: float
     NotImplementedError
         ``fatrop`` (see the module docstring).
     """
+    stop = {} if callback is None else {"iteration_callback": callback}
     if variant == "ipopt":
-        return nlp.solver(ipopt_options(options, warm=True, expand=True, tol=tol))
+        return nlp.solver({**ipopt_options(options, warm=True, expand=True, tol=tol), **stop})
     if variant == "ipopt-assembled":
-        return nlp.solver(ipopt_options(options, warm=True, expand=False, tol=tol), assembled=True)
+        return nlp.solver({**ipopt_options(options, warm=True, expand=False, tol=tol), **stop}, assembled=True)
     if variant == "ipopt-mx":
-        return nlp.solver(ipopt_options(options, warm=True, expand=False, tol=tol), assembled=False)
+        return nlp.solver({**ipopt_options(options, warm=True, expand=False, tol=tol), **stop}, assembled=False)
     if variant in ("sqp-qrqp", "sqp-osqp"):
         return _sqp(nlp, options, variant.split("-")[1], 20)
     if variant == "rti-qrqp":

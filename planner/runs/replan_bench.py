@@ -42,6 +42,7 @@ import time
 import numpy as np
 
 from planner.linsolve.kkt import resolved
+from planner.replan.deadline import SOURCES, limits_kept
 from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner, held_problem
 from planner.robot.model import to_body
 from planner.solve.compiled import Planner
@@ -58,6 +59,9 @@ MPC_NOISE = (2e-3, 1e-2, 1e-2, 1e-2)
 OPPONENT_FIELD_M, OPPONENT_RADIUS_M, OPPONENT_SPEED_M_S = (4.5, 3.0), 0.09, 2.0
 OPPONENT_TURN_CHANCE, OPPONENTS_MAX = 0.05, 6
 
+
+#: Statuses whose plan the scenarios' robot follows (the next start is on it): a stop under a deadline too.
+FOLLOWED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED, ReplanStatus.STOPPING)
 
 def _state_dict(b) -> dict:
     return dict(zip(STATE_KEYS, tuple(b.pose) + tuple(b.velocity), strict=True))
@@ -128,7 +132,7 @@ class _Mpc:
         self.rng = rng
 
     def next(self, plan):
-        ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
+        ok = plan is not None and plan.status in FOLLOWED
         if not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
             return None, None, None, plan is not None
         return _measured_start(self.problem, self.rng, plan), None, MPC_DT_S, False
@@ -143,7 +147,7 @@ class _MovingStart:
         self.goal, self.updates = None, 0
 
     def next(self, plan):
-        ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+        ok = plan is not None and plan.status in FOLLOWED and plan.duration_s > 0
         self.updates += 1
         if (self.goal is None or self.updates % MOVING_GOAL_EVERY == 0
                 or (ok and plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S)):
@@ -194,7 +198,7 @@ class _Opponents:
 
     def next(self, plan):
         self._move()
-        ok = plan is not None and plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+        ok = plan is not None and plan.status in FOLLOWED and plan.duration_s > 0
         if self.goal is None or not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
             self.start, self.goal = self._crossing()
             return self.start, self.goal, None, False
@@ -250,9 +254,17 @@ def _summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances
             "min_clearance_m": float(np.min(clearances)) if clearances else None}
 
 
+def _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms) -> dict:
+    """The figures of the updates that had a deadline (a new task's first update has none)."""
+    return {"deadline_ms": float(deadline_ms), "updates": len(bound_ms), "exempt": int(exempt),
+            **({} if not bound_ms else _percentiles(bound_ms)),
+            "source_counts": {k: sources.count(k) for k in (*SOURCES, "none")},
+            "limits_kept_fraction": float(np.mean(kept)) if kept else None}
+
+
 def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", intervals: int = 100,
                   solver: str = "ipopt", seed: int = 0, reference_every: int = 50, check: bool = True,
-                  shift: bool = False, **replanner_kw) -> dict:
+                  shift: bool = False, deadline_ms: float | None = None, **replanner_kw) -> dict:
     """Run ``count`` updates of one scenario and summarise them.
 
     Parameters
@@ -275,6 +287,11 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     shift : bool
         ``mpc``, ``moving_start``: shift the warm point by 20 ms (default off: measured no fewer
         iterations, same latency).
+    deadline_ms : float, optional
+        Each update's deadline [ms] (``Replanner.update(deadline_ms=)``; the scenario's advance is
+        passed as ``shift_s`` so that the shifted previous plan can be a fallback). A new task's first
+        update (a start not on the previous plan: a new crossing, a reset) has none: it is made
+        before the robot sets off (counted in ``deadline_exempt``). The robot follows a stop.
     **replanner_kw
         More :class:`Replanner` arguments (``check_backend``, ``check_factor``, ``fallback`` ...).
 
@@ -283,7 +300,10 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     dict
         ``count``, ``p50_ms``, ``p90_ms``, ``p99_ms``, ``max_ms``, ``verified_fraction``,
         ``duration_ratio_median`` (and min, max, ``duration_ratio_samples``), ``solver``,
-        ``iterations_median``, ``status_counts``, ``time_split_ms_median`` ...
+        ``iterations_median``, ``status_counts``, ``time_split_ms_median``, ``deadline`` (None
+        without; else over the updates that had one: ``updates``, ``exempt``, ``p50_ms`` ...
+        ``max_ms``, ``source_counts`` of ``optimum``, ``shifted``, ``stop``, ``none``, and
+        ``limits_kept_fraction``: returned plans whose check found every planned limit kept) ...
     """
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario must be one of {SCENARIOS}, got {scenario!r}")
@@ -296,12 +316,22 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     gen = _GENERATORS[scenario](problem, rng)
     reference, method = held_planner(problem), rp.method   # the reference solves on the same mesh
     ms, its, statuses, ratios, split, plan, fallbacks, clearances = [], [], [], [], [], None, 0, []
+    sources, kept, exempt, bound_ms = [], [], 0, []
     for i in range(count):
         start, goal, dt, reset = gen.next(plan)
         obstacles = gen.obstacles() if hasattr(gen, "obstacles") else None
         if reset:
             rp.reset()
-        plan = rp.update(start=start, goal=goal, shift_s=dt if shift else None, obstacles=obstacles)
+        shift_s = dt if (shift or deadline_ms is not None) else None
+        # a new task's first plan (a start not on the previous plan) is made before the robot sets off
+        deadline = deadline_ms if dt is not None else None
+        exempt += deadline_ms is not None and deadline is None
+        plan = rp.update(start=start, goal=goal, shift_s=shift_s, obstacles=obstacles, deadline_ms=deadline)
+        if deadline is not None:
+            sources.append(plan.source or "none")
+            bound_ms.append(1e3 * plan.solve_time_s)
+            if plan.check is not None:
+                kept.append(limits_kept(plan.check, rp.options.tolerances.ratio))
         if plan.check is not None and np.isfinite(plan.check.min_clearance_m):
             clearances.append(plan.check.min_clearance_m)
         ms.append(1e3 * plan.solve_time_s)
@@ -315,6 +345,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     return {**_summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances, check, reference_every),
             "solver": solver, "intervals": int(intervals), "fallbacks": int(fallbacks),
             "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
+            "deadline": (None if deadline_ms is None
+                         else _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms)),
             "wall_s": time.perf_counter() - t0}
 
 

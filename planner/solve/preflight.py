@@ -131,13 +131,53 @@ def _time_bound_s(distance_m: float, v_max: float, v0: float, a_max: float) -> f
     return float(bound)
 
 
+def _accel_bound(robot, cset: ConstraintSet) -> float:
+    """The largest translational acceleration [m/s^2] the tyres give when traction is planned
+    (``mu g``: each wheel's ground force at most ``mu m g / N``), else ``inf``."""
+    return (robot.wheel_count * robot.traction_limit_N / robot.mass_kg if cset.name != "no_slip_off"
+            else float("inf"))
+
+
+def arrival_bounds(problem: Problem, cset: ConstraintSet, v_max_m_s: float | None = None):
+    """Lower bounds on the arrival time at each waypoint and at the goal, in order.
+
+    The straight-line distance through the earlier points (less their tolerances) at most at
+    ``v_max_m_s`` (default :func:`speed_bound_m_s`), and from the start's speed with at most
+    :func:`_accel_bound`: no motion gets there sooner.
+
+    Yields
+    ------
+    (where, window, distance_m, bound_s) : str, TimeWindow, float, float
+        ``"waypoints[k]"`` or ``"goal"``, its time window, the distance [m] and the bound [s].
+    """
+    layout = problem.field_layout
+    robot = problem.robot
+    v_max = speed_bound_m_s(robot) if v_max_m_s is None else float(v_max_m_s)
+    a_max = _accel_bound(robot, cset)
+    v0 = problem.start.speed_m_s
+    points = [(f"waypoints[{k}]", np.array(w.position), w.tolerance_m, w.window)
+              for k, w in enumerate(layout.waypoints)]
+    points.append(("goal", np.asarray(problem.goal.pose[:2], float), 0.0, layout.goal_window))
+    here, distance = np.asarray(problem.start.pose[:2], float), 0.0
+    for where, p, tol, window in points:
+        distance += max(0.0, float(np.hypot(*(p - here))) - tol)
+        here = p
+        yield where, window, distance, _time_bound_s(distance, v_max, v0, a_max)
+
+
+def duration_lower_bound_s(problem: Problem, cset: ConstraintSet, v_max_m_s: float | None = None) -> float:
+    """A lower bound [s] on the duration of any motion of ``problem`` (its goal's
+    :func:`arrival_bounds`): what a time-optimal plan is measured against."""
+    return float(list(arrival_bounds(problem, cset, v_max_m_s))[-1][3])
+
+
 def check_windows(problem: Problem, cset: ConstraintSet) -> None:
     """Reject a waypoint's or the goal's ``not_after_s`` below a lower bound on the time to get there.
 
     The bound: the straight-line distance through the earlier points (less their tolerances) at
     most at :func:`speed_bound_m_s`, and from the start's speed with at most the acceleration the
     tyres can give the body when traction is planned (``mu g``: each wheel's ground force is at
-    most ``mu m g / N``): no motion gets there sooner.
+    most ``mu m g / N``): no motion gets there sooner (:func:`arrival_bounds`).
 
     Raises
     ------
@@ -146,21 +186,12 @@ def check_windows(problem: Problem, cset: ConstraintSet) -> None:
         and ``"lower_bound_s"``.
     """
     layout = problem.field_layout
-    points = [(f"waypoints[{k}]", np.array(w.position), w.tolerance_m, w.window)
-              for k, w in enumerate(layout.waypoints)]
-    points.append(("goal", np.asarray(problem.goal.pose[:2], float), 0.0, layout.goal_window))
-    if not any(w.not_after_s is not None for *_, w in points):
+    if all(w.window.not_after_s is None for w in layout.waypoints) and layout.goal_window.not_after_s is None:
         return
     robot = problem.robot
     v_max = speed_bound_m_s(robot)
-    a_max = (robot.wheel_count * robot.traction_limit_N / robot.mass_kg if cset.name != "no_slip_off"
-             else float("inf"))
-    v0 = problem.start.speed_m_s
-    here, distance = np.asarray(problem.start.pose[:2], float), 0.0
-    for where, p, tol, window in points:
-        distance += max(0.0, float(np.hypot(*(p - here))) - tol)
-        here = p
-        bound = _time_bound_s(distance, v_max, v0, a_max)
+    a_max = _accel_bound(robot, cset)
+    for where, window, distance, bound in arrival_bounds(problem, cset, v_max):
         if window.not_after_s is not None and window.not_after_s < bound:
             accel = f" and accelerates at most {a_max:.2f} m/s^2" if np.isfinite(a_max) else ""
             raise InfeasibleProblem(

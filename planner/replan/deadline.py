@@ -1,0 +1,308 @@
+"""What a re-plan under a deadline returns when the optimum is not there in time.
+
+:meth:`Replanner.update(..., deadline_ms=D) <planner.replan.replanner.Replanner.update>` stops IPOPT
+through :class:`WallClockStop` (IPOPT's iteration callback; it ends the solve at the first
+iteration that ends after its stop time) early enough to check what it returns, and falls back,
+in this order, to
+
+``"shifted"``
+    the previous plan's held voltages from the new start's time on (:func:`shifted_schedule`),
+    re-simulated from the new start and checked against the new goal, limits and obstacles;
+``"stop"``
+    the fastest stop inside the cones (:func:`fastest_stop`): the world twist scaled down along
+    its own direction, ``V(t) = sigma(t) V0`` with ``sigma`` from 1 to 0, at each ``sigma`` the
+    largest deceleration whose voltages and traction (affine in ``d sigma / dt`` at a given
+    ``sigma``) stay within the limits. The wheel speeds fall with ``sigma`` (the Velocity Cone is
+    convex and holds 0); the plan reaches no goal.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from planner.check.verdict import verify
+from planner.robot.geometry import to_world
+
+#: The slow-down's share of its largest value, tried in turn until the stop's check passes.
+STOP_SAFETY = (0.9, 0.7)
+#: Intervals of a stop (the first half at the start's slow-down; the slow-down decays along each).
+STOP_INTERVALS = 60
+#: A stop that would last longer than this [s] is none (the limits leave almost no slow-down).
+MAX_STOP_S = 30.0
+#: Sources of a plan returned under a deadline (``ReplanResult.source``).
+SOURCES = ("optimum", "shifted", "stop")
+
+
+class DeadlineBudget:
+    """What an update under a deadline leaves time for after IPOPT: running estimates [s] of one
+    iteration, one check and one stop (its sweep and its check), each the larger of the newest
+    measure and 0.98 of the previous estimate (a slowly forgetting maximum).
+
+    IPOPT is stopped :attr:`reserve_s` before the deadline: one more iteration (the callback ends
+    the solve at the first iteration that ends after its stop time), the optimum's check, the
+    shifted plan's check, a stop and 1 ms.
+    """
+
+    DECAY = 0.98
+
+    def __init__(self, iteration_s: float, check_s: float, stop_s: float):
+        self.iteration_s, self.check_s, self.stop_s = float(iteration_s), float(check_s), float(stop_s)
+
+    def observe(self, kind: str, seconds: float) -> None:
+        """Fold one measure of ``kind`` (``"iteration"``, ``"check"`` or ``"stop"``) in."""
+        name = f"{kind}_s"
+        setattr(self, name, max(self.DECAY * getattr(self, name), float(seconds)))
+
+    @property
+    def reserve_s(self) -> float:
+        """How long before the deadline IPOPT is stopped [s]."""
+        return self.iteration_s + 2.0 * self.check_s + self.stop_s + 1e-3
+
+
+def limits_kept(check, tol: float) -> bool:
+    """Whether every limit the plan was planned under is within ``tol`` (a ratio) on its check."""
+    return all(e.ratio <= tol for e in check.limits.values() if e.checked)
+
+
+def stopping_plan(robot, sweep, checker, x0, constraints, traction_N, voltage_V, tolerances):
+    """The fastest stop from ``x0`` (:func:`fastest_stop`) re-simulated by ``checker`` and checked
+    against ``constraints``' limits (the goal: rest where it ends); the first of
+    :data:`STOP_SAFETY` that keeps them.
+
+    Returns
+    -------
+    (times_s, voltages_V, sim, check) or None
+        None when the robot cannot slow down at all; at rest, standing still (duration 0).
+    """
+    out = None
+    K, N = sweep.size2_in(1), robot.wheel_count
+    at_rest = float(np.abs(np.asarray(x0, float)[3:]).max()) < 1e-9
+    for safety in STOP_SAFETY:
+        stop = (np.zeros(K + 1), np.zeros((K, N)), None) if at_rest else fastest_stop(sweep, x0, traction_N,
+                                                                                       voltage_V, safety=safety)
+        if stop is None:
+            return out
+        times, U, _ = stop
+        sim = checker.run(x0, times, U)
+        end = sim.states[-1]
+        check = verify(robot, sim, end[:3], (0.0, 0.0, 0.0), True, constraints, tolerances, checker.description)
+        out = (times, U, sim, check)
+        if limits_kept(check, tolerances.ratio):
+            break
+    return out
+
+
+class WallClockStop(ca.Callback):
+    """IPOPT's ``iteration_callback`` that asks it to stop once ``time.perf_counter()`` passes
+    :attr:`stop_at_s` (default ``inf``: never). One per solver; set :attr:`stop_at_s` before a call.
+
+    Measured: 0.06-0.07 ms per iteration (3 % of an iteration of 100 Hermite-Simpson intervals).
+
+    Parameters
+    ----------
+    shapes : dict
+        Shapes of the NLP's ``"x"``, ``"g"`` and ``"p"`` (:attr:`NLP.shapes
+        <planner.ocp.transcription.NLP.shapes>`): IPOPT's iterate is handed to the callback.
+    """
+
+    def __init__(self, shapes: dict):
+        ca.Callback.__init__(self)
+        shapes = {"x": shapes["x"], "f": (1, 1), "g": shapes["g"], "lam_x": shapes["x"], "lam_g": shapes["g"],
+                  "lam_p": shapes["p"]}
+        self._sparsity = [ca.Sparsity.dense(*shapes[ca.nlpsol_out(i)]) for i in range(ca.nlpsol_n_out())]
+        self.stop_at_s = math.inf
+        self.stopped = 0
+        self.calls = 0                        # since reset(): IPOPT's iterations + 1
+        self.first_s = self.last_s = math.nan  # perf_counter() of the first and the last call
+        self.construct("omniplan_wall_clock_stop", {})
+
+    def reset(self, stop_at_s: float = math.inf) -> None:
+        """Arm for one solve: stop after ``stop_at_s`` (``perf_counter`` seconds)."""
+        self.stop_at_s, self.calls, self.first_s, self.last_s = float(stop_at_s), 0, math.nan, math.nan
+
+    @property
+    def iteration_s(self) -> float:
+        """Wall time of one iteration of the last solve, its set-up excluded [s] (``nan``: < 1)."""
+        return (self.last_s - self.first_s) / (self.calls - 1) if self.calls > 1 else math.nan
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "stop"
+
+    def get_sparsity_in(self, i):
+        return self._sparsity[i]
+
+    def eval(self, arg):
+        now = time.perf_counter()
+        self.calls += 1
+        self.first_s = now if self.calls == 1 else self.first_s
+        self.last_s = now
+        if now > self.stop_at_s:
+            self.stopped += 1
+            return [1]
+        return [0]
+
+
+def shifted_schedule(times_s, voltages_V, dt_s: float, intervals: int):
+    """The held-voltage schedule of a plan from ``dt_s`` [s] on, padded to ``intervals`` intervals.
+
+    Parameters
+    ----------
+    times_s : array_like, shape (K+1,)
+    voltages_V : array_like, shape (K, N)
+    dt_s : float
+        How far the new start is along the plan [s] (``0 < dt_s < times_s[-1]``).
+    intervals : int
+        Intervals of the returned schedule (the plan's own ``K``): zero-length ones hold the last
+        voltages at the end.
+
+    Returns
+    -------
+    (times_s, voltages_V) : ndarray (intervals+1,), ndarray (intervals, N), or None
+        None when ``dt_s`` is not inside the plan.
+    """
+    times = np.asarray(times_s, float)
+    U = np.asarray(voltages_V, float)
+    if not (0.0 < dt_s < times[-1]):
+        return None
+    k = int(np.clip(np.searchsorted(times, dt_s, side="right") - 1, 0, len(U) - 1))
+    t_new = np.concatenate([[0.0], times[k + 1:] - dt_s])
+    U_new = U[k:]
+    pad = intervals - len(U_new)
+    t_new = np.concatenate([t_new, np.full(pad, t_new[-1])])
+    U_new = np.vstack([U_new, np.repeat(U_new[-1:], pad, axis=0)])
+    return t_new, U_new
+
+
+def _rk4(f, x, E, h, steps: int):
+    """Classical RK4 of ``f(x, E)`` over ``h`` in ``steps`` fixed steps (SX)."""
+    dt, xk = h / steps, x
+    for _ in range(steps):
+        k1 = f(xk, E)
+        k2 = f(xk + dt / 2 * k1, E)
+        k3 = f(xk + dt / 2 * k2, E)
+        k4 = f(xk + dt * k3, E)
+        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return xk
+
+
+def _largest_slow_down(a, b, limit):
+    """``(lo, hi)`` (SX): the ``s <= 0`` with ``|a_i + s b_i| <= limit`` for every ``i`` is
+    ``[lo, hi]`` (none when ``lo > hi``)."""
+    lo, hi = -ca.inf, 0.0
+    for i in range(a.shape[0]):
+        flat = ca.fabs(b[i]) < 1e-12
+        safe_b = ca.if_else(flat, 1.0, b[i])
+        s1, s2 = (-limit - a[i]) / safe_b, (limit - a[i]) / safe_b
+        lo = ca.fmax(lo, ca.if_else(flat, ca.if_else(ca.fabs(a[i]) > limit, ca.inf, -ca.inf), ca.fmin(s1, s2)))
+        hi = ca.fmin(hi, ca.if_else(flat, ca.inf, ca.fmax(s1, s2)))
+    return lo, hi
+
+
+def stop_sweep(robot, intervals: int, steps: int = 8) -> ca.Function:
+    """The compiled stop of :func:`fastest_stop`: ``sweep(x0, P) -> (x_end, E, h)`` over ``intervals``.
+
+    Each interval, at the predicted state ``x`` (body twist ``v``, world twist ``V``), with
+    ``sigma = |W V| / size0`` (``W = diag(1, 1, length_m)``) what is left of the start's twist: the
+    body-frame twist derivative under voltages ``E`` is affine, ``A + B E`` (the EOM,
+    :attr:`Robot.dynamics <planner.robot.model.Robot.dynamics>`), and so is the traction
+    (:attr:`Robot.traction_function <planner.robot.model.Robot.traction_function>`); the least-norm
+    ``E(s) = E0 + s E1`` gives the world acceleration ``s V / sigma``; the largest ``-s`` keeping
+    ``|E| <= voltage_V`` and ``|T| <= traction_N`` is a closed form per wheel; ``safety`` of it is held
+    for ``min(sigma, dsigma) / rate``.
+
+    ``P`` (columns, one per interval): ``size0, length_m, voltage_V, traction_N, safety, dsigma``.
+    """
+    f, trac = robot.dynamics, robot.traction_function
+    nx, nu = f.size1_in(0), f.size1_in(1)
+    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", 6)
+    size0, length, volt, tract, safety, dsig = (p[i] for i in range(6))
+    c, sn = ca.cos(x[2]), ca.sin(x[2])
+    v = x[3:6]
+    V = ca.vertcat(c * v[0] - sn * v[1], sn * v[0] + c * v[1], v[2])
+    sigma = ca.sqrt(V[0] ** 2 + V[1] ** 2 + (length * V[2]) ** 2) / size0
+    d = V / ca.fmax(sigma, 1e-9)                                       # world acceleration per unit s
+    d_body = ca.vertcat(c * d[0] + sn * d[1], -sn * d[0] + c * d[1], d[2])
+    spin = v[2] * ca.vertcat(-v[1], v[0], 0.0)                          # omega S v
+    E_sym = ca.SX.sym("E", nu)
+    twist_dot = f(x, E_sym)[3:6]
+    B = ca.jacobian(twist_dot, E_sym)
+    A = ca.substitute(twist_dot, E_sym, ca.DM.zeros(nu))
+    Bp = B.T @ ca.inv(B @ B.T)
+    E0 = Bp @ (-spin - A)
+    E1 = Bp @ d_body
+    T0 = trac(x, E0)
+    T1 = trac(x, E0 + E1) - T0
+    lo_v, hi_v = _largest_slow_down(E0, E1, volt)
+    lo_t, hi_t = _largest_slow_down(T0, T1, tract)
+    lo, hi = ca.fmax(lo_v, lo_t), ca.fmin(hi_v, hi_t)
+    rate = ca.if_else(ca.logic_and(lo <= hi, lo > -ca.inf), -lo, 0.0) * safety
+    moving = ca.logic_and(sigma > 1e-4, rate > 0)
+    h = ca.if_else(moving, ca.fmin(sigma, dsig) / ca.fmax(rate, 1e-12), 0.0)
+    E = E0 - rate * E1
+    step = ca.Function("stop_step", [x, p], [_rk4(f, x, E, h, steps), E, h])
+    return step.mapaccum("omniplan_stop", int(intervals))
+
+
+def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V: float,
+                 safety: float = STOP_SAFETY[0], length_m: float = 0.1):
+    """Held voltages that bring the robot at ``state0`` to rest (:func:`stop_sweep`).
+
+    The world twist shrinks along its own direction (``-V / sigma`` per unit rate: what is left of
+    the start twist goes at the same pace in each component); each interval starts at the predicted
+    state and holds the voltages that give ``safety`` times the largest slow-down there. Braking,
+    the back EMF falls along an interval, and with it the braking torque: the traction is largest
+    at its start, where it is computed. The intervals share the start twist out evenly, the last
+    takes what is left; zero-length intervals follow an early end.
+
+    Parameters
+    ----------
+    sweep : casadi.Function
+        :func:`stop_sweep` of the robot (``intervals`` intervals).
+    state0 : array_like, shape (6,)
+        ``(x, y, phi, vx_body, vy_body, omega)`` [m, m, rad, m/s, m/s, rad/s].
+    traction_N : float or None
+        Traction limit per wheel [N] (None: not limited).
+    voltage_V : float
+        Voltage limit [V].
+    safety : float
+        Share of the largest slow-down (0 < safety <= 1).
+    length_m : float
+        Length that weighs the turn rate in the twist's size ``|(vx, vy, length_m omega)|`` [m].
+
+    Returns
+    -------
+    (times_s, voltages_V, end_state) : ndarray (K+1,), ndarray (K, N), ndarray (6,); or None
+        None when the robot is at rest, cannot slow down at all, or would take more than
+        :data:`MAX_STOP_S`.
+    """
+    x = np.asarray(state0, float)
+    V = to_world(x[2], x[3:])
+    size0 = float(np.linalg.norm(V * np.array([1.0, 1.0, length_m])))
+    K = sweep.size2_in(1)
+    if size0 < 1e-9:
+        return None
+    dsig = np.full(K, 2.0 / K)   # half the intervals at the start rate; the slow-down decays along each
+    dsig[-1] = 1.0
+    tract = 1e12 if traction_N is None else float(traction_N)
+    P = np.vstack([np.full((5, K), [[size0], [length_m], [float(voltage_V)], [tract], [float(safety)]]), dsig])
+    X, E, h = (np.asarray(r) for r in sweep(x, P))
+    if h[0, 0] <= 0 or not (np.all(np.isfinite(X)) and np.sum(h) <= MAX_STOP_S):
+        return None
+    return np.concatenate([[0.0], np.cumsum(h.ravel())]), E.T, X[:, -1]
+
+
+__all__ = ["SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "DeadlineBudget", "WallClockStop", "fastest_stop",
+           "limits_kept", "shifted_schedule", "stop_sweep", "stopping_plan"]

@@ -1,0 +1,142 @@
+"""Re-planning under a deadline: what comes back when the optimum is not there in time.
+
+The stop is re-simulated here by SciPy's integrator (not the re-planner's RK4 sweep) and its
+traction, voltages and final speed measured against the limits; its duration is compared with the
+bound that Newton's law gives (no wheel pushes harder than its traction limit). The shifted plan is
+compared with the plan it comes from at the same times. IPOPT stopped by the wall-clock callback
+returns ``User_Requested_Stop`` and is not solved again with MUMPS; without a stop time it gives the
+plain solver's plan. No test here asserts a wall-clock time (the benchmark measures them).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.replan.deadline import (
+    STOP_INTERVALS,
+    DeadlineBudget,
+    fastest_stop,
+    limits_kept,
+    shifted_schedule,
+    stop_sweep,
+)
+from planner.replan.replanner import Replanner, ReplanStatus
+from planner.robot.model import to_world
+from planner.solve.preflight import duration_lower_bound_s
+
+
+@pytest.fixture(scope="module")
+def rp(table3):
+    return Replanner(table3, intervals=60)
+
+
+@pytest.fixture(scope="module")
+def plan(rp):
+    rp.reset()
+    return rp.update()
+
+
+def test_the_fastest_stop_keeps_traction_and_voltage_on_an_independent_integrator(rp, plan, table3):
+    robot = table3.robot
+    sweep = stop_sweep(robot, STOP_INTERVALS)
+    tested = 0
+    for x0 in plan.states[5::40]:
+        V0 = to_world(x0[2], x0[3:])
+        if np.hypot(*V0[:2]) < 0.2:
+            continue
+        times, U, _ = fastest_stop(sweep, x0, robot.traction_limit_N, robot.voltage_max_V, safety=0.9)
+        t, X, E = robot.simulate(x0, times, U, t_eval=np.linspace(0, times[-1], 400))
+        T = robot.traction_from_controls(X, E)
+        assert np.abs(T).max() <= 0.9 * robot.traction_limit_N * 1.01       # the slow-down's share, 1 % between points
+        assert np.abs(U).max() <= robot.voltage_max_V
+        v_end = to_world(X[-1, 2], X[-1, 3:])
+        assert np.hypot(*v_end[:2]) < 2e-3 and abs(v_end[2]) < 2e-2          # at rest
+        # Newton: the wheels push the body with at most N T_max, so it cannot stop sooner than this
+        newton_s = np.hypot(*V0[:2]) * robot.mass_kg / (robot.wheel_count * robot.traction_limit_N)
+        assert times[-1] >= newton_s
+        assert times[-1] <= 3.0 * newton_s                                  # and it is not much slower
+        tested += 1
+    assert tested >= 3
+
+
+def test_the_shifted_schedule_is_the_same_motion_from_the_later_state(plan, table3):
+    robot = table3.robot
+    dt = 0.37 * plan.duration_s
+    times, U = shifted_schedule(plan.times_s, plan.voltages_V, dt, len(plan.voltages_V))
+    assert times.shape == plan.times_s.shape and U.shape == plan.voltages_V.shape
+    x_dt = robot.simulate(plan.states[0], plan.times_s, plan.voltages_V, t_eval=[dt])[1][-1]
+    t_eval = np.linspace(0.0, times[-1], 7)
+    _, later, _ = robot.simulate(x_dt, times, U, t_eval=t_eval)
+    _, whole, _ = robot.simulate(plan.states[0], plan.times_s, plan.voltages_V, t_eval=t_eval + dt)
+    assert np.abs(later - whole).max() < 1e-6
+    assert shifted_schedule(plan.times_s, plan.voltages_V, plan.duration_s + 1.0, len(plan.voltages_V)) is None
+
+
+def test_a_far_deadline_gives_the_plain_optimum(rp, table3):
+    goal = {"x": 1.5, "y": 1.8}
+    rp.reset()
+    plain = rp.update(goal=goal)
+    rp.reset()
+    timed = rp.update(goal=goal, deadline_ms=1e7)
+    assert timed.source == plain.source == "optimum"
+    assert timed.status is ReplanStatus.OK and timed.verified
+    assert timed.duration_s == pytest.approx(plain.duration_s, rel=1e-9)
+    assert timed.iterations == plain.iterations
+    assert timed.duration_lower_bound_s <= timed.duration_s
+    assert timed.duration_lower_bound_s == pytest.approx(duration_lower_bound_s(
+        table3.replace(goal=table3.goal.__class__(pose=(1.5, 1.8, table3.goal.pose[2]),
+                                                  velocity=table3.goal.velocity)), rp.planner.cset))
+
+
+def test_no_time_and_the_plan_followed_gives_the_shifted_plan(rp, table3):
+    rp.reset()
+    first = rp.update()
+    dt = 0.02
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
+    assert res.source == "shifted" and res.status is ReplanStatus.OK and res.verified, res.reason
+    assert res.duration_s == pytest.approx(first.duration_s - dt, abs=1e-9)
+    assert "deadline" in res.reason
+    assert limits_kept(res.check, 1.005)
+
+
+def test_no_time_and_a_new_goal_gives_a_stop_that_keeps_the_limits(rp, table3):
+    rp.reset()
+    first = rp.update()
+    dt = 0.5 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    res = rp.update(start=start, goal={"x": -1.0, "y": 0.5}, shift_s=dt, deadline_ms=1e-6)
+    assert res.source == "stop" and res.status is ReplanStatus.STOPPING, res.reason
+    assert res.verified and "reaches no goal" in res.reason
+    robot = table3.robot
+    x0 = res.states[0]
+    _, X, E = robot.simulate(x0, res.times_s, res.voltages_V, t_eval=np.linspace(0, res.times_s[-1], 300))
+    assert np.abs(robot.traction_from_controls(X, E)).max() <= 1.005 * robot.traction_limit_N
+    assert np.hypot(*to_world(X[-1, 2], X[-1, 3:])[:2]) < 2e-3
+    assert math.isfinite(res.duration_lower_bound_s)
+
+
+def test_a_stopped_solve_is_not_made_again_with_mumps(rp):
+    before = getattr(rp._warm, "fallbacks", 0)
+    rp.reset()
+    rp.update(goal={"x": 0.5, "y": 2.5}, deadline_ms=1e-6)
+    assert getattr(rp._warm, "fallbacks", 0) == before
+    assert rp._warm.stats()["return_status"] == "User_Requested_Stop"
+
+
+def test_the_budget_forgets_slowly():
+    b = DeadlineBudget(iteration_s=0.002, check_s=0.004, stop_s=0.003)
+    assert b.reserve_s == pytest.approx(0.002 + 2 * 0.004 + 0.003 + 1e-3)
+    b.observe("check", 0.010)
+    assert b.check_s == 0.010
+    b.observe("check", 0.001)
+    assert b.check_s == pytest.approx(0.98 * 0.010)
+
+
+@pytest.mark.parametrize("bad", [0, -5, math.nan, math.inf, "10"])
+def test_a_bad_deadline_is_a_value_error(rp, bad):
+    with pytest.raises(ValueError, match="deadline_ms"):
+        rp.update(deadline_ms=bad)
