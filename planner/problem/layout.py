@@ -163,6 +163,18 @@ class CircleObstacle:
         v, a = np.asarray(self.velocity_m_s), np.asarray(self.acceleration_m_s2)
         return np.asarray(self.center) + v * s + 0.5 * a * s**2
 
+    def later(self, t_s: float) -> "CircleObstacle":
+        """The same motion seen from ``t_s`` [s] on: its ``t = 0`` at ``t_s`` (position, velocity and
+        the time left before it stops re-based; the acceleration as long as it lasts)."""
+        t = max(float(t_s), 0.0)
+        s = t if self.until_s is None else min(t, self.until_s)
+        stopped = self.until_s is not None and t >= self.until_s
+        v = (0.0, 0.0) if stopped else tuple(float(v + a * s) for v, a in
+                                             zip(self.velocity_m_s, self.acceleration_m_s2, strict=True))
+        return CircleObstacle(center=tuple(float(c) for c in self.center_at(t)), radius_m=self.radius_m,
+                              velocity_m_s=v, acceleration_m_s2=(0.0, 0.0) if stopped else self.acceleration_m_s2,
+                              until_s=None if self.until_s is None else max(self.until_s - t, 0.0))
+
     def at(self, t_s: float) -> "CircleObstacle":
         """The static disc where it stands at ``t_s`` [s]."""
         return CircleObstacle(center=tuple(float(c) for c in self.center_at(float(t_s))), radius_m=self.radius_m)

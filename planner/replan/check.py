@@ -10,6 +10,8 @@ at both ends under its own control), the same verdict (:func:`planner.check.verd
 
 from __future__ import annotations
 
+import copy
+
 import casadi as ca
 import numpy as np
 
@@ -39,10 +41,14 @@ class MeshCheck:
         RK4 steps per grid spacing (default 4: on a 100-interval Table III plan, 5 points per interval,
         the states within 6.6e-8 of CVODES at rtol = atol = 1e-10 and the traction within 5.4e-8 N,
         1.5 ms per check; 8 steps: 9.1e-9, 2.3 ms; 2 steps: 1.1e-6, 1.1 ms).
+    jit : bool
+        ``rk4``: compile the interval step to machine code with the system's C compiler (CasADi's
+        ``jit``, ``-O2``; about 0.8 s once): the same numbers, 2.5 ms -> 0.31 ms per 100-interval
+        sweep (measured). Without a working compiler the step stays CasADi's virtual machine.
     """
 
     def __init__(self, robot, intervals: int, points_per_interval: int, rtol: float = 1e-10, atol: float = 1e-10,
-                 backend: str = "cvodes", rk_steps: int = 4):
+                 backend: str = "cvodes", rk_steps: int = 4, jit: bool = False):
         if points_per_interval < 2:
             raise ValueError("points_per_interval must be >= 2")
         self.robot = robot
@@ -71,7 +77,18 @@ class MeshCheck:
         self.backend = backend
         self.description = (DESCRIPTION if backend == "cvodes" else
                             f"RK4, {int(rk_steps)} fixed steps per grid spacing, one compiled sweep")
+        self.jit = False
+        if jit and backend == "rk4":
+            step, self.jit = compiled(step)
+        self._step = step
         self._sweep = step.mapaccum("sweep", self.intervals)
+
+    def with_intervals(self, intervals: int) -> "MeshCheck":
+        """The same check (integrator, grid per interval, compiled step) for ``intervals`` held controls."""
+        other = copy.copy(self)
+        other.intervals = int(intervals)
+        other._sweep = self._step.mapaccum("sweep", other.intervals)
+        return other
 
     def run(self, x0, times_s, voltages_V) -> Resimulation:
         """Re-simulate from ``x0``.
@@ -103,6 +120,18 @@ class MeshCheck:
                             wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=Ug)
 
 
+def compiled(fn: ca.Function) -> tuple[ca.Function, bool]:
+    """``(fn compiled to machine code, True)`` by the system's C compiler (CasADi's ``jit``, ``-O2``), or
+    ``(fn, False)`` when that fails (no compiler): the same function either way."""
+    try:
+        out = ca.Function(f"{fn.name()}_jit", fn.sx_in(), fn.call(fn.sx_in(), True),
+                          {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}})
+        out(*[ca.DM.zeros(fn.sparsity_in(i)) for i in range(fn.n_in())])
+        return out, True
+    except (RuntimeError, NotImplementedError):
+        return fn, False
+
+
 def _rk4_grid(f, x, p, spacings: int, steps: int):
     """States (nx, spacings+1) on one interval's grid, start included: classical RK4 in SX."""
     nu = p.shape[0] - 1
@@ -119,4 +148,4 @@ def _rk4_grid(f, x, p, spacings: int, steps: int):
     return ca.horzcat(*xs)
 
 
-__all__ = ["DESCRIPTION", "MeshCheck"]
+__all__ = ["DESCRIPTION", "MeshCheck", "compiled"]

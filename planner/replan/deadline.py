@@ -42,9 +42,9 @@ class DeadlineBudget:
     iteration, one check and one stop (its sweep and its check), each the larger of the newest
     measure and 0.98 of the previous estimate (a slowly forgetting maximum).
 
-    IPOPT is stopped :attr:`reserve_s` before the deadline: one more iteration (the callback ends
+    IPOPT is stopped :meth:`reserve_s` before the deadline: one more iteration (the callback ends
     the solve at the first iteration that ends after its stop time), the optimum's check, the
-    shifted plan's check, a stop and 1 ms.
+    shifted plan's check (when there is one to check), a stop and 1 ms.
     """
 
     DECAY = 0.98
@@ -57,10 +57,9 @@ class DeadlineBudget:
         name = f"{kind}_s"
         setattr(self, name, max(self.DECAY * getattr(self, name), float(seconds)))
 
-    @property
-    def reserve_s(self) -> float:
-        """How long before the deadline IPOPT is stopped [s]."""
-        return self.iteration_s + 2.0 * self.check_s + self.stop_s + 1e-3
+    def reserve_s(self, shifted: bool = True) -> float:
+        """How long before the deadline IPOPT is stopped [s] (``shifted``: a shifted plan may be checked)."""
+        return self.iteration_s + (2.0 if shifted else 1.0) * self.check_s + self.stop_s + 1e-3
 
 
 def limits_kept(check, tol: float) -> bool:
@@ -211,7 +210,7 @@ def _largest_slow_down(a, b, limit):
     return lo, hi
 
 
-def stop_sweep(robot, intervals: int, steps: int = 8) -> ca.Function:
+def stop_sweep(robot, intervals: int, steps: int = 8, jit: bool = False) -> ca.Function:
     """The compiled stop of :func:`fastest_stop`: ``sweep(x0, P) -> (x_end, E, h)`` over ``intervals``.
 
     Each interval, at the predicted state ``x`` (body twist ``v``, world twist ``V``), with
@@ -223,7 +222,8 @@ def stop_sweep(robot, intervals: int, steps: int = 8) -> ca.Function:
     ``|E| <= voltage_V`` and ``|T| <= traction_N`` is a closed form per wheel; ``safety`` of it is held
     for ``min(sigma, dsigma) / rate``.
 
-    ``P`` (columns, one per interval): ``size0, length_m, voltage_V, traction_N, safety, dsigma``.
+    ``P`` (columns, one per interval): ``size0, length_m, voltage_V, traction_N, safety, dsigma``;
+    ``jit``: the step compiled by the system's C compiler (:func:`planner.replan.check.compiled`).
     """
     f, trac = robot.dynamics, robot.traction_function
     nx, nu = f.size1_in(0), f.size1_in(1)
@@ -253,6 +253,10 @@ def stop_sweep(robot, intervals: int, steps: int = 8) -> ca.Function:
     h = ca.if_else(moving, ca.fmin(sigma, dsig) / ca.fmax(rate, 1e-12), 0.0)
     E = E0 - rate * E1
     step = ca.Function("stop_step", [x, p], [_rk4(f, x, E, h, steps), E, h])
+    if jit:
+        from planner.replan.check import compiled
+
+        step = compiled(step)[0]
     return step.mapaccum("omniplan_stop", int(intervals))
 
 

@@ -189,25 +189,20 @@ class Replanner:
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
-        self.checker = MeshCheck(problem.robot, intervals, ppi, backend=check_backend)
+        self.checker = MeshCheck(problem.robot, intervals, ppi, backend=check_backend, jit=True)
         import planner.field.geometry  # noqa: F401  (the preflight's field check, with shapely: now, not in an update)
-        self._stop = stop_sweep(problem.robot, STOP_INTERVALS)
-        self._stop_check = MeshCheck(problem.robot, STOP_INTERVALS, 3, backend=check_backend)
+        self._stop = stop_sweep(problem.robot, STOP_INTERVALS, jit=True)
+        self._stop_check = self.checker.with_intervals(STOP_INTERVALS)
         self._v_max = speed_bound_m_s(problem.robot)
         self._point = self._followed = None
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
+        t0 = time.perf_counter()
         first = self._cold_solve(job)
         if not converged(first[1]):
             raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
                                     f"{first[1].get('return_status')}")
+        iteration_s = (time.perf_counter() - t0) / max(int(first[1].get("iter_count", 0)), 1)
         self._keep(first[0])
-        t0 = time.perf_counter()        # one warm solve from the first point: what an iteration costs
-        b = self._bounds(job, float(self.nlp.unpack(first[0]["x"])["T"]))
-        self._warm(x0=self._point[0], lam_x0=self._point[1], lam_g0=self._point[2], **b)
-        its = int(self._warm.stats().get("iter_count", 0))
-        iteration_s = (time.perf_counter() - t0) / (its + 1)
-        if self._clock is not None and its > 0:
-            iteration_s = self._clock.iteration_s
         self._first_point = self._point
         self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
         self.budget = self._measured_budget(job, first[0], iteration_s)
@@ -345,7 +340,8 @@ class Replanner:
             x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
         if self._clock is not None:
-            self._clock.reset(math.inf if t_end is None else t_end - self.budget.reserve_s)
+            shifted = self._followed is not None and bool(shift_s) and not job.problem.field_layout.waypoints
+            self._clock.reset(math.inf if t_end is None else t_end - self.budget.reserve_s(shifted))
         try:
             sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
         finally:
@@ -424,7 +420,7 @@ class Replanner:
         t1 = time.perf_counter()
         sim, ver = self._checked(job, times, v["U"])
         self.budget.observe("check", time.perf_counter() - t1)
-        room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s < t_end
+        room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
         if not ver.verified and self.backoff and room:
             backed = self._backed_off(job, sol, sim, ver, times)
             if backed is not None:

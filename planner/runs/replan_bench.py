@@ -167,6 +167,7 @@ class _Opponents:
         self.xy = rng.uniform(-1.0, 1.0, (n, 2)) * (np.array(OPPONENT_FIELD_M) - OPPONENT_RADIUS_M)
         self.v = np.array([self._velocity() for _ in range(n)])
         self.start, self.goal = None, None
+        self.new_crossing = True     # the last next() began a crossing (its first plan: before the robot sets off)
 
     def _velocity(self) -> np.ndarray:
         a, speed = self.rng.uniform(-np.pi, np.pi), self.rng.uniform(0.0, OPPONENT_SPEED_M_S)
@@ -199,7 +200,8 @@ class _Opponents:
     def next(self, plan):
         self._move()
         ok = plan is not None and plan.status in FOLLOWED and plan.duration_s > 0
-        if self.goal is None or not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
+        self.new_crossing = self.goal is None or not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S
+        if self.new_crossing:
             self.start, self.goal = self._crossing()
             return self.start, self.goal, None, False
         return _measured_start(self.problem, self.rng, plan), self.goal, MPC_DT_S, False
@@ -323,8 +325,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
         if reset:
             rp.reset()
         shift_s = dt if (shift or deadline_ms is not None) else None
-        # a new task's first plan (a start not on the previous plan) is made before the robot sets off
-        deadline = deadline_ms if dt is not None else None
+        # a new task's first plan (a reset, a new crossing) is made before the robot sets off
+        deadline = None if (reset or getattr(gen, "new_crossing", False)) else deadline_ms
         exempt += deadline_ms is not None and deadline is None
         plan = rp.update(start=start, goal=goal, shift_s=shift_s, obstacles=obstacles, deadline_ms=deadline)
         if deadline is not None:

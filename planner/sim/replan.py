@@ -33,10 +33,12 @@ import math
 
 import numpy as np
 
+from planner.problem.layout import CircleObstacle
 from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus
 from planner.robot.model import to_world
 from planner.sim.gains import ControllerGains
 from planner.sim.loop import _run, prepare_run, run_length
+from planner.sim.opponents import PredictedMotion, footprint_contact
 from planner.sim.reference import feedforward_voltages, reference_duration_s, reference_on_grid
 from planner.sim.result import SimulationResult
 from planner.sim.settings import SimulationError, SimulationSettings
@@ -91,14 +93,18 @@ class ReplanHook:
         Largest wheel-speed use ``max |w_i| / u`` of a start velocity (larger ones are scaled down).
     max_delay_s : float
         How much later than the followed plan a new plan may arrive [s].
+    truth : PredictedMotion or RandomOpponents, optional
+        Moving circles: each re-plan is told where they are and how they move at its time
+        (``truth.at(t)``, ``update(obstacles=...)``).
     """
 
     def __init__(self, robot, replanner, period: int, dt_s: float, first_duration_s: float, *,
                  feedforward: float = 0.0, accept=ACCEPTED, speed_allowed: float = 1.0,
-                 max_delay_s: float = math.inf):
+                 max_delay_s: float = math.inf, truth=None):
         self.robot, self.replanner = robot, replanner
         self.period, self.dt, self.ff, self.accept = int(period), float(dt_s), float(feedforward), tuple(accept)
         self.speed_allowed, self.max_delay_s = float(speed_allowed), float(max_delay_s)
+        self.truth = truth
         self.arrival_s = float(first_duration_s)   # end of the followed plan [s]
         self.accepted_s = 0.0                      # start of the followed plan [s]
         self.converged_s = 0.0                     # start of the re-planner's kept solution [s]
@@ -122,8 +128,10 @@ class ReplanHook:
     def update(self, k, pose, wheel_speeds, ref_pose, ref_velocity, E_ff) -> None:
         """Re-plan from the measured state; an accepted plan rewrites the rows ``k:`` in place."""
         t = k * self.dt
-        res = self.replanner.update(start=self.measured_state(pose, wheel_speeds), shift_s=t - self.converged_s)
-        solved = res.status in ACCEPTED and math.isfinite(res.duration_s) and res.duration_s > 0
+        seen = {} if self.truth is None else {"obstacles": list(self.truth.at(t))}
+        res = self.replanner.update(start=self.measured_state(pose, wheel_speeds), shift_s=t - self.converged_s, **seen)
+        solved = (res.status in ACCEPTED and math.isfinite(res.duration_s) and res.duration_s > 0
+                  and bool(np.all(np.isfinite(res.states))))   # an unverified plan whose check diverged is none
         if solved:   # the re-planner keeps every converged solution as its next warm start
             self.converged_s = t
         if not (solved and res.status in self.accept):
@@ -171,6 +179,9 @@ class ReplannedRun:
         Time of the last accepted re-plan [s] (0: none, the first plan ran to its end).
     planned_arrival_s : float
         End of the followed plan [s] (its start time plus its duration).
+    contact : dict or None
+        With moving circles, :func:`~planner.sim.opponents.footprint_contact` of the run against
+        their true motion (``min_clearance_m``, ``collisions``, ``overlap_s``); None without.
     """
 
     result: SimulationResult
@@ -185,6 +196,7 @@ class ReplannedRun:
     projected_starts: int
     last_accept_s: float
     planned_arrival_s: float
+    contact: dict | None = None
 
     @property
     def updates(self) -> int:
@@ -212,7 +224,10 @@ class ReplannedRun:
                 "statuses": self.status_counts, "outcomes": {o: self.outcomes.count(o) for o in OUTCOMES},
                 "verified_fraction": self.verified_fraction, "projected_starts": self.projected_starts,
                 "first_duration_s": self.first_duration_s, "last_accept_s": self.last_accept_s,
-                "planned_arrival_s": self.planned_arrival_s}
+                "planned_arrival_s": self.planned_arrival_s,
+                **({} if self.contact is None else {"min_clearance_m": self.contact["min_clearance_m"],
+                                                    "collisions": self.contact["collisions"],
+                                                    "overlap_s": self.contact["overlap_s"]})}
 
     def describe(self) -> str:
         """A few human-readable lines (after :meth:`SimulationResult.describe`)."""
@@ -231,12 +246,14 @@ class ReplannedRun:
             f"verified {vf}; {self.projected_starts} starts scaled into the Velocity Cone",
             f"  first plan {self.first_duration_s:.3f} s; last accepted plan at {self.last_accept_s:.3f} s; "
             f"planned arrival {self.planned_arrival_s:.3f} s",
-        ])
+        ] + ([] if self.contact is None else [
+            f"  moving circles: smallest clearance {1e3 * self.contact['min_clearance_m']:.1f} mm, "
+            f"{self.contact['collisions']} collisions ({self.contact['overlap_s']:.3f} s overlapping)"]))
 
 
 def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
-                        max_delay_s: float | None = None, max_overrun_s: float = 1.0) -> ReplannedRun:
+                        max_delay_s: float | None = None, max_overrun_s: float = 1.0, truth=None) -> ReplannedRun:
     """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
 
     See the module docstring for the semantics.
@@ -263,6 +280,13 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
         period, ``math.inf``: no guard.
     max_overrun_s : float
         Longest extension of the run past the first plan's duration plus ``settle_s`` [s].
+    truth : PredictedMotion or RandomOpponents, optional
+        How the circles really move (:mod:`planner.sim.opponents`). Default: when the problem's
+        field has a moving circle, its circles as predicted (:class:`~planner.sim.opponents.PredictedMotion`).
+        With circles, the re-planner gets a place for each (``max_obstacles``), every re-plan is told
+        where they are, a new plan may arrive later than the followed one (``max_delay_s`` default
+        ``inf``: a detour is longer), and the run's footprint is measured against their true motion
+        (:attr:`ReplannedRun.contact`).
 
     Returns
     -------
@@ -278,8 +302,13 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     settings = SimulationSettings() if settings is None else settings
     period = replan_period(settings, replan_hz)
     gains = ControllerGains.for_problem(problem) if gains is None else gains
-    replanner = Replanner(problem, intervals=intervals) if replanner is None else replanner
-    first = replanner.update()
+    circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
+    if truth is None and any(c.moving for c in circles):
+        truth = PredictedMotion(circles)
+    if replanner is None:
+        slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0))}
+        replanner = Replanner(problem, intervals=intervals, **slots)
+    first = replanner.update(**({} if truth is None else {"obstacles": list(truth.at(0.0))}))
     if first.status not in ACCEPTED or not first.duration_s > 0:
         raise SimulationError(f"{problem.name}: the first plan failed ({first.status.value}: {first.reason})")
     robot, T1 = problem.robot, reference_duration_s(first)
@@ -287,7 +316,8 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     ref, E_ff, plant, ctrl, z0 = prepare_run(robot, first, gains, settings, n_max)
     hook = ReplanHook(robot, replanner, period, settings.dt_s, T1, feedforward=gains.voltage_feedforward,
                       accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
-                      max_delay_s=period * settings.dt_s if max_delay_s is None else max_delay_s)
+                      max_delay_s=(period * settings.dt_s if truth is None else math.inf) if max_delay_s is None
+                      else max_delay_s, truth=truth)
     hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
     n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
     result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
@@ -303,7 +333,9 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                         statuses=tuple(r.status.value for _, r, _ in log),
                         verified=tuple(bool(r.verified) for _, r, _ in log),
                         outcomes=tuple(o for _, _, o in log), projected_starts=hook.projected,
-                        last_accept_s=hook.accepted_s, planned_arrival_s=hook.arrival_s)
+                        last_accept_s=hook.accepted_s, planned_arrival_s=hook.arrival_s,
+                        contact=None if truth is None else footprint_contact(
+                            result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m))
 
 
 __all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "replan_period", "simulate_replanning"]

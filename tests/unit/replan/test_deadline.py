@@ -129,7 +129,8 @@ def test_a_stopped_solve_is_not_made_again_with_mumps(rp):
 
 def test_the_budget_forgets_slowly():
     b = DeadlineBudget(iteration_s=0.002, check_s=0.004, stop_s=0.003)
-    assert b.reserve_s == pytest.approx(0.002 + 2 * 0.004 + 0.003 + 1e-3)
+    assert b.reserve_s() == pytest.approx(0.002 + 2 * 0.004 + 0.003 + 1e-3)
+    assert b.reserve_s(shifted=False) == pytest.approx(0.002 + 0.004 + 0.003 + 1e-3)
     b.observe("check", 0.010)
     assert b.check_s == 0.010
     b.observe("check", 0.001)

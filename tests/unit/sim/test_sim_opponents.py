@@ -1,0 +1,83 @@
+"""Moving circles in a closed-loop run: their motion, what the re-planner is told, what the footprint met.
+
+``CircleObstacle.later`` is checked against the closed form of the prediction at the summed time;
+the random opponents against their own finite differences and the field's edges; the contact
+measure against a straight pass by a circle whose overlap has a closed form; the closed loop among
+a problem's moving circles against the circles' motion re-computed here from the problem file.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner import load_problem
+from planner.problem.layout import CircleObstacle
+from planner.sim.opponents import OpponentField, PredictedMotion, RandomOpponents, footprint_contact
+from planner.sim.replan import simulate_replanning
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[3]
+
+
+@pytest.mark.parametrize("until", [None, 0.7, 2.5])
+def test_a_circle_seen_later_moves_on_as_predicted(until):
+    c = CircleObstacle(center=(0.3, -1.0), radius_m=0.1, velocity_m_s=(1.2, 0.4), acceleration_m_s2=(-0.5, 0.2),
+                       until_s=until)
+    s = np.linspace(0.0, 3.0, 31)
+    for t in (0.0, 0.4, 1.3):
+        later = c.later(t)
+        assert np.allclose(later.center_at(s), c.center_at(t + s), atol=1e-12)
+        if until is not None:
+            assert later.until_s == pytest.approx(max(until - t, 0.0))
+    assert PredictedMotion([c]).centers(s)[:, 0] == pytest.approx(c.center_at(s))
+
+
+def test_random_opponents_stay_on_the_field_and_move_as_their_velocities_say():
+    f = OpponentField(half_size_m=(4.5, 3.0), radius_m=0.09, speed_max_m_s=2.0, turn_rate_hz=1.0, dt_s=0.005)
+    opp = RandomOpponents(5, seed=3, duration_s=6.0, field=f, keep_clear=[(-3.5, 0.0), (3.5, 0.0)])
+    assert np.all(np.abs(opp.xy[..., 0]) <= 4.5 - 0.09 + 1e-12) and np.all(np.abs(opp.xy[..., 1]) <= 3.0 - 0.09 + 1e-12)
+    speeds = np.hypot(*opp.v[:-1].transpose(2, 0, 1))
+    assert speeds.max() <= 2.0 + 1e-12 and speeds.min() >= 0.3 * 2.0 - 1e-12
+    step = (opp.xy[1:] - opp.xy[:-1]) / f.dt_s
+    straight = np.all(np.isclose(opp.v[1:], opp.v[:-1]), axis=2)        # no bounce nor turn in the step
+    assert np.allclose(step[straight], opp.v[:-1][straight], atol=1e-9)
+    assert np.hypot(*(opp.xy[0] - np.array([-3.5, 0.0])).T).min() > 0.6
+    seen = opp.at(1.2345)
+    i = int(math.floor(1.2345 / f.dt_s))
+    assert seen[2].center == pytest.approx(tuple(opp.xy[i, 2]))
+    assert seen[2].velocity_m_s == pytest.approx(tuple(opp.v[i, 2]))
+
+
+def test_a_straight_pass_through_a_circle_is_one_collision_of_known_length():
+    R, r, y = 0.09, 0.1, 0.05                       # the path passes 0.05 m from the centre
+    truth = PredictedMotion([CircleObstacle(center=(0.0, y), radius_m=r)])
+    t = np.linspace(0.0, 2.0, 20001)
+    xy = np.column_stack([t - 1.0, np.zeros_like(t)])     # 1 m/s along x
+    c = footprint_contact(t, xy, truth, R)
+    assert c["collisions"] == 1
+    assert c["min_clearance_m"] == pytest.approx(y - r - R, abs=1e-9)
+    half_chord = math.sqrt((r + R) ** 2 - y ** 2)
+    assert c["overlap_s"] == pytest.approx(2 * half_chord, abs=2e-4)
+    c2 = footprint_contact(t, xy + [0.0, 1.0], truth, R)
+    assert c2["collisions"] == 0 and c2["overlap_s"] == 0.0
+
+
+@pytest.mark.slow
+def test_the_closed_loop_re_plans_around_the_moving_circles():
+    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
+    run = simulate_replanning(problem, replan_hz=50)
+    circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
+    R = problem.robot.footprint_radius_m
+    t, xy = run.result.t_s, run.result.pose[:, :2]
+    gaps = []
+    for c in circles:                                   # the circles' motion re-computed from the file
+        s = t if c.until_s is None else np.minimum(t, c.until_s)
+        centre = np.asarray(c.center) + np.outer(s, c.velocity_m_s)
+        gaps.append(np.hypot(*(xy - centre).T) - c.radius_m - R)
+    gap = np.min(gaps, axis=0)
+    assert run.contact["min_clearance_m"] == pytest.approx(gap.min(), abs=1e-9)
+    assert run.contact["collisions"] == 0 and gap.min() > -1e-3
+    assert np.hypot(*(xy[-1] - np.asarray(problem.goal.pose[:2]))) < 5e-3
+    summary = run.summary()
+    assert summary["collisions"] == 0 and summary["min_clearance_m"] == run.contact["min_clearance_m"]
+    assert summary["updates"] > 50
