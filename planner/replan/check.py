@@ -11,6 +11,8 @@ at both ends under its own control), the same verdict (:func:`planner.check.verd
 from __future__ import annotations
 
 import copy
+import os
+import tempfile
 
 import casadi as ca
 import numpy as np
@@ -123,9 +125,11 @@ class MeshCheck:
 def compiled(fn: ca.Function) -> tuple[ca.Function, bool]:
     """``(fn compiled to machine code, True)`` by the system's C compiler (CasADi's ``jit``, ``-O2``), or
     ``(fn, False)`` when that fails (no compiler): the same function either way."""
+    directory = os.path.join(tempfile.gettempdir(), "")   # its C file there, not in the working directory
     try:
         out = ca.Function(f"{fn.name()}_jit", fn.sx_in(), fn.call(fn.sx_in(), True),
-                          {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}})
+                          {"jit": True, "compiler": "shell",
+                           "jit_options": {"flags": ["-O2"], "verbose": False, "directory": directory}})
         out(*[ca.DM.zeros(fn.sparsity_in(i)) for i in range(fn.n_in())])
         return out, True
     except (RuntimeError, NotImplementedError):

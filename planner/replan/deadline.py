@@ -44,22 +44,25 @@ class DeadlineBudget:
 
     IPOPT is stopped :meth:`reserve_s` before the deadline: one more iteration (the callback ends
     the solve at the first iteration that ends after its stop time), the optimum's check, the
-    shifted plan's check (when there is one to check), a stop and 1 ms.
+    shifted plan's check (when there is one to check), a stop, 1 ms, and how late updates have
+    returned (a slowly forgetting maximum too: the reserve grows until the updates are in time).
     """
 
     DECAY = 0.98
 
-    def __init__(self, iteration_s: float, check_s: float, stop_s: float):
+    def __init__(self, iteration_s: float, check_s: float, stop_s: float, overshoot_s: float = 0.0):
         self.iteration_s, self.check_s, self.stop_s = float(iteration_s), float(check_s), float(stop_s)
+        self.overshoot_s = float(overshoot_s)
 
     def observe(self, kind: str, seconds: float) -> None:
-        """Fold one measure of ``kind`` (``"iteration"``, ``"check"`` or ``"stop"``) in."""
+        """Fold one measure of ``kind`` (``"iteration"``, ``"check"``, ``"stop"`` or ``"overshoot"``: how
+        late an update under a deadline returned, 0 when in time) in."""
         name = f"{kind}_s"
         setattr(self, name, max(self.DECAY * getattr(self, name), float(seconds)))
 
     def reserve_s(self, shifted: bool = True) -> float:
         """How long before the deadline IPOPT is stopped [s] (``shifted``: a shifted plan may be checked)."""
-        return self.iteration_s + (2.0 if shifted else 1.0) * self.check_s + self.stop_s + 1e-3
+        return self.iteration_s + (2.0 if shifted else 1.0) * self.check_s + self.stop_s + 1e-3 + self.overshoot_s
 
 
 def limits_kept(check, tol: float) -> bool:

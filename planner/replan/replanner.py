@@ -327,6 +327,8 @@ class Replanner:
         bound = duration_lower_bound_s(q, self.planner.cset, self._v_max)
         res = self._solve(job, t0, shift_s if self._kept_last else None, shift_s, t_end)
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
+        if t_end is not None:
+            self.budget.observe("overshoot", max(0.0, time.perf_counter() - t_end))
         self._followed = (res.times_s, res.voltages_V) if res.status == ReplanStatus.OK else None
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return res
