@@ -149,13 +149,17 @@ class Replanner:
         change (``obstacles=``): their positions and motions are the NLP's parameters, so nothing is
         recompiled; an empty place has no rows that act. The problem's own circles fill them first.
         0 (default): the problem's obstacles are fixed in the NLP.
+    resume_stopped : bool
+        Under a deadline, the next update's warm start is where a stopped solve stopped (default),
+        not the last converged point: measured on ``goal_moves`` at 50 ms, 126 of 150 updates
+        returned the optimum against 25 (:mod:`planner.replan.deadline`).
     """
 
     def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
                  options: SolverOptions | None = None, solver: str = "ipopt", check: bool = True,
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
-                 backoff: bool = True, max_obstacles: int = 0):
+                 backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         require_boundaries(problem, "re-plan between")
@@ -166,6 +170,7 @@ class Replanner:
         self.options = replanner_options(SolverOptions()) if options is None else options
         self.planner = held_planner(problem, self.options, tuple(extra_limits))
         self.backoff = bool(backoff)
+        self.resume_stopped = bool(resume_stopped)
         if scheme is None:
             scheme = "hermite_simpson" if intervals >= HS_FROM_INTERVALS else "radau"
         if degree is None:
@@ -284,8 +289,8 @@ class Replanner:
             the converged optimum if it verifies (``source`` ``"optimum"``), else the previous plan from
             ``shift_s`` on if it still reaches the goal within every limit and clearance (``"shifted"``),
             else the fastest stop (``"stop"``, status STOPPING; ``verified``: its limits hold). No cold
-            fallback solve. The next warm start is the last converged point (a stopped iterate is
-            not kept: measured, IPOPT restarted from one did not converge in 17 iterations).
+            fallback solve. A stopped solve's last iterate is the next update's warm start
+            (``resume_stopped``).
 
         Returns
         -------
@@ -362,6 +367,8 @@ class Replanner:
             reason = f"solver: {stats.get('return_status')}"
             if t_end is not None:
                 if stats.get("return_status") == "User_Requested_Stop":
+                    if self.resume_stopped:
+                        self._keep(sol)       # the next update goes on from where this one stopped
                     reason = f"the optimum was not reached by the deadline ({iterations} iterations)"
                 return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
             return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,
