@@ -306,7 +306,8 @@ class Replanner:
         t0 = time.perf_counter()
         t_end = None
         if deadline_ms is not None:
-            if not (isinstance(deadline_ms, (int, float)) and math.isfinite(deadline_ms) and deadline_ms > 0):
+            if isinstance(deadline_ms, bool) or not (isinstance(deadline_ms, (int, float))
+                                                     and math.isfinite(deadline_ms) and deadline_ms > 0):
                 raise ValueError(f"deadline_ms must be a number > 0, got {deadline_ms!r}")
             if self._clock is None:
                 raise ValueError(f"deadline_ms needs an IPOPT solver variant, not {self.solver_name!r}")

@@ -137,7 +137,13 @@ def test_the_budget_forgets_slowly():
     assert b.check_s == pytest.approx(0.98 * 0.010)
 
 
-@pytest.mark.parametrize("bad", [0, -5, math.nan, math.inf, "10"])
+@pytest.mark.parametrize("bad", [0, -5, math.nan, math.inf, "10", True])
 def test_a_bad_deadline_is_a_value_error(rp, bad):
     with pytest.raises(ValueError, match="deadline_ms"):
         rp.update(deadline_ms=bad)
+
+
+def test_a_deadline_needs_an_ipopt_variant(table3):
+    rp = Replanner(table3, intervals=20, solver="sqp-qrqp")
+    with pytest.raises(ValueError, match="IPOPT"):
+        rp.update(deadline_ms=20)
