@@ -73,7 +73,9 @@ def limits_kept(check, tol: float) -> bool:
 def stopping_plan(robot, sweep, checker, x0, constraints, traction_N, voltage_V, tolerances):
     """The fastest stop from ``x0`` (:func:`fastest_stop`) re-simulated by ``checker`` and checked
     against ``constraints``' limits (the goal: rest where it ends); the first of
-    :data:`STOP_SAFETY` that keeps them.
+    :data:`STOP_SAFETY` that keeps them. Segment limits (a constraint with a ``phase``) are not
+    measured: the stop only slows the twist down, so a speed or turn-rate limit that holds at its
+    start holds along it.
 
     Returns
     -------
@@ -81,6 +83,8 @@ def stopping_plan(robot, sweep, checker, x0, constraints, traction_N, voltage_V,
         None when the robot cannot slow down at all; at rest, standing still (duration 0).
     """
     out = None
+    # a segment's speed or turn-rate limit held at the start holds on a stop (it only slows down)
+    constraints = [c for c in constraints if getattr(c, "phase", None) is None]
     K, N = sweep.size2_in(1), robot.wheel_count
     at_rest = float(np.abs(np.asarray(x0, float)[3:]).max()) < 1e-9
     for safety in STOP_SAFETY:

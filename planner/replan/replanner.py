@@ -328,6 +328,7 @@ class Replanner:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason=str(exc), solve_time_s=time.perf_counter() - t0)
         job = Job(self.planner, q, obstacle_slots=self.max_obstacles)
         if job.no_motion():
+            self._followed = None
             return ReplanResult(status=ReplanStatus.OK, duration_s=0.0, verified=self.check,
                                 reason="" if self.check else "check off", solve_time_s=time.perf_counter() - t0)
         bound = duration_lower_bound_s(q, self.planner.cset, self._v_max)

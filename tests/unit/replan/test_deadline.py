@@ -147,3 +147,22 @@ def test_a_deadline_needs_an_ipopt_variant(table3):
     rp = Replanner(table3, intervals=20, solver="sqp-qrqp")
     with pytest.raises(ValueError, match="IPOPT"):
         rp.update(deadline_ms=20)
+
+
+def test_a_stop_on_a_segment_only_slows_down(tmp_path):
+    """With waypoints and segment limits (field_lane), the stop's speed and turn rate never exceed the
+    start's, so the segment's own speed and turn-rate limits that held there hold along it."""
+    from planner import load_problem
+    from tests.conftest import ROOT
+
+    problem = load_problem(ROOT / "problems" / "field_lane.yaml")
+    rp = Replanner(problem, intervals=60)
+    first = rp.update()
+    dt = 0.3 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
+    assert res.source == "stop" and res.verified, res.reason
+    v = to_world(res.states[:, 2], res.states[:, 3:])
+    speed, omega = np.hypot(v[:, 0], v[:, 1]), np.abs(v[:, 2])
+    assert speed.max() <= speed[0] + 1e-6 and omega.max() <= omega[0] + 1e-6
