@@ -24,7 +24,8 @@ Each run's footprint is measured against the circles' true motion
 (:func:`planner.sim.opponents.footprint_contact`): collisions (times a footprint starts to overlap a
 circle) and the smallest clearance.
 
-Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--json]``.
+Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--json]`` (one line per crossing, on
+stderr with ``--json``).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -142,11 +144,10 @@ def main() -> None:
             path = Path(tmp) / f"opponents_{k}.yaml"
             path.write_text(yaml.safe_dump(data))
             rows.append(run_one(path, truth, args.intervals))
-            if not args.json:
-                r = rows[-1]
-                print(f"{r['name']}: {r['circles']} circles; " + "; ".join(
-                    f"{kind} " + (r[kind]["error"][:60] if "error" in r[kind] else _line(r[kind]))
-                    for kind in ("replan", "once", "kinematic")), flush=True)
+            r = rows[-1]
+            print(f"{r['name']}: {r['circles']} circles; " + "; ".join(
+                f"{kind} " + (r[kind]["error"][:60] if "error" in r[kind] else _line(r[kind]))
+                for kind in ("replan", "once", "kinematic")), flush=True, file=sys.stderr if args.json else sys.stdout)
     report = {"machine": f"{platform.node()} ({platform.processor() or platform.machine()})",
               "command": f"python benchmarks/opponents.py --count {args.count} --seed {args.seed} "
                          f"--intervals {args.intervals}", "wall_s": time.perf_counter() - t0,
