@@ -44,7 +44,7 @@ from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.robot.model import HEADING, TWIST, to_world
-from planner.solve.attempt import guess_from_motion
+from planner.solve.attempt import guess_from_motion, guess_from_result
 from planner.solve.backoff import tightened_scales
 from planner.solve.compiled import Job, Planner
 from planner.solve.options import SolverOptions
@@ -242,12 +242,28 @@ class Replanner:
         return self.nlp.bounds(job.boundary(self.margins, interval_scale), (1e-3, 50 * T_s + 10))
 
     def _cold_solve(self, job: Job):
-        """IPOPT from the cubic guess of ``job``'s boundary conditions: ``(sol, stats)``."""
+        """IPOPT from the cubic guess of ``job``'s boundary conditions: ``(sol, stats)``. Among moving
+        circles, when that fails, from the main planner's plan among them frozen where they meet
+        (:func:`planner.solve.moving.frozen_plans`: the cubic runs through them, and IPOPT fails
+        from it on most random crossings measured)."""
         T = max(job.cubic().duration_s, 0.05)
         b = self._bounds(job, T)
         x0 = guess_from_motion(self.nlp, job.cubic(), T, 0.0, b["p"])
         sol = self._cold(x0=x0, **b)
-        return sol, self._cold.stats()
+        stats = self._cold.stats()
+        if not converged(stats) and job.layout.moving_obstacles:
+            from planner.solve.moving import frozen_plans
+
+            best = None   # the shortest of the plans from each slack time's frozen plan
+            for plan in frozen_plans(job, self.method, 3):
+                b = self._bounds(job, plan.duration_s)
+                cand = self._cold(x0=guess_from_result(self.nlp, plan, b["p"]), **b)
+                cand_stats = self._cold.stats()
+                if converged(cand_stats) and (best is None or float(cand["f"]) < float(best[0]["f"])):
+                    best = (cand, cand_stats)
+            if best is not None:
+                sol, stats = best
+        return sol, stats
 
     def shifted(self, dt_s: float) -> np.ndarray:
         """The kept primal point advanced by ``dt_s`` [s]: the remaining motion on the same mesh."""
