@@ -136,20 +136,25 @@ def compiled(fn: ca.Function) -> tuple[ca.Function, bool]:
         return fn, False
 
 
+def rk4(f, x, u, dt, steps: int):
+    """``steps`` classical RK4 steps of ``dx/dt = f(x, u)`` of length ``dt`` each (SX or MX)."""
+    for _ in range(steps):
+        k1 = f(x, u)
+        k2 = f(x + dt / 2 * k1, u)
+        k3 = f(x + dt / 2 * k2, u)
+        k4 = f(x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
 def _rk4_grid(f, x, p, spacings: int, steps: int):
     """States (nx, spacings+1) on one interval's grid, start included: classical RK4 in SX."""
     nu = p.shape[0] - 1
     u, dt = p[:nu], p[nu] / (spacings * steps)
-    xs, xk = [x], x
+    xs = [x]
     for _ in range(spacings):
-        for _ in range(steps):
-            k1 = f(xk, u)
-            k2 = f(xk + dt / 2 * k1, u)
-            k3 = f(xk + dt / 2 * k2, u)
-            k4 = f(xk + dt * k3, u)
-            xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        xs.append(xk)
+        xs.append(rk4(f, xs[-1], u, dt, steps))
     return ca.horzcat(*xs)
 
 
-__all__ = ["DESCRIPTION", "MeshCheck", "compiled"]
+__all__ = ["DESCRIPTION", "MeshCheck", "compiled", "rk4"]

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from planner.check.verdict import verify
+from planner.replan.check import compiled, rk4
 from planner.robot.geometry import to_world
 
 #: The slow-down's share of its largest value, tried in turn until the stop's check passes.
@@ -192,18 +193,6 @@ def shifted_schedule(times_s, voltages_V, dt_s: float, intervals: int):
     return t_new, U_new
 
 
-def _rk4(f, x, E, h, steps: int):
-    """Classical RK4 of ``f(x, E)`` over ``h`` in ``steps`` fixed steps (SX)."""
-    dt, xk = h / steps, x
-    for _ in range(steps):
-        k1 = f(xk, E)
-        k2 = f(xk + dt / 2 * k1, E)
-        k3 = f(xk + dt / 2 * k2, E)
-        k4 = f(xk + dt * k3, E)
-        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return xk
-
-
 def _largest_slow_down(a, b, limit):
     """``(lo, hi)`` (SX): the ``s <= 0`` with ``|a_i + s b_i| <= limit`` for every ``i`` is
     ``[lo, hi]`` (none when ``lo > hi``)."""
@@ -259,10 +248,8 @@ def stop_sweep(robot, intervals: int, steps: int = 8, jit: bool = False) -> ca.F
     moving = ca.logic_and(sigma > 1e-4, rate > 0)
     h = ca.if_else(moving, ca.fmin(sigma, dsig) / ca.fmax(rate, 1e-12), 0.0)
     E = E0 - rate * E1
-    step = ca.Function("stop_step", [x, p], [_rk4(f, x, E, h, steps), E, h])
+    step = ca.Function("stop_step", [x, p], [rk4(f, x, E, h / steps, steps), E, h])
     if jit:
-        from planner.replan.check import compiled
-
         step = compiled(step)[0]
     return step.mapaccum("omniplan_stop", int(intervals))
 

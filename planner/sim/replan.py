@@ -251,6 +251,13 @@ class ReplannedRun:
             f"{self.contact['collisions']} collisions ({self.contact['overlap_s']:.3f} s overlapping)"]))
 
 
+def field_truth(problem):
+    """The problem's circles moving as predicted (:class:`~planner.sim.opponents.PredictedMotion`) when
+    one of them moves, else None."""
+    circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
+    return PredictedMotion(circles) if any(c.moving for c in circles) else None
+
+
 def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
                         max_delay_s: float | None = None, max_overrun_s: float = 1.0, truth=None) -> ReplannedRun:
@@ -302,9 +309,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     settings = SimulationSettings() if settings is None else settings
     period = replan_period(settings, replan_hz)
     gains = ControllerGains.for_problem(problem) if gains is None else gains
-    circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
-    if truth is None and any(c.moving for c in circles):
-        truth = PredictedMotion(circles)
+    truth = field_truth(problem) if truth is None else truth
     if replanner is None:
         slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0))}
         replanner = Replanner(problem, intervals=intervals, **slots)
@@ -338,4 +343,5 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                             result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m))
 
 
-__all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "replan_period", "simulate_replanning"]
+__all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "field_truth", "replan_period",
+           "simulate_replanning"]
