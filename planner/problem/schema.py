@@ -72,6 +72,9 @@ class WheelPlacement(_Strict):
                                                          "(default: body.wheel_distance)")
     drive_deg: Num | None = Field(None, description="the direction a positive wheel speed pushes the body "
                                                     "[deg, body frame] (default: angle_deg + 90)")
+    roller_deg: Num = Field(0.0, gt=-90, lt=90, description="the angle from drive_deg to the axis of the rollers "
+                                                            "touching the floor [deg]: 0 an omni wheel, +-45 a "
+                                                            "mecanum wheel")
 
 
 class MotorSpec(_Strict):
@@ -121,7 +124,7 @@ class RobotFile(_Strict):
         """The wheels of ``wheels:`` (distances defaulted), or ``()`` for the paper's layout."""
         if self.wheels is None:
             return ()
-        return tuple(Wheel(angle_deg=w.angle_deg, drive_deg=w.drive_deg,
+        return tuple(Wheel(angle_deg=w.angle_deg, drive_deg=w.drive_deg, roller_deg=w.roller_deg,
                            distance_m=w.distance if w.distance is not None else self.body.wheel_distance)
                      for w in self.wheels)
 

@@ -68,23 +68,32 @@ class Wheel:
     distance_m : float
         Distance of the contact point from the centre [m].
     drive_deg : float or None
-        Direction a positive wheel speed pushes the body [deg, body frame]; ``None``:
-        ``angle_deg + 90`` (tangential, counter-clockwise).
+        Direction a positive wheel speed pushes the body [deg, body frame]: the wheel's rolling
+        direction; ``None``: ``angle_deg + 90`` (tangential, counter-clockwise).
+    roller_deg : float
+        Angle from the drive direction to the axis of the rollers touching the floor [deg], in
+        ``(-90, 90)``: 0 (default) is an omni wheel, +-45 a mecanum wheel. The ground's force on the
+        wheel acts along the roller axis ``a_i`` (at ``drive_deg + roller_deg``); the wheel rolls
+        when ``r cos(roller) w_i = a_i . (v + omega x p_i)``.
     """
 
     angle_deg: float
     distance_m: float
     drive_deg: float | None = None
+    roller_deg: float = 0.0
 
     def __post_init__(self):
         if self.drive_deg is None:
             object.__setattr__(self, "drive_deg", float(self.angle_deg) + 90.0)
-        for name in ("angle_deg", "distance_m", "drive_deg"):
+        for name in ("angle_deg", "distance_m", "drive_deg", "roller_deg"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ModelError(f"wheel {name} must be a finite number, got {value!r}")
         if self.distance_m <= 0:
             raise ModelError(f"wheel distance_m must be > 0, got {self.distance_m!r}")
+        if not -90.0 < self.roller_deg < 90.0:
+            raise ModelError(f"wheel roller_deg must be in (-90, 90) deg, got {self.roller_deg!r} "
+                             "(at +-90 the rollers turn with the wheel and it cannot drive)")
 
     @property
     def position_m(self) -> np.ndarray:
@@ -98,6 +107,18 @@ class Wheel:
         a = math.radians(self.drive_deg)
         return np.array([math.cos(a), math.sin(a)])
 
+    @property
+    def force_direction(self) -> np.ndarray:
+        """Unit roller axis ``a_i`` (at ``drive_deg + roller_deg``), shape (2,), body frame: the
+        direction of the ground's force on the wheel (``d_i`` for an omni wheel)."""
+        a = math.radians(self.drive_deg + self.roller_deg)
+        return np.array([math.cos(a), math.sin(a)])
+
+    @property
+    def roller_cos(self) -> float:
+        """``cos(roller_deg)``: the traction along ``a_i`` per unit of the wheel's own force ``(J^T)^-1``."""
+        return math.cos(math.radians(self.roller_deg))
+
 
 def paper_wheels(distance_m: float) -> tuple[Wheel, ...]:
     """The paper's three wheels at 0, 240 and 120 deg (its numbering and signs) at ``distance_m``."""
@@ -105,11 +126,13 @@ def paper_wheels(distance_m: float) -> tuple[Wheel, ...]:
 
 
 def wheel_jacobian(wheels) -> np.ndarray:
-    """``J`` (N, 3) of a wheel list: row ``i = (d_ix, d_iy, p_ix d_iy - p_iy d_ix)``."""
+    """``J`` (N, 3) of a wheel list, ``r w = J v_body``: row ``i = (a_ix, a_iy, p_ix a_iy - p_iy a_ix) /
+    cos(roller_i)`` with ``a_i`` the roller axis (:attr:`Wheel.force_direction`; the drive direction
+    ``d_i`` for an omni wheel)."""
     rows = []
     for w in wheels:
-        p, d = w.position_m, w.direction
-        rows.append([d[0], d[1], p[0] * d[1] - p[1] * d[0]])
+        p, a = w.position_m, w.force_direction
+        rows.append(np.array([a[0], a[1], p[0] * a[1] - p[1] * a[0]]) / w.roller_cos)
     return np.array(rows, float).reshape(-1, 3)
 
 

@@ -4,9 +4,12 @@ Conventions (the paper's, eq. 1-7, generalised to N wheels)
 -----------------------------------------------------------
 * ``{w}`` is the world frame, ``{m}`` the body frame rotated by ``phi`` [rad].
 * Wheel ``i`` touches the floor at ``p_i`` (body frame) and a positive wheel speed pushes the body
-  along the unit vector ``d_i``. Rolling without slip: ``r w = J v_body`` with the wheel Jacobian
-  ``J`` of shape (N, 3), row ``i = (d_ix, d_iy, p_ix d_iy - p_iy d_ix)`` (:attr:`Robot.J`). For the
-  paper's three wheels ``J = B^T`` of eq. (1)-(4).
+  along the unit vector ``d_i``; the rollers touching the floor turn about the axis ``a_i`` at
+  ``roller_i`` from ``d_i`` (0 for an omni wheel, +-45 deg for a mecanum wheel), along which the
+  ground's force acts. Rolling without slip: ``r cos(roller_i) w_i = a_i . (v + omega x p_i)``, i.e.
+  ``r w = J v_body`` with the wheel Jacobian ``J`` of shape (N, 3), row
+  ``i = (a_ix, a_iy, p_ix a_iy - p_iy a_ix) / cos(roller_i)`` (:attr:`Robot.J`). For the paper's three
+  wheels ``J = B^T`` of eq. (1)-(4).
 * Body-frame velocity ``v_body = (vx_body, vy_body, omega)`` [m/s, m/s, rad/s]; world velocity
   ``v_world = R(phi) v_body`` (eq. 5).
 * The state used everywhere (planner, simulator, checks, CSV) is pose + body velocity,
@@ -18,20 +21,23 @@ The equations of motion, written once
 -------------------------------------
 Each wheel, reflected to its axle (eq. 10-12 and 19), and the body (eq. 8 in the body frame)::
 
-    J_w wdot_i + c_w w_i = n k_M/R (E_i - k_E n w_i) - r T_i,   J_w = J_L + n^2 J_m,  c_w = c_L + n^2 c_m
-    M (vdot + omega S v) = J^T T
+    J_w wdot_i + c_w w_i = n k_M/R (E_i - k_E n w_i) - r cos(roller_i) T_i,   J_w = J_L + n^2 J_m,  c_w = c_L + n^2 c_m
+    M (vdot + omega S v) = sum_i T_i (a_i, p_i x a_i) = J^T (cos(roller) T)
 
 With ``w = J v / r`` these give ``M_eff vdot = (n k_M/(R r)) J^T E - (D/r^2) J^T J v - omega M S v``,
 ``M_eff = M + (J_w/r^2) J^T J``, ``D = c_w + n^2 k_M k_E / R``, and the traction forces ``T`` [N]
-of the ground on the wheels. :meth:`Robot._eom` builds these expressions once; the CasADi functions
+of the ground on the wheels, along the roller axes (for an omni wheel, along its drive direction).
+A mecanum robot is the same EOM with its own ``J``: the rollers enter only through ``J`` and
+the ``cos(roller_i)`` between the axle's force ``T_J`` [N at the rim] and the ground's
+``T = T_J / cos(roller_i)``. :meth:`Robot._eom` builds these expressions once; the CasADi functions
 :attr:`Robot.dynamics` and :attr:`Robot.traction_function` and the NumPy evaluation
 :meth:`Robot.f` / :meth:`Robot.traction_from_controls` all go through them. For the paper's robot
 this is the corrected EOM (20) of ``shared/paper/READING-NOTES.md`` (tested to 1e-12).
 
 The inverse dynamics of a kinematic motion (:meth:`Robot.inverse_dynamics`) gives the traction
 and voltages a body motion needs. With N > 3 the body equation does not determine ``T`` (N
-unknowns, 3 equations): the least-norm traction ``T = J (J^T J)^-1 M (vdot + omega S v)`` is
-taken, which is also the choice of least voltage norm.
+unknowns, 3 equations): the least-norm axle force ``T_J = cos(roller) T = J (J^T J)^-1 M (vdot +
+omega S v)`` is taken, which is also the choice of least voltage norm (for omni wheels ``T_J = T``).
 
 Normal load: each wheel carries ``m g / N`` (equal share). With N >= 4 the split is statically
 indeterminate (it depends on the chassis' compliance); the equal share is what a symmetric robot
@@ -200,6 +206,17 @@ class Robot(PaperCoefficients):
         return np.diag([self.mass_kg, self.mass_kg, self.inertia_kg_m2])
 
     @cached_property
+    def roller_cos(self) -> np.ndarray:
+        """``cos(roller_i)``, shape (N,): 1 for omni wheels; the ground's traction ``T_i`` is the
+        axle's force ``T_J,i`` divided by it."""
+        return np.array([w.roller_cos for w in self.wheels], float)
+
+    @property
+    def has_rollers(self) -> bool:
+        """Some wheel's rollers are not at 0 deg (a mecanum wheel)."""
+        return bool(np.any(self.roller_cos < 1.0))
+
+    @cached_property
     def body_to_wheel(self) -> np.ndarray:
         """``J / r``, shape (N, 3): ``w = body_to_wheel @ v_body`` [rad/s per m/s]."""
         return self.J / self.wheel_radius_m
@@ -316,6 +333,8 @@ class Robot(PaperCoefficients):
         wdot = ca.mtimes(ca.DM(self.J / r), vdot)
         T = (self.torque_per_volt_N_m_V * E - self.axle_friction_N_m_s * w
              - self.wheel_axle_inertia_kg_m2 * wdot) / r
+        if self.has_rollers:
+            T = T / ca.DM(self.roller_cos)
         return ca.vertcat(pose_dot, vdot), T
 
     @cached_property
@@ -443,9 +462,10 @@ class Robot(PaperCoefficients):
         Returns
         -------
         traction_N : ndarray, shape (..., N)
-            The least-norm traction with ``J^T T = M (vdot + omega S v)`` (unique for N = 3).
+            ``T = T_J / cos(roller)`` with ``T_J`` the least-norm solution of ``J^T T_J = M (vdot +
+            omega S v)`` (unique for N = 3).
         voltages_V : ndarray, shape (..., N)
-            ``E = (J_w wdot + D w + r T) / (n k_M / R)`` with ``w = J v / r``.
+            ``E = (J_w wdot + D w + r T_J) / (n k_M / R)`` with ``w = J v / r``.
         """
         r = self.wheel_radius_m
         force = self.body_acceleration(v_body, dv_body) @ self.mass_matrix.T
@@ -453,7 +473,7 @@ class Robot(PaperCoefficients):
         w = self.wheel_speeds(v_body)
         wdot = self.wheel_speeds(dv_body)
         E = (self.wheel_axle_inertia_kg_m2 * wdot + self.axle_friction_N_m_s * w + r * T) / self.torque_per_volt_N_m_V
-        return T, E
+        return T / self.roller_cos, E
 
     def traction(self, v_body, dv_body) -> np.ndarray:
         """Traction forces [N], shape (..., N), a body motion needs (:meth:`inverse_dynamics`)."""
@@ -466,10 +486,10 @@ class Robot(PaperCoefficients):
     def traction_from_world(self, phi, a_world) -> np.ndarray:
         """Least-norm traction [N], shape (..., N), for world acceleration ``a_world`` at heading ``phi``.
 
-        ``J^T T = M R^T a_world`` (no velocity term; READING-NOTES on (31)-(32)).
+        ``J^T (cos(roller) T) = M R^T a_world`` (no velocity term; READING-NOTES on (31)-(32)).
         """
         force = to_body(phi, a_world) @ self.mass_matrix.T
-        return force @ np.linalg.pinv(self.J.T).T
+        return force @ np.linalg.pinv(self.J.T).T / self.roller_cos
 
     def kinetic_energy_J(self, v_body) -> np.ndarray:
         """Kinetic energy [J] of body, wheels and rotors at body velocity ``v_body`` (..., 3), shape (...,)."""

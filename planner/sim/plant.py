@@ -22,6 +22,12 @@ state ``z`` (6 + N): the model's state ``(x, y, phi, vx_body, vy_body, omega)``
   unless given; ``m g / N`` = :attr:`Robot.normal_load_N`); it sticks again when ``s_i``
   returns through zero.
 
+Mecanum wheels (rollers at ``roller_i`` from the drive direction): the same equations in the axle's
+force ``T_J = cos(roller) T`` and the slip ``s = r w - J v``, with the limits ``mu N_i cos(roller_i)``;
+the outputs (:class:`StepOutput`, :meth:`SlipPlant.contact`, :meth:`SlipPlant.derivative`) are the
+ground's traction ``T`` along the roller axis and the slip along it, ``cos(roller) s``
+(:meth:`SlipPlant.ground`).
+
 With every wheel rolling the body velocity is the one of the wheels and these equations reduce
 exactly to the model's EOM (:meth:`Robot.f`, :meth:`Robot.traction_from_controls`; tested for
 N = 3, 4, 5). The power ``T_i s_i >= 0`` is dissipated at the contact: its integral is the slip
@@ -210,9 +216,15 @@ class SlipPlant:
         self.Minv_JT = np.linalg.solve(robot.mass_matrix, robot.J.T)     # (3, N)
         #: ``A = (r^2/J_w) I + J M^-1 J^T`` (N, N): ``ds/dt = b - A T``
         self.A = (self.r**2 / self.Jw) * np.eye(N) + self.J @ self.Minv_JT
-        self.static_N = robot.traction_limit_N
+        # the traction's limits in the units of the axle's force T_J = cos(roller) T (the plant's own)
+        cos = robot.roller_cos
+        self._rollers = robot.has_rollers
+        #: ``mu N_i cos(roller_i)`` (N,) [N]: the largest axle force a rolling wheel transmits
+        self.static_N = robot.traction_limit_N * cos
+        self._static_inv = [1.0 / c for c in self.static_N.tolist()]
         mu_k = robot.friction if kinetic_friction is None else float(kinetic_friction)
-        self.kinetic_N = mu_k * robot.normal_load_N
+        #: ``mu_k N_i cos(roller_i)`` (N,) [N]: a slipping wheel's axle force
+        self.kinetic_N = mu_k * robot.normal_load_N * cos
         self.slip = bool(slip)
         #: ``s = Sy @ y`` (N, 3 + N): slip velocities of ``y = (v_body, w)``
         self.Sy = np.hstack([-self.J, self.r * np.eye(N)])
@@ -285,7 +297,8 @@ class SlipPlant:
             ``sign(s_i)`` of the slipping wheels (0 for the rolling ones).
         """
         mode = self.contact_mode(slipping)
-        return mode.traction(z[VELOCITIES], np.asarray(E, float), self.kinetic_N * np.asarray(direction, float))
+        T = mode.traction(z[VELOCITIES], np.asarray(E, float), self.kinetic_N * np.asarray(direction, float))
+        return T / self.robot.roller_cos if self._rollers else T
 
     def modes(self, z, E, slipping, direction):
         """Contact modes at a state: which wheels slip and their friction directions.
@@ -308,15 +321,27 @@ class SlipPlant:
             T = mode.traction(y, E, self.kinetic_N * direction)
             if not self.slip:
                 return mode, direction, T
-            Tl = T.tolist()
-            if not mode.any_slipping and max(map(abs, Tl)) <= self.static_N:
+            use = self._use(T)
+            if not mode.any_slipping and max(use) <= 1.0:
                 return mode, direction, T
-            over = [-math.inf if f else abs(t) - self.static_N for t, f in zip(Tl, mode.slipping.tolist(), strict=True)]
+            over = [-math.inf if f else u - 1.0 for u, f in zip(use, mode.slipping.tolist(), strict=True)]
             i = max(range(len(over)), key=over.__getitem__)
             if over[i] <= 0:
                 return mode, direction, T
             slipping, direction = mode.slipping.copy(), direction.copy()
             slipping[i], direction[i] = True, (1.0 if T[i] > 0 else -1.0)
+
+    def _use(self, T) -> list:
+        """``|T_J,i| / (mu N_i cos(roller_i))`` of axle forces ``T`` (N,): the traction's use per wheel."""
+        return [abs(t) * k for t, k in zip(T.tolist(), self._static_inv, strict=True)]
+
+    def ground(self, out: "StepOutput") -> "StepOutput":
+        """``out`` with the ground's traction ``T = T_J / cos(roller)`` [N] and the slip along the
+        roller axis ``cos(roller) s`` [m/s] (the same for omni wheels)."""
+        if not self._rollers:
+            return out
+        cos = self.robot.roller_cos
+        return dataclasses.replace(out, traction_N=out.traction_N / cos, slip_velocity_m_s=out.slip_velocity_m_s * cos)
 
     def derivative(self, z, E, slipping, direction):
         """``(dz/dt (6 + N,), T (N,))`` in given contact modes (:meth:`contact_mode`)."""
@@ -326,7 +351,8 @@ class SlipPlant:
         z_dot = np.empty(len(z))
         z_dot[POSE] = _pose_rate(float(z[HEADING]), y)
         z_dot[VELOCITIES] = mode.rates(y, mode.forcing(E, t_F))
-        return z_dot, mode.traction(y, E, t_F)
+        T = mode.traction(y, E, t_F)
+        return z_dot, (T / self.robot.roller_cos if self._rollers else T)
 
     def state_derivative(self, state, E):
         """The model's ``state_dot`` with every wheel rolling (compare with :meth:`Robot.f`).
@@ -383,8 +409,8 @@ class SlipPlant:
         if slipping.tobytes() == self._rolling_key:
             out = self._rolling_step(z, E, h)
             if out is not None:
-                return out
-        return self.step_in_modes(z, E, slipping, direction, h)
+                return self.ground(out)
+        return self.ground(self.step_in_modes(z, E, slipping, direction, h))
 
     def step_in_modes(self, z, E, slipping, direction, h: float) -> StepOutput:
         """:meth:`step` through the full :class:`ContactMode` dynamics of ``y = (v, w)``, then the
@@ -424,7 +450,7 @@ class SlipPlant:
         a = red.Q @ v
         om = float(v[2])
         T0 = e[3:] + a[6:6 + N] + om * a[6 + N:]
-        if self.slip and max(map(abs, T0.tolist())) > self.static_N:
+        if self.slip and max(self._use(T0)) > 1.0:
             return None
         u = e[:3]
         v1 = u + a[:3] + om * a[3:6]
