@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PHYSICAL", "traction_ratios", "voltage_ratios", "wheel_speed_ratios"]
+__all__ = ["PHYSICAL", "current_ratios", "traction_ratios", "voltage_ratios", "wheel_speed_ratios"]
 
 
 def _per_point(values: np.ndarray, limit: float) -> np.ndarray:
@@ -34,6 +34,13 @@ def traction_ratios(robot, sim) -> np.ndarray:
 def wheel_speed_ratios(robot, sim) -> np.ndarray:
     """``max_i |w_i| / u`` at each grid point, shape (n,)."""
     return _per_point(sim.wheel_speeds_rad_s, robot.wheel_speed_limit_rad_s)
+
+
+def current_ratios(robot, sim) -> np.ndarray:
+    """``max_i |E_i - k_E n w_i| / (R current_max)`` at each grid point, shape (n,) (zeros without a limit)."""
+    if robot.current_max_A is None:
+        return np.zeros(len(sim.voltages_V))
+    return _per_point(robot.motor_currents_A(sim.wheel_speeds_rad_s, sim.voltages_V), robot.current_max_A)
 
 
 #: The physical limits every plan's check reports, by name, in the order they are reported.

@@ -61,7 +61,8 @@ def cones_report(robot) -> dict:
         ``robot``, ``wheels`` (N), ``coefficients`` (Table II; ``None`` unless the paper's three-wheel layout),
         ``velocity``, ``dynamics`` (zero speed), ``no_slip`` (each: D', P', the limit line, the
         best zero-rotation translation ``v_best_m_s`` / ``a_best_m_s2``, vertices, ``A``, ``b``)
-        and ``traction_limit_N`` (``mu m g / N``).
+        ``traction_limit_N`` (``mu m g / N``), ``current_max_A`` (the driver's limit, ``None``: none;
+        the dynamics cone includes it) and ``roller_deg`` (each wheel's roller angle, 0 for omni wheels).
     """
     vc, dc, nc = velocity_cone(robot), dynamics_cone(robot), no_slip_cone(robot)
 
@@ -76,7 +77,8 @@ def cones_report(robot) -> dict:
             "coefficients": robot.coefficients() if robot.has_paper_coefficients else None, "velocity": v,
             "dynamics": cone(dc, "a_max_m_s2", "alpha_max_rad_s2", "a_best_m_s2"),
             "no_slip": cone(nc, "a_max_m_s2", "alpha_max_rad_s2", "a_best_m_s2"),
-            "traction_limit_N": robot.traction_limit_N}
+            "traction_limit_N": robot.traction_limit_N, "current_max_A": robot.current_max_A,
+            "roller_deg": [float(w.roller_deg) for w in robot.wheels]}
 
 
 def _cmd_cones(args):
@@ -105,7 +107,10 @@ def _cmd_cones(args):
                      f"limit line: rot + {ll['slope']:.4g} * trans = {ll['intercept']:.4g}; "
                      f"best translation {best:.4g} {tu}")
     lines.append(f"wheel speed limit u = {robot.wheel_speed_limit_rad_s:.4g} rad/s; "
-                 f"traction limit mu m g/N = {robot.traction_limit_N:.4g} N")
+                 f"traction limit mu m g/N = {robot.traction_limit_N:.4g} N"
+                 + ("" if robot.current_max_A is None else f"; driver current limit {robot.current_max_A:.4g} A"))
+    if robot.has_rollers:
+        lines.append("rollers [deg]: " + ", ".join(f"{w.roller_deg:g}" for w in robot.wheels))
     if args.plot:
         from planner.plots import write_cone_plots
 

@@ -343,32 +343,53 @@ def velocity_cone(robot: Robot, wheel_speed_max_rad_s: float | None = None) -> L
 
 
 def dynamics_cone(robot: Robot, v_body=None) -> LinearCone:
-    """Dynamics Acceleration Cone (5.1-5.2) over ``d/dt v_body``: the image of ``|E_i| <= e``.
+    """Dynamics Acceleration Cone (5.1-5.2) over ``d/dt v_body``: the image of the voltages the motors
+    can be given, ``|E_i| <= e`` (eq. 26-28 for three wheels), and, with a current-limited driver
+    (``robot.current_max_A``), ``|E_i - k_E n w_i| <= R current_max`` as well.
 
-    The map and the offset come from :meth:`Robot.f` (affine in ``E``): ``G = f(0, e I)``, the
-    zero-speed response to each voltage (the same at every ``v``), and ``offset = f(v, 0)``.
+    The map and the offset come from :meth:`Robot.f` (affine in ``E``): the zero-speed response to
+    each voltage (the same at every ``v``) times the half-width of that wheel's voltage interval, and
+    ``offset = f(v, E_centre)``. Without a current limit the interval is ``[-e, e]`` at every speed.
 
     Parameters
     ----------
     robot : Robot
     v_body : array_like, shape (3,), optional
         The state's body velocity [m/s, m/s, rad/s]; zero (the paper's cone, eq. 26-28) when
-        omitted. At a moving state the back-EMF, damping and rotation terms shift the cone.
+        omitted. At a moving state the back-EMF, damping and rotation terms shift the cone, and a
+        current limit moves each wheel's voltage interval with its back-EMF.
 
     Returns
     -------
     LinearCone
-        The zonotope with ``G`` of shape (3, N) [m/s^2, m/s^2, rad/s^2 per unit ``E_i / e``].
+        The zonotope with ``G`` of shape (3, N) [m/s^2, m/s^2, rad/s^2 per unit of the box coordinate].
+
+    Raises
+    ------
+    ValueError
+        When some wheel's voltage interval is empty (a wheel faster than the current limit lets
+        the driver hold, beyond ``e`` of back-EMF).
     """
     N, e = robot.wheel_count, robot.voltage_max_V
-    G = np.asarray(robot.f(np.zeros(STATE_DIM), e * np.eye(N)), float)[:, TWIST].T
     state = np.zeros(STATE_DIM)
     if v_body is not None:
         state[TWIST] = np.asarray(v_body, float).reshape(3)
+    lo, hi = np.full(N, -e), np.full(N, e)
+    cube = f"voltage E_i / e, e = {e:.6g} V"
+    if robot.current_max_A is not None:
+        emf = robot.back_emf_V_s_rad * robot.gear_ratio * robot.wheel_speeds(state[TWIST])
+        room = robot.resistance_ohm * robot.current_max_A
+        lo, hi = np.maximum(lo, emf - room), np.minimum(hi, emf + room)
+        if np.any(hi <= lo):
+            raise ValueError(f"no voltage keeps the current within {robot.current_max_A:g} A at v_body = "
+                             f"{state[TWIST].tolist()}")
+        cube = (f"voltage within |E_i| <= e = {e:.6g} V and |E_i - k_E n w_i| <= R I_max = {room:.6g} V, "
+                "as a fraction of each wheel's half-width about its centre")
+    half, centre = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    G = np.asarray(robot.f(np.zeros(STATE_DIM), np.diag(half)), float)[:, TWIST].T
     return LinearCone.from_generators(
-        "dynamics", G, np.asarray(robot.f(state, np.zeros(N)), float)[TWIST],
-        space="d/dt v_body (m/s^2, m/s^2, rad/s^2)",
-        cube=f"voltage E_i / e, e = {e:.6g} V", actuator_limit=e)
+        "dynamics", G, np.asarray(robot.f(state, centre), float)[TWIST],
+        space="d/dt v_body (m/s^2, m/s^2, rad/s^2)", cube=cube, actuator_limit=float(half.max()))
 
 
 def no_slip_cone(robot: Robot) -> LinearCone:

@@ -2,9 +2,10 @@
 
 The CSV columns depend on the number of wheels ``N`` (:func:`trajectory_columns`,
 :func:`setpoint_columns`): ``trajectory.csv`` has ``t, x, y, phi, vx, vy, omega`` (world-frame
-velocity), ``w1..wN``, ``E1..EN``, ``T1..TN`` and ``segment`` (the index of the segment between
-waypoints each row lies in, :meth:`~planner.result.PlanResult.segment_of`); ``setpoints.csv`` has ``t, vx_body, vy_body,
-omega, w1..wN, E1..EN``.
+velocity), ``w1..wN``, ``E1..EN``, ``T1..TN``, ``I1..IN`` (motor currents [A]) and ``segment``
+(the index of the segment between waypoints each row lies in,
+:meth:`~planner.result.PlanResult.segment_of`); ``setpoints.csv`` has ``t, vx_body, vy_body, omega,
+w1..wN, E1..EN``.
 
 The voltages ``E1..EN`` [V] of both files are held values: apply each row's until the next row's
 ``t`` (``trajectory.csv``) or for one sample period (``setpoints.csv``). With ramped voltages they

@@ -14,13 +14,14 @@ from planner.robot.model import HEADING, POSE, TWIST, to_world
 
 
 def trajectory_columns(n_wheels: int) -> list[str]:
-    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``8 + 3 N`` columns).
+    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``8 + 4 N`` columns).
 
     ``t`` [s]; the pose ``x, y`` [m], ``phi`` [rad]; the world-frame velocity ``vx, vy`` [m/s],
     ``omega`` [rad/s]; the wheel speeds ``w1..wN`` [rad/s]; the voltages ``E1..EN`` [V]; the
-    traction forces ``T1..TN`` [N]; last, ``segment`` (integer, dimensionless): the segment the
-    row lies in (0 from the start to the first waypoint, ``k`` from waypoint ``k`` to ``k + 1``;
-    a waypoint's own row belongs to the segment that starts there; 0 everywhere without waypoints).
+    traction forces ``T1..TN`` [N]; the motor currents ``I1..IN`` [A]; last, ``segment`` (integer,
+    dimensionless): the segment the row lies in (0 from the start to the first waypoint, ``k`` from
+    waypoint ``k`` to ``k + 1``; a waypoint's own row belongs to the segment that starts there; 0
+    everywhere without waypoints).
 
     The pose, velocities, wheel speeds and traction are the plan's (re-simulated) values at the
     row's ``t``. ``E1..EN`` are the voltages to apply from the row's ``t`` until the next row's
@@ -29,7 +30,7 @@ def trajectory_columns(n_wheels: int) -> list[str]:
     """
     wheels = range(1, int(n_wheels) + 1)
     return (["t", "x", "y", "phi", "vx", "vy", "omega"] + [f"w{i}" for i in wheels]
-            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels] + ["segment"])
+            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels] + [f"I{i}" for i in wheels] + ["segment"])
 
 
 def setpoint_columns(n_wheels: int) -> list[str]:
@@ -118,7 +119,7 @@ def row_voltages(result) -> np.ndarray:
 
 
 def trajectory_rows(result) -> np.ndarray:
-    """The rows of ``trajectory.csv``, shape (n, 8 + 3 N), in :func:`trajectory_columns` order.
+    """The rows of ``trajectory.csv``, shape (n, 8 + 4 N), in :func:`trajectory_columns` order.
 
     One row per check-grid point of :func:`trajectory_keep`, so every control change has a row.
     The velocity is world-frame (:func:`~planner.robot.model.to_world` of the state's body
@@ -133,16 +134,18 @@ def trajectory_rows(result) -> np.ndarray:
     span the held voltage still differs from the ramp by up to half a row's change, and so does the
     traction (the rows are dense, >= ``SolverOptions.ramp_rows_hz``, to keep that small). With held
     voltages (``control: hold``) and the ``cones`` set, each row carries the voltage in force at its
-    time (a row at an interval's start: that interval's held voltage). The states, wheel speeds and
-    traction ``T1..TN`` [N] are the plan's at the row's ``t`` (under the plan's own voltage there).
+    time (a row at an interval's start: that interval's held voltage). The states, wheel speeds,
+    traction ``T1..TN`` [N] and motor currents ``I1..IN = (E - k_E n w) / R`` [A] are the plan's at
+    the row's ``t`` (under the plan's own voltage there, which for a ramp is the ramp's value at ``t``).
     """
     keep = trajectory_keep(result)
     t = result.t_s
     X = result.states[keep]
     v_world = to_world(X[:, HEADING], X[:, TWIST])
-    return np.column_stack([t[keep], X[:, POSE], v_world, result.wheel_speeds_rad_s[keep],
-                            row_voltages(result), result.traction_N[keep],
-                            row_segments(result, t[keep])])
+    w = result.wheel_speeds_rad_s[keep]
+    currents = result.robot.motor_currents_A(w, result.voltages_on_grid_V[keep])
+    return np.column_stack([t[keep], X[:, POSE], v_world, w, row_voltages(result), result.traction_N[keep],
+                            currents, row_segments(result, t[keep])])
 
 
 def setpoint_rows(result, rate_hz: float) -> np.ndarray:

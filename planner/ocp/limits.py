@@ -32,7 +32,7 @@ import enum
 import casadi as ca
 import numpy as np
 
-from planner.check.measures import PHYSICAL, traction_ratios, voltage_ratios, wheel_speed_ratios
+from planner.check.measures import PHYSICAL, current_ratios, traction_ratios, voltage_ratios, wheel_speed_ratios
 from planner.robot.model import HEADING, POSE, POSITION, TWIST
 
 
@@ -129,6 +129,12 @@ class Boundary:
     obstacles : tuple of CircleObstacle
         The circles in the NLP's obstacle slots this solve (:class:`planner.ocp.field_limits.ObstacleSlot`;
         a slot past the end is empty).
+    waypoints : tuple of Waypoint
+        The waypoints of this solve (:class:`planner.problem.layout.Waypoint`, positions [m], headings
+        [rad], windows [s]), in order, one per phase boundary: the numbers a
+        :class:`~planner.ocp.field_limits.WaypointLimit` and an
+        :class:`~planner.ocp.field_limits.ArrivalWindow` read (a re-planner's update may move them on
+        the same NLP). Empty: each constraint's own waypoint.
     """
 
     x_start: np.ndarray
@@ -138,6 +144,7 @@ class Boundary:
     field: tuple | None = None
     interval_scale: dict | None = None
     obstacles: tuple = ()
+    waypoints: tuple = ()
 
 
 class Constraint:
@@ -284,6 +291,34 @@ class TractionLimit(Constraint):
 
     def ratios(self, robot, sim, phase_times_s=None):
         return traction_ratios(robot, sim)
+
+
+class CurrentLimit(Constraint):
+    """``|E_i - k_E n w_i| / R <= current_max``: the motor driver's current limit on every wheel.
+
+    Rows ``I_i / current_max`` (:meth:`Robot.current_expr <planner.robot.model.Robot.current_expr>`),
+    two-sided, under the ``current`` margin. At zero speed it narrows the voltage box to
+    ``|E_i| <= R current_max``; with the back-EMF it moves with the wheel speed.
+
+    Parameters
+    ----------
+    on_state : bool
+        The voltages are part of the state (:class:`~planner.ocp.models.RampModel`).
+    """
+
+    name = "current"
+    margin = "current"
+
+    def __init__(self, on_state: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+
+    def expression(self, model, x, u):
+        robot = model.robot
+        return robot.current_expr(*model.robot_inputs(x, u)) / robot.current_max_A
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        return current_ratios(robot, sim)
 
 
 class SlewLimit(Constraint):

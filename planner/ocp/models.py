@@ -20,7 +20,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from planner.ocp.limits import ControlBox, PolygonLimit, TractionLimit, VoltageLimit, WheelSpeedLimit
+from planner.ocp.limits import ControlBox, CurrentLimit, PolygonLimit, TractionLimit, VoltageLimit, WheelSpeedLimit
 from planner.robot.model import HEADING, STATE_DIM, TWIST, Robot, to_body
 
 
@@ -151,7 +151,8 @@ class EOMModel(PlanningModel):
         self.x_range = np.array([np.inf, np.inf, np.inf, 4.0, 4.0, 4.0])
         self.u_scale = np.full(self.nu, robot.voltage_max_V)
         self.dynamics = robot.dynamics
-        self.limits = (VoltageLimit(), WheelSpeedLimit()) + ((TractionLimit(),) if cset.traction else ())
+        self.limits = ((VoltageLimit(), WheelSpeedLimit()) + ((TractionLimit(),) if cset.traction else ())
+                       + ((CurrentLimit(),) if robot.current_max_A is not None else ()))
 
     def boundary_state(self, pose, velocity_world) -> np.ndarray:
         pose = np.asarray(pose, float)
@@ -217,6 +218,7 @@ class RampModel(EOMModel):
         self.dynamics = ca.Function("f_ramp", [x, s], [ca.vertcat(robot.dynamics(x[:STATE_DIM], x[STATE_DIM:]), s)],
                                     ["state", "u"], ["state_dot"])
         self.limits = ((VoltageLimit(), WheelSpeedLimit()) + ((TractionLimit(on_state=True),) if cset.traction else ())
+                       + ((CurrentLimit(on_state=True),) if robot.current_max_A is not None else ())
                        + ((SlewLimit(slew_V_s),) if slew_V_s is not None else ()))
 
     def robot_inputs(self, x, u):

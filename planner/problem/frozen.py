@@ -44,7 +44,7 @@ from planner.robot.model import Robot
 __all__ = [
     "Baseline", "BoundaryState", "Margins", "PlannerSettings", "Problem", "ProblemFile", "REFERENCE_FIGURES",
     "Reference", "RobotFile", "circle_obstacle", "goal_pose_array", "load_problem", "load_robot", "load_robot_file",
-    "problem_paths", "require_boundaries", "robot_from_spec",
+    "problem_paths", "require_boundaries", "robot_from_spec", "waypoint",
 ]
 
 # the schema's defaults, the dataclasses' defaults
@@ -122,12 +122,14 @@ class Margins:
     """Fractions of each limit kept in reserve for feedback control (0 = none, dimensionless).
 
     The fields are those of :class:`planner.problem.schema.MarginsSpec`: ``voltage`` (of ``e``),
-    ``friction`` (of ``mu m g / N``), ``wheel_speed`` (of ``u``).
+    ``friction`` (of ``mu m g / N``), ``wheel_speed`` (of ``u``), ``current`` (of the driver's
+    ``current_max``).
     """
 
     voltage: float = _MARGINS.voltage
     friction: float = _MARGINS.friction
     wheel_speed: float = _MARGINS.wheel_speed
+    current: float = _MARGINS.current
 
     @classmethod
     def from_spec(cls, spec: MarginsSpec) -> "Margins":
@@ -272,7 +274,7 @@ def robot_from_spec(spec: RobotFile) -> Robot:
         gear_ratio=spec.motor.gear_ratio, resistance_ohm=spec.motor.resistance,
         torque_constant_N_m_A=spec.motor.torque_constant,
         back_emf_V_s_rad=spec.motor.back_emf_constant, voltage_max_V=spec.motor.voltage_max,
-        wheel_speed_max_rad_s=spec.motor.wheel_speed_max,
+        wheel_speed_max_rad_s=spec.motor.wheel_speed_max, current_max_A=spec.motor.current_max,
         friction=spec.ground.friction, gravity_m_s2=spec.ground.gravity,
     )
 
@@ -335,6 +337,19 @@ def _window(spec) -> TimeWindow:
                       not_after_s=None if spec.not_after_s is None else float(spec.not_after_s))
 
 
+def _radians(rad, deg) -> float | None:
+    """An angle given in radians or in degrees (or neither: ``None``) [rad]."""
+    return math.radians(deg) if deg is not None else None if rad is None else float(rad)
+
+
+def waypoint(spec) -> Waypoint:
+    """The :class:`Waypoint` of a validated ``waypoints:`` entry (:class:`~planner.problem.schema.WaypointSpec`)."""
+    return Waypoint(x_m=float(spec.x), y_m=float(spec.y), phi_rad=_radians(spec.phi, spec.phi_deg), stop=spec.stop,
+                    speed_m_s=None if spec.speed is None else float(spec.speed),
+                    heading_rad=_radians(spec.heading, spec.heading_deg), tolerance_m=float(spec.tolerance),
+                    window=_window(spec))
+
+
 def circle_obstacle(spec) -> CircleObstacle:
     """The :class:`CircleObstacle` of a validated ``obstacles:`` entry with a circle (static or moving)."""
     def vector(v):
@@ -357,18 +372,11 @@ def load_problem(path) -> Problem:
     spec = validate(path, ProblemFile, read_yaml(path))
     robot, robot_path = _problem_robot(path, spec)
 
-    def radians(rad, deg):  # an angle given in radians or in degrees (or neither: None)
-        return math.radians(deg) if deg is not None else None if rad is None else float(rad)
-
     def vertices(polygon):
         return tuple((float(x), float(y)) for x, y in polygon)
 
     field_layout = FieldLayout(
-        waypoints=tuple(Waypoint(x_m=float(w.x), y_m=float(w.y), phi_rad=radians(w.phi, w.phi_deg), stop=w.stop,
-                                 speed_m_s=None if w.speed is None else float(w.speed),
-                                 heading_rad=radians(w.heading, w.heading_deg), tolerance_m=float(w.tolerance),
-                                 window=_window(w))
-                        for w in spec.waypoints),
+        waypoints=tuple(waypoint(w) for w in spec.waypoints),
         obstacles=tuple(PolygonObstacle(vertices=vertices(o.polygon)) if o.circle is None else circle_obstacle(o)
                         for o in spec.obstacles),
         keep_in=None if spec.keep_in is None else KeepIn(vertices=vertices(spec.keep_in.polygon)),

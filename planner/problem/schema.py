@@ -88,6 +88,8 @@ class MotorSpec(_Strict):
     back_emf_constant: Num = Field(gt=0, description="k_E [V s/rad]")
     voltage_max: Num = Field(gt=0, description="e [V]")
     wheel_speed_max: Num | None = Field(None, gt=0, description="u [rad/s]")
+    current_max: Num | None = Field(None, gt=0, description="the motor driver's current limit [A]: "
+                                                            "|E - k_E n w| / R <= current_max on every wheel")
 
 
 class GroundSpec(_Strict):
@@ -215,6 +217,7 @@ class MarginsSpec(_Strict):
     voltage: Num = Field(0.0, ge=0, lt=1, description="the fraction of e kept in reserve")
     friction: Num = Field(0.0, ge=0, lt=1, description="the fraction of mu m g / N kept in reserve")
     wheel_speed: Num = Field(0.0, ge=0, lt=1, description="the fraction of u kept in reserve")
+    current: Num = Field(0.0, ge=0, lt=1, description="the fraction of motor.current_max kept in reserve")
 
 
 class PlannerSpec(_Strict):

@@ -119,6 +119,9 @@ class Robot(PaperCoefficients):
         Gravitational acceleration ``g``.
     wheel_speed_max_rad_s : float or None
         Wheel speed limit ``u``; ``None`` means the steady no-load speed.
+    current_max_A : float or None
+        The motor driver's current limit [A]: ``|I_i| = |E_i - k_E n w_i| / R <= current_max_A``
+        for every wheel; ``None``: a driver that delivers any current.
     name : str
         Free text.
     """
@@ -141,6 +144,7 @@ class Robot(PaperCoefficients):
     body_radius_m: float | None = None
     gravity_m_s2: float = 9.81
     wheel_speed_max_rad_s: float | None = None
+    current_max_A: float | None = None
     name: str = "robot"
 
     def __post_init__(self):
@@ -165,7 +169,7 @@ class Robot(PaperCoefficients):
                 raise ModelError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0 < self.friction <= 2:
             raise ModelError(f"friction must be in (0, 2], got {self.friction!r}")
-        for name in ("wheel_speed_max_rad_s", "wheel_distance_m", "body_radius_m"):
+        for name in ("wheel_speed_max_rad_s", "wheel_distance_m", "body_radius_m", "current_max_A"):
             value = getattr(self, name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
                                       or not math.isfinite(value) or value <= 0):
@@ -307,6 +311,17 @@ class Robot(PaperCoefficients):
     def traction_limit_N(self) -> float:
         """Largest traction per wheel without slip, ``mu m g / N`` [N] (eq. 30)."""
         return self.friction * self.normal_load_N
+
+    def motor_currents_A(self, wheel_speeds_rad_s, voltages_V):
+        """Motor currents ``I_i = (E_i - k_E n w_i) / R`` [A], shape (..., N), at wheel speeds (..., N)
+        [rad/s] under voltages (..., N) [V] (the motor's inductance neglected, as in the EOM)."""
+        back_emf = self.back_emf_V_s_rad * self.gear_ratio * np.asarray(wheel_speeds_rad_s, float)
+        return (np.asarray(voltages_V, float) - back_emf) / self.resistance_ohm
+
+    def current_expr(self, state, E):
+        """:meth:`motor_currents_A` as a CasADi expression of a state (6,) and voltages (N,) [A]."""
+        w = ca.mtimes(ca.DM(self.body_to_wheel), state[TWIST])
+        return (E - self.back_emf_V_s_rad * self.gear_ratio * w) / self.resistance_ohm
 
     # ---------------------------------------------------------------- kinematics
     def wheel_speeds(self, v_body) -> np.ndarray:

@@ -33,7 +33,7 @@ from planner.robot.model import HEADING, POSE, STATE_DIM, TWIST, Robot, to_body,
 from planner.sim.gains import ControllerGains
 from planner.sim.plant import SlipPlant
 from planner.sim.reference import feedforward_voltages, reference_duration_s, reference_on_grid
-from planner.sim.result import SimulationResult
+from planner.sim.result import SimulationResult, robot_limits
 from planner.sim.settings import SimulationError, SimulationSettings
 
 
@@ -54,6 +54,10 @@ class PIController:
     def __init__(self, robot: Robot, gains: ControllerGains, wheel_integral_V: np.ndarray, dt_s: float):
         self.wheel_speeds = robot.wheel_speeds                           # inverse kinematics (J / r)
         self.e_max = robot.voltage_max_V
+        #: a current-limited driver: ``|E - k_E n w| <= R current_max`` [V] about the back-EMF (None: none)
+        self.current_room_V = (None if robot.current_max_A is None
+                               else robot.resistance_ohm * robot.current_max_A)
+        self.emf_V_s_rad = robot.back_emf_V_s_rad * robot.gear_ratio
         self.kp_pose = [float(k) for k in gains.pose_kp_1_s]             # [1/s]
         self.ki_pose = [float(k) for k in gains.pose_ki_1_s2]            # [1/s^2]
         self.kpw, self.kiw = gains.wheel_kp_V_s_rad, gains.wheel_ki_V_rad
@@ -79,7 +83,8 @@ class PIController:
         Returns
         -------
         E : ndarray, shape (N,)
-            Saturated voltages [V].
+            Saturated voltages [V]: within ``+-e`` and, with a current-limited driver, within
+            ``R current_max`` of the back-EMF ``k_E n w`` (the driver limits the current).
         w_cmd : ndarray, shape (N,)
             Commanded wheel speeds [rad/s].
         saturated : ndarray of bool, shape (N,)
@@ -96,9 +101,13 @@ class PIController:
         ew = w_cmd - w
         eu = E_ff + self.kpw * ew + self.kiw * self.I_w
         E = np.minimum(np.maximum(eu, -self.e_max), self.e_max)
+        if self.current_room_V is not None:   # the driver holds the current: E within R I_max of the back-EMF
+            emf = self.emf_V_s_rad * w
+            E = np.minimum(np.maximum(E, emf - self.current_room_V), emf + self.current_room_V)
         saturated = E != eu
         if np.count_nonzero(saturated):
-            self.I_w += np.where(~saturated | (ew * eu <= 0.0), ew * self.dt, 0.0)
+            # a clamped wheel integrates only an error that pulls it back inside (E - eu has the clamp's side)
+            self.I_w += np.where(~saturated | (ew * (E - eu) >= 0.0), ew * self.dt, 0.0)
         else:
             self.I_w += ew * self.dt
             self.I_pose = [Ip[i] + e[i] * self.dt for i in range(3)]
@@ -161,7 +170,8 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
             raise SimulationError(f"the simulation diverged at t = {ref.t[k]:.4f} s")
     hist = dict(pose=Z[:, POSE], velocity=to_world(Z[:, HEADING], Z[:, TWIST]), wheel_speeds_rad_s=Z[:, STATE_DIM:],
                 wheel_speed_commands_rad_s=WC, voltages_V=U, saturated=SAT, traction_N=TR,
-                slip_velocity_m_s=SV, slipping=SL, slip_power_W=PW)
+                slip_velocity_m_s=SV, slipping=SL, slip_power_W=PW,
+                motor_currents_A=plant.robot.motor_currents_A(Z[:, STATE_DIM:], U))
     if hook is not None:   # the reference as the hook left it
         hist.update(reference_pose=np.array(ref_pose, float), reference_velocity=np.array(ref_vel, float))
     return hist
@@ -241,5 +251,4 @@ def simulate(robot: Robot, reference, gains: ControllerGains | None = None,
     hist = _run(plant, ctrl, ref, E_ff, z0, settings)
     return SimulationResult(t_s=ref.t, reference_pose=ref.pose, reference_velocity=ref.velocity, **hist,
                             dt_s=dt, reference_duration_s=T_ref, gains=gains, settings=settings,
-                            voltage_max_V=robot.voltage_max_V, traction_limit_N=robot.traction_limit_N,
-                            label=label)
+                            **robot_limits(robot), label=label)

@@ -40,7 +40,7 @@ from planner.sim.gains import ControllerGains
 from planner.sim.loop import _run, prepare_run, run_length
 from planner.sim.opponents import PredictedMotion, footprint_contact
 from planner.sim.reference import feedforward_voltages, reference_duration_s, reference_on_grid
-from planner.sim.result import SimulationResult
+from planner.sim.result import SimulationResult, robot_limits
 from planner.sim.settings import SimulationError, SimulationSettings
 
 #: Statuses whose plan may replace the reference.
@@ -327,8 +327,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
     result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
                               dt_s=settings.dt_s, reference_duration_s=hook.arrival_s, gains=gains,
-                              settings=settings, voltage_max_V=robot.voltage_max_V,
-                              traction_limit_N=robot.traction_limit_N,
+                              settings=settings, **robot_limits(robot),
                               label=f"{problem.name}: optimal, re-planned at {float(replan_hz):g} Hz")
     log = hook.log
     return ReplannedRun(result=result, rate_hz=float(replan_hz),

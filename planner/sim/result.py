@@ -16,6 +16,12 @@ def wrap_angle(a):
     return (np.asarray(a, float) + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def robot_limits(robot) -> dict:
+    """The robot's limits a :class:`SimulationResult` reports against (keyword arguments)."""
+    return {"voltage_max_V": robot.voltage_max_V, "traction_limit_N": robot.traction_limit_N,
+            "current_max_A": robot.current_max_A}
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class SimulationResult:
     """A closed-loop run: histories and the figures that judge it.
@@ -61,6 +67,10 @@ class SimulationResult:
         The robot's voltage limit ``e``.
     traction_limit_N : float
         The robot's traction limit ``mu m g / N``.
+    motor_currents_A : ndarray, shape (n, N), optional
+        ``(E - k_E n w) / R`` [A] at each control instant (the applied voltage, the wheel speed then).
+    current_max_A : float or None
+        The motor driver's current limit [A] (None: none).
     label : str
     """
 
@@ -83,6 +93,8 @@ class SimulationResult:
     settings: SimulationSettings
     voltage_max_V: float
     traction_limit_N: float
+    motor_currents_A: np.ndarray | None = None
+    current_max_A: float | None = None
     label: str = ""
 
     @property
@@ -157,6 +169,12 @@ class SimulationResult:
         return float(np.abs(self.voltages_V).max() / self.voltage_max_V)
 
     @property
+    def max_current_A(self) -> float:
+        """Largest ``|I_i|`` at the control instants [A] (0 without currents)."""
+        I = self.motor_currents_A
+        return float(np.abs(I).max()) if I is not None and I.size else 0.0
+
+    @property
     def slipped(self) -> bool:
         """Any wheel slipped at any time."""
         return bool(self.slipping.any())
@@ -177,6 +195,8 @@ class SimulationResult:
             "slip_energy_J": self.slip_energy_J,
             "max_voltage_ratio": self.max_voltage_ratio,
             "max_traction_ratio": self.max_traction_ratio,
+            "max_current_A": self.max_current_A,
+            "current_max_A": self.current_max_A,
             "slipped": self.slipped,
             "gains": self.gains.to_dict(),
         }

@@ -117,7 +117,7 @@ def test_segment_column_follows_the_waypoint_times(plan3, tmp_path):
     header, rows, lines = read_csv(out / "trajectory.csv")
     assert header == trajectory_columns(3) and header[-1] == "segment"
     assert header[:-1] == ["t", "x", "y", "phi", "vx", "vy", "omega", "w1", "w2", "w3", "E1", "E2", "E3",
-                           "T1", "T2", "T3"]
+                           "T1", "T2", "T3", "I1", "I2", "I3"]
     t, seg = rows[:, 0], rows[:, -1]
     assert all(line.rsplit(",", 1)[1] in {"0", "1", "2"} for line in lines)  # written as integers
     np.testing.assert_array_equal(seg, plan3.segment_of(t))
@@ -129,7 +129,11 @@ def test_segment_column_follows_the_waypoint_times(plan3, tmp_path):
     keep = np.append(np.diff(plan3.t_s) > 0, True)
     np.testing.assert_allclose(rows[:, 1:4], plan3.states[keep, :3], atol=1e-12)
     np.testing.assert_allclose(rows[:, 10:13], plan3.voltages_on_grid_V[keep], atol=1e-12)
-    assert trajectory_rows(plan3).shape == (keep.sum(), 8 + 3 * 3)
+    assert trajectory_rows(plan3).shape == (keep.sum(), 8 + 4 * 3)
+    # the currents, from the robot's constants written out here: I = (E - k_E n w) / R
+    r = plan3.robot
+    I_ref = (rows[:, 10:13] - r.back_emf_V_s_rad * r.gear_ratio * rows[:, 7:10]) / r.resistance_ohm
+    np.testing.assert_allclose(rows[:, 16:19], I_ref, rtol=1e-9, atol=1e-9)
 
 
 def test_segment_column_is_zero_without_waypoints(small_robot, tmp_path):
@@ -138,7 +142,7 @@ def test_segment_column_is_zero_without_waypoints(small_robot, tmp_path):
     out = write_solution(tmp_path / "out", {}, plan, None)
     header, rows, _ = read_csv(out / "trajectory.csv")
     assert header[-1] == "segment" and np.all(rows[:, -1] == 0)
-    assert trajectory_columns(4)[-2:] == ["T4", "segment"] and len(trajectory_columns(4)) == 8 + 12
+    assert trajectory_columns(4)[-2:] == ["I4", "segment"] and len(trajectory_columns(4)) == 8 + 16
 
 
 # -------------------------------------------------------------------------- geometry

@@ -755,9 +755,9 @@ def held_voltage(result, t):
 
 def test_csv_columns_for_n_wheels():
     assert trajectory_columns(3) == ["t", "x", "y", "phi", "vx", "vy", "omega", "w1", "w2", "w3",
-                                     "E1", "E2", "E3", "T1", "T2", "T3", "segment"]
+                                     "E1", "E2", "E3", "T1", "T2", "T3", "I1", "I2", "I3", "segment"]
     assert setpoint_columns(3) == ["t", "vx_body", "vy_body", "omega", "w1", "w2", "w3", "E1", "E2", "E3"]
-    assert trajectory_columns(6)[-2] == "T6" and len(trajectory_columns(6)) == 8 + 18
+    assert trajectory_columns(6)[-2] == "I6" and len(trajectory_columns(6)) == 8 + 24
     assert setpoint_columns(5)[4:] == ["w1", "w2", "w3", "w4", "w5", "E1", "E2", "E3", "E4", "E5"]
 
 
@@ -765,7 +765,7 @@ def test_trajectory_csv_of_four_wheels(result4, short_turn, tmp_path):
     out = write_solution(tmp_path / "out", {"duration_s": result4.duration_s}, result4, None)
     header, rows = read_csv(out / "trajectory.csv")
     assert header == ["t", "x", "y", "phi", "vx", "vy", "omega", "w1", "w2", "w3", "w4",
-                      "E1", "E2", "E3", "E4", "T1", "T2", "T3", "T4", "segment"]
+                      "E1", "E2", "E3", "E4", "T1", "T2", "T3", "T4", "I1", "I2", "I3", "I4", "segment"]
     col = {name: rows[:, k] for k, name in enumerate(header)}
     # one row per distinct time: the 5 repeated interval ends dropped, the last kept
     assert len(rows) == len(result4.t_s) - 5 and np.all(np.diff(col["t"]) > 0)
