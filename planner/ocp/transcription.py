@@ -244,15 +244,18 @@ class NLP:
     def _parameters(self, constraints: tuple, N: int) -> None:
         """The NLP's parameter vector ``p``: the mesh fractions (``alpha``, 1 x N) alone, or, when
         constraints read numbers given per solve (:attr:`~planner.ocp.limits.Constraint.parameters`:
-        obstacles that change from update to update), a column ``[alpha (N); theta]`` with each such
-        constraint's slice of ``theta``."""
+        obstacles or waypoints that change from update to update), a column ``[alpha (N); theta]`` with
+        each such constraint's slice of ``theta``. Such a constraint applies at every point of every
+        phase (its rows inside the mapped interval functions) or at one mesh point (the start, a
+        waypoint, the goal: its rows read ``theta`` directly)."""
         counts = [(c, int(getattr(c, "parameters", 0))) for c in constraints]
         self.parameter_count = sum(n for _, n in counts)
         self._slices, off = {}, 0
         for c, n in counts:
             if n:
-                if c.phase is not None or c.where.name not in ("POINTS", "INTERVAL"):
-                    raise ValueError(f"{c!r}: a constraint with parameters applies at every point of every phase")
+                if c.phase is not None or c.where.name not in ("POINTS", "INTERVAL", "START", "GOAL", "WAYPOINT"):
+                    raise ValueError(f"{c!r}: a constraint with parameters applies at every point of every phase "
+                                     "or at one mesh point")
                 self._slices[c] = slice(off, off + n)
                 off += n
         if not self.parameter_count:

@@ -235,6 +235,10 @@ class Job:
         Places for this many circle obstacles given as NLP parameters
         (:class:`~planner.ocp.field_limits.ObstacleSlot`): the field's circles go there instead of
         into constant rows, so that the same NLP takes other circles (the re-planner's). 0: none.
+    per_solve_waypoints : bool
+        The waypoints' numbers enter through the bounds and parameters of each solve
+        (:class:`~planner.ocp.field_limits.WaypointLimit` with ``per_solve``, a window row at every
+        waypoint), so that the same NLP takes other waypoints of the same count (the re-planner's).
 
     Raises
     ------
@@ -242,7 +246,7 @@ class Job:
         More circles in the field than ``obstacle_slots`` (when it is > 0).
     """
 
-    def __init__(self, planner: Planner, problem: Problem, obstacle_slots: int = 0):
+    def __init__(self, planner: Planner, problem: Problem, obstacle_slots: int = 0, per_solve_waypoints: bool = False):
         self.planner = planner
         self.problem = problem
         self.robot = planner.robot
@@ -262,7 +266,7 @@ class Job:
                           for k in range(int(obstacle_slots)))
         self.constraints = (planner.limits + (StartState(), GoalState(problem.goal.phi_free), FieldLimit())
                             + field_constraints(constant, self.robot.footprint_radius_m,
-                                                self.options.obstacle_margin_m) + slots)
+                                                self.options.obstacle_margin_m, per_solve_waypoints) + slots)
         self.log = strategy.SolveLog()
         self.linear_solver_fallbacks = 0   # IPOPT solves redone with MUMPS (SolveCall.attempt)
         self._cubic = None
@@ -327,11 +331,12 @@ class Job:
         return model.boundary_state(self.problem.start.pose, self.problem.start.velocity)
 
     def boundary(self, margins, interval_scale: dict | None = None) -> Boundary:
-        """The numbers of one solve (boundary states, margins, field, per-interval limit factors)."""
+        """The numbers of one solve (boundary states, margins, field, per-interval limit factors, the
+        circles in the obstacle slots, the waypoints)."""
         model, g = self.planner.model, self.problem.goal
         return Boundary(x_start=self.x_start(model), x_goal=model.boundary_state(self.goal_pose, g.velocity),
                         goal_velocity_world=np.asarray(g.velocity, float), margins=margins, field=self.problem.field,
-                        interval_scale=interval_scale, obstacles=self.slotted)
+                        interval_scale=interval_scale, obstacles=self.slotted, waypoints=self.layout.waypoints)
 
     def no_motion(self) -> bool:
         """Start equals goal, both at rest."""
