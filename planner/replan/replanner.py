@@ -43,6 +43,7 @@ from planner.replan.deadline import (
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
+from planner.replan.waypoints import replan_waypoints
 from planner.robot.model import HEADING, TWIST, to_world
 from planner.solve.attempt import guess_from_motion, guess_from_result
 from planner.solve.backoff import tightened_scales
@@ -149,6 +150,8 @@ class Replanner:
         change (``obstacles=``): their positions and motions are the NLP's parameters, so nothing is
         recompiled; an empty place has no rows that act. The problem's own circles fill them first.
         0 (default): the problem's obstacles are fixed in the NLP.
+        The problem's waypoints (their count fixed: one phase per segment) may be changed by each
+        :meth:`update` (``waypoints=``): their numbers enter through the NLP's bounds and parameters.
     resume_stopped : bool
         Under a deadline, the next update's warm start is where a stopped solve stopped (default),
         not the last converged point: measured on ``goal_moves`` at 50 ms, 126 of 150 updates
@@ -184,7 +187,8 @@ class Replanner:
             self.method = Job(self.planner, problem).phased(self.method)
         self._fixed = tuple(o for o in layout.obstacles if not (max_obstacles and isinstance(o, CircleObstacle)))
         self.obstacles = circle_obstacles((o for o in layout.obstacles if o not in self._fixed), max_obstacles)
-        job = Job(self.planner, problem, obstacle_slots=max_obstacles)
+        self.waypoints = layout.waypoints
+        job = self._job(problem)
         self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
         self.tol = float(tol)
@@ -194,7 +198,7 @@ class Replanner:
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
-        self.checker = MeshCheck(problem.robot, intervals, ppi, backend=check_backend, jit=True)
+        self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True)
         import planner.field.geometry  # noqa: F401  (the preflight's field check, with shapely: now, not in an update)
         self._stop = stop_sweep(problem.robot, STOP_INTERVALS, jit=True)
         self._stop_check = self.checker.with_intervals(STOP_INTERVALS)
@@ -225,7 +229,8 @@ class Replanner:
     def _stopping(self, job: Job, x0):
         """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins."""
         robot, m = self.problem.robot, self.problem.settings.margins
-        traction = robot.traction_limit_N * (1.0 - m.friction) if self.planner.cset.traction else None
+        # the least wheel's static limit (the stop's rows are one number; its check measures each wheel's)
+        traction = float(robot.traction_limits_N.min()) * (1.0 - m.friction) if self.planner.cset.traction else None
         return stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
                              robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
 
@@ -284,8 +289,13 @@ class Replanner:
 
         return self.nlp.guess(T_new, state_at, control_on)
 
+    def _job(self, problem: Problem) -> Job:
+        """The :class:`Job` of ``problem`` on the re-planner's NLP structure (obstacle slots, waypoints
+        given per solve)."""
+        return Job(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True)
+
     def update(self, start=None, goal=None, shift_s: float | None = None, obstacles=None,
-               deadline_ms: float | None = None) -> ReplanResult:
+               deadline_ms: float | None = None, waypoints=None) -> ReplanResult:
         """Plan from ``start`` to ``goal`` (dicts of :data:`STATE_KEYS` or :class:`BoundaryState`).
 
         Parameters
@@ -299,6 +309,12 @@ class Replanner:
             The circles now (at most ``max_obstacles``; a problem file's ``obstacles:`` entries,
             positions at the new plan's ``t = 0``); they replace the previous ones and stay until
             the next update that gives them. ``None``: unchanged.
+        waypoints : list of dict or Waypoint, optional
+            The waypoints now, in order, as many as the problem has (a problem file's ``waypoints:``
+            entries, windows in seconds from the new plan's ``t = 0``): position, tolerance, heading,
+            stop, velocity and time window may all change; they replace the previous ones and stay
+            until the next update that gives them. ``None``: unchanged. The mesh's split into phases
+            stays the one computed at construction.
         deadline_ms : float, optional
             Return within this many milliseconds of the call [ms] (IPOPT variants only): IPOPT is
             stopped early enough to check what there is (:class:`~planner.replan.deadline.DeadlineBudget`);
@@ -317,7 +333,9 @@ class Replanner:
         ------
         ValueError
             An unknown key or a non-number (a programming error, not a bad state); more obstacles
-            than ``max_obstacles`` or a bad obstacle entry (naming ``obstacles[i]`` and the key).
+            than ``max_obstacles`` or a bad obstacle entry (naming ``obstacles[i]`` and the key); another
+            number of waypoints than the problem's, or a bad waypoint entry (naming ``waypoints[i]``
+            and the key).
         """
         t0 = time.perf_counter()
         t_end = None
@@ -332,17 +350,20 @@ class Replanner:
         g = boundary_state(goal, self.problem.goal, "goal")
         if obstacles is not None:
             self.obstacles = circle_obstacles(obstacles, self.max_obstacles)
+        if waypoints is not None:
+            self.waypoints = replan_waypoints(waypoints, len(self.problem.field_layout.waypoints))
         values = np.array(s.pose + s.velocity + g.velocity + (g.pose[:2] if g.phi_free else g.pose), float)
         if not np.all(np.isfinite(values)):
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason="non-finite start or goal value",
                                 solve_time_s=time.perf_counter() - t0)
-        layout = dataclasses.replace(self.problem.field_layout, obstacles=self._fixed + self.obstacles)
+        layout = dataclasses.replace(self.problem.field_layout, obstacles=self._fixed + self.obstacles,
+                                     waypoints=self.waypoints)
         q = self.problem.replace(start=s, goal=g, field_layout=layout)
         try:
             check_boundaries(q, self.planner.cset)
         except InfeasibleProblem as exc:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason=str(exc), solve_time_s=time.perf_counter() - t0)
-        job = Job(self.planner, q, obstacle_slots=self.max_obstacles)
+        job = self._job(q)
         if job.no_motion():
             self._followed = None
             return ReplanResult(status=ReplanStatus.OK, duration_s=0.0, verified=self.check,
