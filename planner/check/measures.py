@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PHYSICAL", "current_ratios", "traction_ratios", "voltage_ratios", "wheel_speed_ratios"]
+__all__ = ["PHYSICAL", "current_ratios", "normal_loads", "tip_ratios", "traction_ratios", "voltage_ratios",
+           "wheel_speed_ratios"]
 
 
 def _per_point(values: np.ndarray, limit: float) -> np.ndarray:
@@ -26,9 +27,37 @@ def voltage_ratios(robot, sim) -> np.ndarray:
     return _per_point(sim.voltages_V, robot.voltage_max_V)
 
 
+def normal_loads(robot, sim) -> np.ndarray:
+    """Each wheel's normal load [N] at each grid point, shape (n, N): the static loads, moved by the
+    body acceleration ``R^T a_world`` when the centre of mass is above the floor."""
+    n = len(sim.traction_N)
+    if not robot.has_load_transfer:
+        return np.broadcast_to(robot.static_loads_N, (n, robot.wheel_count))
+    a = np.asarray(sim.accelerations, float)
+    phi = np.asarray(sim.states, float)[:, 2]
+    c, s = np.cos(phi), np.sin(phi)
+    a_body = np.column_stack([c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1]])
+    return robot.normal_loads_N(a_body)
+
+
 def traction_ratios(robot, sim) -> np.ndarray:
-    """``max_i |T_i| / (mu N_i)`` at each grid point, shape (n,) (the traction from the EOM)."""
-    return _per_point(sim.traction_N, robot.traction_limit_N)
+    """``max_i |T_i| / (mu N_i)`` at each grid point, shape (n,) (the traction from the EOM, each
+    wheel's load from :func:`normal_loads`; ``inf`` where a wheel carries nothing)."""
+    T = np.abs(np.asarray(sim.traction_N, float))
+    if not T.size:
+        return np.zeros(len(T))
+    cap = robot.friction * normal_loads(robot, sim)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(cap > 0, T / np.where(cap > 0, cap, 1.0), np.inf)
+    return use.max(axis=1)
+
+
+def tip_ratios(robot, sim) -> np.ndarray:
+    """How far each wheel's load has dropped towards the least allowed, ``tip_margin m g / N``:
+    ``max_i (N_static,i - N_i) / (N_static,i - N_min)`` at each grid point, shape (n,) (1: at it)."""
+    static = robot.static_loads_N
+    least = robot.tip_margin * robot.normal_load_N
+    return ((static - normal_loads(robot, sim)) / (static - least)).max(axis=1)
 
 
 def wheel_speed_ratios(robot, sim) -> np.ndarray:

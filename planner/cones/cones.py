@@ -394,18 +394,19 @@ def dynamics_cone(robot: Robot, v_body=None) -> LinearCone:
 
 def no_slip_cone(robot: Robot) -> LinearCone:
     """No-Slip Acceleration Cone (5.3-5.4) over ``R^T a_world``: ``{a : M a = J^T (cos(roller) T),
-    |T_i| <= mu m g / N}`` (``cos(roller) = 1`` for omni wheels).
+    |T_i| <= mu N_i}`` with the static loads ``N_i`` (``m g / N`` each for a symmetric layout;
+    ``cos(roller) = 1`` for omni wheels).
 
     Returns
     -------
     LinearCone
-        The zonotope with ``G = M^-1 J^T diag(cos(roller)) (mu m g / N)``, shape (3, N).
+        The zonotope with ``G = M^-1 J^T diag(cos(roller) mu N_i)``, shape (3, N).
     """
     lim = robot.traction_limit_N
-    G = np.linalg.inv(robot.mass_matrix) @ robot.J.T * (lim * robot.roller_cos)
+    G = np.linalg.inv(robot.mass_matrix) @ robot.J.T * (robot.traction_limits_N * robot.roller_cos)
     return LinearCone.from_generators(
         "no_slip", G, space="R^T a_world (m/s^2, m/s^2, rad/s^2)",
-        cube=f"traction T_i / (mu m g/N), limit = {lim:.6g} N", actuator_limit=lim)
+        cube=f"traction T_i / (mu N_i), mean limit mu m g/N = {lim:.6g} N", actuator_limit=lim)
 
 
 __all__ = ["CUBE_VERTICES", "LinearCone", "RotationInvariantCone", "dynamics_cone", "no_slip_cone", "velocity_cone",

@@ -32,7 +32,14 @@ import enum
 import casadi as ca
 import numpy as np
 
-from planner.check.measures import PHYSICAL, current_ratios, traction_ratios, voltage_ratios, wheel_speed_ratios
+from planner.check.measures import (
+    PHYSICAL,
+    current_ratios,
+    tip_ratios,
+    traction_ratios,
+    voltage_ratios,
+    wheel_speed_ratios,
+)
 from planner.robot.model import HEADING, POSE, POSITION, TWIST
 
 
@@ -269,17 +276,64 @@ class VoltageLimit(Constraint):
 
 
 class TractionLimit(Constraint):
-    """``|T_i| <= mu m g / N``: no wheel slips; ``T`` from the EOM at the state and voltages.
+    """``|T_i| <= mu N_i``: no wheel slips; ``T`` from the EOM at the state and voltages, ``N_i`` each
+    wheel's normal load (:meth:`Robot.normal_loads_N <planner.robot.model.Robot.normal_loads_N>`).
+
+    With the static loads (``com_height_m = 0``) the rows are ``T_i / (mu N_static,i)``, two-sided,
+    under the ``friction`` margin. With load transfer ``N_i`` moves with the acceleration the same
+    state and voltages give, and the rows are the one-sided, linear pair
+    ``(+-T_i - mu (N_i - N_static,i)) / (mu N_static,i) <= 1 - margin``: at no margin exactly
+    ``|T_i| <= mu N_i``; a margin keeps ``margin mu N_static,i`` in reserve.
 
     Parameters
     ----------
     on_state : bool
         The voltages are part of the state (:class:`~planner.ocp.models.RampModel`): the rows
         are state-only (not repeated at an interval's start).
+    transfer : bool
+        The loads move with the acceleration (the robot's ``com_height_m > 0``).
     """
 
     name = "traction"
     margin = "friction"
+
+    def __init__(self, on_state: bool = False, transfer: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+        self.transfer = bool(transfer)
+        self.two_sided = not self.transfer
+
+    def expression(self, model, x, u):
+        robot = model.robot
+        state, E = model.robot_inputs(x, u)
+        T = robot.traction_function(state, E)
+        cap = ca.DM(robot.traction_limits_N)
+        if not self.transfer:
+            return T / cap
+        loads = robot.normal_loads_expr(state, robot.dynamics(state, E))
+        shift = robot.friction * (loads - ca.DM(robot.static_loads_N))
+        return ca.vertcat((T - shift) / cap, (-T - shift) / cap)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        return traction_ratios(robot, sim)
+
+
+class TipLimit(Constraint):
+    """``N_i >= tip_margin m g / N``: no wheel lifts (with load transfer, ``com_height_m > 0``).
+
+    One-sided rows ``(N_static,i - N_i) / (N_static,i - N_min) <= 1`` with ``N_min = tip_margin m g / N``
+    and ``N_i`` the load the state and voltages give through the EOM's acceleration: the row is the
+    check's measure (:func:`~planner.check.measures.tip_ratios`), 0 at rest and 1 at the least load.
+    No margin of its own (``tip_margin`` is the reserve).
+
+    Parameters
+    ----------
+    on_state : bool
+        The voltages are part of the state (:class:`~planner.ocp.models.RampModel`).
+    """
+
+    name = "normal_load"
+    two_sided = False
 
     def __init__(self, on_state: bool = False):
         self.on_state = bool(on_state)
@@ -287,10 +341,13 @@ class TractionLimit(Constraint):
 
     def expression(self, model, x, u):
         robot = model.robot
-        return robot.traction_function(*model.robot_inputs(x, u)) / robot.traction_limit_N
+        state, E = model.robot_inputs(x, u)
+        static = robot.static_loads_N
+        loads = robot.normal_loads_expr(state, robot.dynamics(state, E))
+        return (ca.DM(static) - loads) / ca.DM(static - robot.tip_margin * robot.normal_load_N)
 
     def ratios(self, robot, sim, phase_times_s=None):
-        return traction_ratios(robot, sim)
+        return tip_ratios(robot, sim)
 
 
 class CurrentLimit(Constraint):

@@ -20,7 +20,15 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from planner.ocp.limits import ControlBox, CurrentLimit, PolygonLimit, TractionLimit, VoltageLimit, WheelSpeedLimit
+from planner.ocp.limits import (
+    ControlBox,
+    CurrentLimit,
+    PolygonLimit,
+    TipLimit,
+    TractionLimit,
+    VoltageLimit,
+    WheelSpeedLimit,
+)
 from planner.robot.model import HEADING, STATE_DIM, TWIST, Robot, to_body
 
 
@@ -137,6 +145,17 @@ def _velocity_scales(robot: Robot) -> tuple[float, float]:
     return ru / float(np.abs(robot.J[:, :2]).sum(axis=1).max()), ru / float(np.abs(robot.J[:, 2]).max())
 
 
+def robot_limits(robot: Robot, cset: ConstraintSet, on_state: bool) -> tuple:
+    """The robot's own limits on the EOM: voltage, wheel speed, traction (with the constraint set's
+    traction), the driver's current (with ``current_max_A``) and the least normal load (with load
+    transfer). ``on_state``: the voltages are states (the ramp model)."""
+    transfer = robot.has_load_transfer
+    return ((VoltageLimit(), WheelSpeedLimit())
+            + ((TractionLimit(on_state=on_state, transfer=transfer),) if cset.traction else ())
+            + ((CurrentLimit(on_state=on_state),) if robot.current_max_A is not None else ())
+            + ((TipLimit(on_state=on_state),) if transfer else ()))
+
+
 class EOMModel(PlanningModel):
     """The coupled EOM: ``x = (x, y, phi, vx_body, vy_body, omega)``, ``u = E`` [V] (N)."""
 
@@ -151,8 +170,7 @@ class EOMModel(PlanningModel):
         self.x_range = np.array([np.inf, np.inf, np.inf, 4.0, 4.0, 4.0])
         self.u_scale = np.full(self.nu, robot.voltage_max_V)
         self.dynamics = robot.dynamics
-        self.limits = ((VoltageLimit(), WheelSpeedLimit()) + ((TractionLimit(),) if cset.traction else ())
-                       + ((CurrentLimit(),) if robot.current_max_A is not None else ()))
+        self.limits = robot_limits(robot, cset, on_state=False)
 
     def boundary_state(self, pose, velocity_world) -> np.ndarray:
         pose = np.asarray(pose, float)
@@ -217,8 +235,7 @@ class RampModel(EOMModel):
         s = ca.SX.sym("s", n)
         self.dynamics = ca.Function("f_ramp", [x, s], [ca.vertcat(robot.dynamics(x[:STATE_DIM], x[STATE_DIM:]), s)],
                                     ["state", "u"], ["state_dot"])
-        self.limits = ((VoltageLimit(), WheelSpeedLimit()) + ((TractionLimit(on_state=True),) if cset.traction else ())
-                       + ((CurrentLimit(on_state=True),) if robot.current_max_A is not None else ())
+        self.limits = (robot_limits(robot, cset, on_state=True)
                        + ((SlewLimit(slew_V_s),) if slew_V_s is not None else ()))
 
     def robot_inputs(self, x, u):

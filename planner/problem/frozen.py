@@ -267,6 +267,7 @@ def robot_from_spec(spec: RobotFile) -> Robot:
         name=spec.name,
         mass_kg=spec.body.mass, inertia_kg_m2=spec.body.inertia,
         wheel_distance_m=spec.body.wheel_distance, body_radius_m=spec.body.radius,
+        com_height_m=spec.body.com_height, tip_margin=spec.body.tip_margin,
         wheels=spec.wheel_layout(),
         wheel_radius_m=spec.wheel.radius, wheel_inertia_kg_m2=spec.wheel.inertia,
         wheel_damping_N_m_s=spec.wheel.damping,

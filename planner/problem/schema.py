@@ -53,6 +53,10 @@ class BodySpec(_Strict):
         None, gt=0, description="L [m], the distance of every wheel without its own 'distance'")
     radius: Num | None = Field(
         None, gt=0, description="the footprint circle's radius [m] (default: largest wheel distance + r)")
+    com_height: Num = Field(0.0, ge=0, description="h [m], the centre of mass' height above the floor (it is at "
+                                                   "the body origin): the normal loads move with the acceleration")
+    tip_margin: Num = Field(0.0, ge=0, lt=1, description="the least normal load on any wheel, as a fraction of "
+                                                         "m g / N (0: no wheel lifts)")
 
 
 class WheelSpec(_Strict):

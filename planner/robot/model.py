@@ -39,9 +39,14 @@ and voltages a body motion needs. With N > 3 the body equation does not determin
 unknowns, 3 equations): the least-norm axle force ``T_J = cos(roller) T = J (J^T J)^-1 M (vdot +
 omega S v)`` is taken, which is also the choice of least voltage norm (for omni wheels ``T_J = T``).
 
-Normal load: each wheel carries ``m g / N`` (equal share). With N >= 4 the split is statically
-indeterminate (it depends on the chassis' compliance); the equal share is what a symmetric robot
-on a flat floor has on average. The traction limit is ``mu m g / N`` (eq. 30).
+Normal loads: the centre of mass is at the body origin, ``com_height_m`` = h above the floor. With
+``(a_x, a_y)`` the first two components of ``vdot + omega S v`` (body frame), the loads solve
+``sum N_i = m g``, ``sum N_i x_i = -m h a_x``, ``sum N_i y_i = -m h a_y`` (:meth:`Robot.normal_loads_N`):
+exactly for three wheels; for more (statically indeterminate: the split depends on the chassis'
+compliance) the solution nearest to the equal share ``m g / N`` in the 2-norm. They are affine in the
+acceleration, ``N = N_static + K a_xy``; at rest they follow the layout (a wheel nearer the centre of
+mass carries more), and for a layout symmetric about both axes they are the equal share. The traction
+limit of wheel ``i`` is ``mu N_i`` (eq. 30 with each wheel's own load).
 """
 
 from __future__ import annotations
@@ -122,6 +127,11 @@ class Robot(PaperCoefficients):
     current_max_A : float or None
         The motor driver's current limit [A]: ``|I_i| = |E_i - k_E n w_i| / R <= current_max_A``
         for every wheel; ``None``: a driver that delivers any current.
+    com_height_m : float
+        Height ``h`` of the centre of mass above the floor [m] (>= 0): the normal loads move with the
+        acceleration (load transfer); 0: the static loads only.
+    tip_margin : float
+        Least normal load on any wheel as a fraction of ``m g / N`` (in [0, 1); 0: no wheel lifts).
     name : str
         Free text.
     """
@@ -145,6 +155,8 @@ class Robot(PaperCoefficients):
     gravity_m_s2: float = 9.81
     wheel_speed_max_rad_s: float | None = None
     current_max_A: float | None = None
+    com_height_m: float = 0.0
+    tip_margin: float = 0.0
     name: str = "robot"
 
     def __post_init__(self):
@@ -155,7 +167,7 @@ class Robot(PaperCoefficients):
         ]
         non_negative = [
             "wheel_inertia_kg_m2", "wheel_damping_N_m_s", "motor_inertia_kg_m2",
-            "motor_damping_N_m_s",
+            "motor_damping_N_m_s", "com_height_m", "tip_margin",
         ]
         for name in positive + non_negative + ["friction"]:
             value = getattr(self, name)
@@ -169,6 +181,8 @@ class Robot(PaperCoefficients):
                 raise ModelError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0 < self.friction <= 2:
             raise ModelError(f"friction must be in (0, 2], got {self.friction!r}")
+        if not self.tip_margin < 1:
+            raise ModelError(f"tip_margin must be in [0, 1), got {self.tip_margin!r}")
         for name in ("wheel_speed_max_rad_s", "wheel_distance_m", "body_radius_m", "current_max_A"):
             value = getattr(self, name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
@@ -183,6 +197,11 @@ class Robot(PaperCoefficients):
             raise ModelError("wheels must be Wheel objects")
         object.__setattr__(self, "wheels", wheels)
         check_wheel_layout(wheels)
+        low = self.static_loads_N.min() / self.normal_load_N
+        if low <= self.tip_margin:
+            raise ModelError(f"the wheels' static loads lift a wheel: the least carries {low:.3g} of m g / N "
+                             f"(tip_margin {self.tip_margin:g}); the centre of mass (the body origin) must lie "
+                             "inside the wheels' contact points")
 
     def replace(self, **changes) -> "Robot":
         """A copy with some fields changed (the robot itself is immutable)."""
@@ -304,13 +323,58 @@ class Robot(PaperCoefficients):
 
     @property
     def normal_load_N(self) -> float:
-        """Normal load per wheel, ``m g / N`` [N] (equal share; see the module docstring)."""
+        """The mean normal load per wheel, ``m g / N`` [N] (each wheel's: :meth:`normal_loads_N`)."""
         return self.mass_kg * self.gravity_m_s2 / self.wheel_count
 
     @property
     def traction_limit_N(self) -> float:
-        """Largest traction per wheel without slip, ``mu m g / N`` [N] (eq. 30)."""
+        """The mean traction limit per wheel, ``mu m g / N`` [N] (eq. 30; the scale of the traction;
+        each wheel's at rest: :attr:`traction_limits_N`)."""
         return self.friction * self.normal_load_N
+
+    @cached_property
+    def _load_split(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(N_static (N,) [N], K (N, 2) [N per m/s^2])``: ``N = N_static + K (a_x, a_y)`` (module docstring)."""
+        P = np.vstack([np.ones(self.wheel_count), self.wheel_positions_m.T])       # (3, N)
+        Pp = np.linalg.pinv(P)                                                      # least-norm about n0
+        n0 = np.full(self.wheel_count, self.normal_load_N)
+        mg = self.mass_kg * self.gravity_m_s2
+        static = n0 + Pp @ (np.array([mg, 0.0, 0.0]) - P @ n0)
+        K = -self.mass_kg * self.com_height_m * Pp[:, 1:3]
+        return static, K
+
+    @property
+    def static_loads_N(self) -> np.ndarray:
+        """Each wheel's normal load at rest (or at constant velocity) [N], shape (N,)."""
+        return self._load_split[0].copy()
+
+    @property
+    def load_transfer_N_s2_m(self) -> np.ndarray:
+        """``K`` (N, 2) [N per m/s^2]: the loads' change per body acceleration ``(a_x, a_y)`` (0 when h = 0)."""
+        return self._load_split[1].copy()
+
+    @property
+    def has_load_transfer(self) -> bool:
+        """The centre of mass is above the floor (``com_height_m > 0``): the loads move with the acceleration."""
+        return self.com_height_m > 0
+
+    @property
+    def traction_limits_N(self) -> np.ndarray:
+        """Each wheel's traction limit at rest, ``mu N_i`` [N], shape (N,)."""
+        return self.friction * self._load_split[0]
+
+    def normal_loads_N(self, a_body_xy) -> np.ndarray:
+        """Normal loads [N], shape (..., N), at body-frame accelerations ``(a_x, a_y)`` (..., 2) [m/s^2]
+        (the first two components of ``vdot + omega S v``; module docstring)."""
+        static, K = self._load_split
+        return static + np.asarray(a_body_xy, float) @ K.T
+
+    def normal_loads_expr(self, state, state_dot):
+        """:meth:`normal_loads_N` as a CasADi expression of a state (6) and its derivative (6) [N]."""
+        static, K = self._load_split
+        v, vdot = state[TWIST], state_dot[TWIST]
+        a = ca.vertcat(vdot[0] - v[2] * v[1], vdot[1] + v[2] * v[0])
+        return ca.DM(static) + ca.mtimes(ca.DM(K), a)
 
     def motor_currents_A(self, wheel_speeds_rad_s, voltages_V):
         """Motor currents ``I_i = (E_i - k_E n w_i) / R`` [A], shape (..., N), at wheel speeds (..., N)

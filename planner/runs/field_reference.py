@@ -177,7 +177,7 @@ def reference_solve(problem, plan=None, intervals: int = 40, substeps: int = 4, 
     robot, lay, m = problem.robot, problem.field_layout, problem.settings.margins
     R = robot.footprint_radius_m
     e_max = robot.voltage_max_V * (1.0 - m.voltage)
-    t_lim = robot.traction_limit_N * (1.0 - m.friction)
+    t_lim = ca.DM(robot.traction_limits_N * (1.0 - m.friction))   # each wheel's, static loads
     w_lim = robot.wheel_speed_limit_rad_s * (1.0 - m.wheel_speed)
     wps = list(lay.waypoints)
     s, gl = problem.start, problem.goal

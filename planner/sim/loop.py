@@ -144,7 +144,7 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
     """
     n, N = len(ref.t), plant.wheel_count
     Z = np.empty((n, STATE_DIM + N))
-    WC, U, TR, SV, PW = (np.zeros((n, N)) for _ in range(5))
+    WC, U, TR, SV, PW, NL = (np.zeros((n, N)) for _ in range(6))
     SAT, SL = np.zeros((n, N), bool), np.zeros((n, N), bool)
     delay, noise = _measurements(settings, n)
     ref_pose, ref_vel = ref.pose.tolist(), ref.velocity.tolist()
@@ -162,7 +162,7 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
             out = plant.step(z, E, slipping, direction, h)
             z, slipping, direction = out.z, out.slipping, out.direction
             if j == 0:
-                TR[k], SV[k] = out.traction_N, out.slip_velocity_m_s
+                TR[k], SV[k], NL[k] = out.traction_N, out.slip_velocity_m_s, plant.loads_N
             if out.any_slipped:
                 SL[k] |= out.slipped
                 PW[k] += out.slip_power_W / m
@@ -171,7 +171,7 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
     hist = dict(pose=Z[:, POSE], velocity=to_world(Z[:, HEADING], Z[:, TWIST]), wheel_speeds_rad_s=Z[:, STATE_DIM:],
                 wheel_speed_commands_rad_s=WC, voltages_V=U, saturated=SAT, traction_N=TR,
                 slip_velocity_m_s=SV, slipping=SL, slip_power_W=PW,
-                motor_currents_A=plant.robot.motor_currents_A(Z[:, STATE_DIM:], U))
+                motor_currents_A=plant.robot.motor_currents_A(Z[:, STATE_DIM:], U), normal_loads_N=NL)
     if hook is not None:   # the reference as the hook left it
         hist.update(reference_pose=np.array(ref_pose, float), reference_velocity=np.array(ref_vel, float))
     return hist

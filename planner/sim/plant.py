@@ -17,10 +17,12 @@ state ``z`` (6 + N): the model's state ``(x, y, phi, vx_body, vy_body, omega)``
   inertia term makes it so even when ``J M^-1 J^T`` (rank 3) is singular (N > 3);
 * a rolling ("stuck") wheel transmits whatever traction keeps ``ds_i/dt = 0``: the rolling set
   ``K`` solves ``A_KK T_K = b_K - A_KF T_F`` given the slipping set's ``T_F``;
-* if that needs ``|T_i| > mu m g / N`` (:attr:`Robot.traction_limit_N`) the wheel slips and
-  transmits the kinetic friction force ``T_i = mu_k m g / N * sign(s_i)`` (``mu_k = mu``
-  unless given; ``m g / N`` = :attr:`Robot.normal_load_N`); it sticks again when ``s_i``
-  returns through zero.
+* if that needs ``|T_i| > mu N_i`` (``N_i`` the wheel's normal load, :meth:`Robot.normal_loads_N`)
+  the wheel slips and transmits the kinetic friction force ``T_i = mu_k N_i sign(s_i)``
+  (``mu_k = mu`` unless given); it sticks again when ``s_i`` returns through zero. With load
+  transfer (``com_height_m > 0``) the loads are those of the acceleration the contact mode's
+  traction gives at the step's start (``M^-1 J^T T``; a few fixed-point passes when wheels slip,
+  since a slipping wheel's friction depends on its load), held over the step.
 
 Mecanum wheels (rollers at ``roller_i`` from the drive direction): the same equations in the axle's
 force ``T_J = cos(roller) T`` and the slip ``s = r w - J v``, with the limits ``mu N_i cos(roller_i)``;
@@ -186,7 +188,7 @@ class SlipPlant:
 
     Every coefficient comes from the model (:attr:`Robot.J`, :attr:`Robot.mass_matrix`,
     :attr:`Robot.wheel_axle_inertia_kg_m2`, :attr:`Robot.torque_per_volt_N_m_V`,
-    :attr:`Robot.axle_friction_N_m_s`, :attr:`Robot.traction_limit_N`, :attr:`Robot.normal_load_N`).
+    :attr:`Robot.axle_friction_N_m_s`, :meth:`Robot.normal_loads_N`).
     The equations are written once, in :meth:`contact_mode`, as the affine maps of a
     :class:`ContactMode` (one per set of slipping wheels, built when first met and kept by the
     plant): a step is a handful of small matrix-vector products for any N.
@@ -217,14 +219,10 @@ class SlipPlant:
         #: ``A = (r^2/J_w) I + J M^-1 J^T`` (N, N): ``ds/dt = b - A T``
         self.A = (self.r**2 / self.Jw) * np.eye(N) + self.J @ self.Minv_JT
         # the traction's limits in the units of the axle's force T_J = cos(roller) T (the plant's own)
-        cos = robot.roller_cos
         self._rollers = robot.has_rollers
-        #: ``mu N_i cos(roller_i)`` (N,) [N]: the largest axle force a rolling wheel transmits
-        self.static_N = robot.traction_limit_N * cos
-        self._static_inv = [1.0 / c for c in self.static_N.tolist()]
-        mu_k = robot.friction if kinetic_friction is None else float(kinetic_friction)
-        #: ``mu_k N_i cos(roller_i)`` (N,) [N]: a slipping wheel's axle force
-        self.kinetic_N = mu_k * robot.normal_load_N * cos
+        self._mu_k = robot.friction if kinetic_friction is None else float(kinetic_friction)
+        self._transfer = robot.has_load_transfer
+        self._set_loads(robot.static_loads_N)
         self.slip = bool(slip)
         #: ``s = Sy @ y`` (N, 3 + N): slip velocities of ``y = (v_body, w)``
         self.Sy = np.hstack([-self.J, self.r * np.eye(N)])
@@ -319,6 +317,10 @@ class SlipPlant:
         while True:
             mode = self.contact_mode(slipping)
             T = mode.traction(y, E, self.kinetic_N * direction)
+            if self._transfer:   # the loads of the acceleration this traction gives (a slipping wheel's
+                for _ in range(3):  # friction depends on its load: a short fixed-point iteration)
+                    self._loads_of(T)
+                    T = mode.traction(y, E, self.kinetic_N * direction)
             if not self.slip:
                 return mode, direction, T
             use = self._use(T)
@@ -330,6 +332,23 @@ class SlipPlant:
                 return mode, direction, T
             slipping, direction = mode.slipping.copy(), direction.copy()
             slipping[i], direction[i] = True, (1.0 if T[i] > 0 else -1.0)
+
+    def _set_loads(self, loads_N) -> None:
+        """The normal loads in force [N] (N,), and with them each wheel's limits: ``static_N`` =
+        ``mu N_i cos(roller_i)``, the largest axle force a rolling wheel transmits, and ``kinetic_N`` =
+        ``mu_k N_i cos(roller_i)``, a slipping wheel's (a lifted wheel, ``N_i <= 0``, transmits nothing)."""
+        #: the normal loads in force [N], shape (N,)
+        self.loads_N = np.maximum(np.asarray(loads_N, float), 0.0)
+        cos = self.robot.roller_cos
+        self.static_N = self.robot.friction * self.loads_N * cos
+        self._static_inv = [1.0 / c if c > 0 else math.inf for c in self.static_N.tolist()]
+        self.kinetic_N = self._mu_k * self.loads_N * cos
+
+    def _loads_of(self, T) -> None:
+        """With load transfer: the loads of the body acceleration ``M^-1 J^T T`` (= ``dv/dt + omega S v``)
+        that the axle forces ``T`` (N,) give, in force from now on (:meth:`_set_loads`)."""
+        a = self.Minv_JT[:2] @ T
+        self._set_loads(self.robot.normal_loads_N(a))
 
     def _use(self, T) -> list:
         """``|T_J,i| / (mu N_i cos(roller_i))`` of axle forces ``T`` (N,): the traction's use per wheel."""
@@ -406,11 +425,10 @@ class SlipPlant:
         -------
         StepOutput
         """
-        if slipping.tobytes() == self._rolling_key:
-            out = self._rolling_step(z, E, h)
-            if out is not None:
-                return self.ground(out)
-        return self.ground(self.step_in_modes(z, E, slipping, direction, h))
+        out = self._rolling_step(z, E, h) if slipping.tobytes() == self._rolling_key else None
+        if out is None:
+            out = self.step_in_modes(z, E, slipping, direction, h)
+        return self.ground(out)
 
     def step_in_modes(self, z, E, slipping, direction, h: float) -> StepOutput:
         """:meth:`step` through the full :class:`ContactMode` dynamics of ``y = (v, w)``, then the
@@ -450,6 +468,8 @@ class SlipPlant:
         a = red.Q @ v
         om = float(v[2])
         T0 = e[3:] + a[6:6 + N] + om * a[6 + N:]
+        if self._transfer:
+            self._loads_of(T0)
         if self.slip and max(self._use(T0)) > 1.0:
             return None
         u = e[:3]

@@ -19,7 +19,7 @@ def wrap_angle(a):
 def robot_limits(robot) -> dict:
     """The robot's limits a :class:`SimulationResult` reports against (keyword arguments)."""
     return {"voltage_max_V": robot.voltage_max_V, "traction_limit_N": robot.traction_limit_N,
-            "current_max_A": robot.current_max_A}
+            "current_max_A": robot.current_max_A, "friction": robot.friction}
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -71,6 +71,10 @@ class SimulationResult:
         ``(E - k_E n w) / R`` [A] at each control instant (the applied voltage, the wheel speed then).
     current_max_A : float or None
         The motor driver's current limit [A] (None: none).
+    normal_loads_N : ndarray, shape (n, N), optional
+        Each wheel's normal load in the plant [N] (static, or moved by the acceleration).
+    friction : float or None
+        ``mu``: with ``normal_loads_N``, each wheel's traction limit is ``mu N_i``.
     label : str
     """
 
@@ -95,6 +99,8 @@ class SimulationResult:
     traction_limit_N: float
     motor_currents_A: np.ndarray | None = None
     current_max_A: float | None = None
+    normal_loads_N: np.ndarray | None = None
+    friction: float | None = None
     label: str = ""
 
     @property
@@ -160,8 +166,13 @@ class SimulationResult:
 
     @property
     def max_traction_ratio(self) -> float:
-        """Largest ``|T_i| / (mu m g / N)``."""
-        return float(np.abs(self.traction_N).max() / self.traction_limit_N)
+        """Largest ``|T_i| / (mu N_i)`` (each wheel's load when known, else ``mu m g / N``)."""
+        if self.normal_loads_N is None or self.friction is None:
+            return float(np.abs(self.traction_N).max() / self.traction_limit_N)
+        cap = self.friction * np.asarray(self.normal_loads_N, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            use = np.where(cap > 0, np.abs(self.traction_N) / np.where(cap > 0, cap, 1.0), np.inf)
+        return float(use.max()) if use.size else 0.0
 
     @property
     def max_voltage_ratio(self) -> float:

@@ -36,6 +36,7 @@ import math
 
 import numpy as np
 
+from planner.check.measures import traction_ratios
 from planner.ocp.transcription import Collocation
 from planner.solve.backoff import back_off
 
@@ -133,7 +134,7 @@ def refined(att, robot) -> tuple[Collocation, np.ndarray]:
 def refine_flags(att, robot) -> np.ndarray:
     """The intervals :func:`refine_mesh` splits, shape (N,) bool."""
     sim, N, ppi = att.sim, att.intervals, att.ppi
-    r_t = np.abs(sim.traction_N).max(axis=1) / robot.traction_limit_N
+    r_t = traction_ratios(robot, sim)
     r_w = np.abs(sim.wheel_speeds_rad_s).max(axis=1) / robot.wheel_speed_limit_rad_s
     r = np.maximum(r_t, r_w).reshape(N, ppi)
     flagged = (r.max(axis=1) >= 0.98) & (np.ptp(r, axis=1) > 0.005)

@@ -21,6 +21,7 @@ from planner.ocp.transcription import Collocation
 from planner.problem.frozen import BoundaryState, Problem, load_robot
 from planner.robot.model import Robot, Wheel, check_wheel_layout, to_body, to_world, wheel_jacobian
 from planner.solve.api import relaxation_lower_bound, solve
+from tests._loads import traction_caps
 from tests.conftest import MODEL
 
 MODEL_SETTINGS = settings(max_examples=40, deadline=None)
@@ -53,10 +54,18 @@ def wheel_layouts(draw, L):
 
 @st.composite
 def robots(draw):
-    """Random but physical robots: every parameter positive (or >= 0) within a wide range, 3 to 6 wheels."""
+    """Random but physical robots: every parameter positive (or >= 0) within a wide range, 3 to 6 wheels,
+    standing on their wheels (every static load > 0: the centre of mass inside the contact points)."""
     m = draw(_log_uniform(0.3, 80.0))
     L = draw(_log_uniform(0.03, 0.5))
     paper = draw(st.booleans())
+    try:
+        return _robot(draw, m, L, paper)
+    except ModelError:
+        assume(False)
+
+
+def _robot(draw, m, L, paper):
     return Robot(
         mass_kg=m, inertia_kg_m2=draw(st.floats(0.1, 1.0)) * m * L**2, wheel_distance_m=L,
         wheels=() if paper else draw(wheel_layouts(L)),
@@ -200,12 +209,14 @@ def _cone_is_image_of_cube(robot, x_unit, v_unit, phi):
 
 
 def _least_max_traction(robot, a_body):
-    """min t s.t. J^T T = M a, |T_i| <= t: scipy's LP, independent of the cone's own algebra."""
+    """min t s.t. J^T T = M a, |T_i| <= t mu N_i / (mu m g / N) (each wheel's static load, written in
+    tests/_loads.py): scipy's LP, independent of the cone's own algebra."""
     N = robot.wheel_count
     c = np.zeros(N + 1)
     c[-1] = 1.0
     A_eq = np.hstack([robot.J.T, np.zeros((3, 1))])
-    A_ub = np.vstack([np.hstack([np.eye(N), -np.ones((N, 1))]), np.hstack([-np.eye(N), -np.ones((N, 1))])])
+    share = (traction_caps(robot) / robot.traction_limit_N)[:, None]
+    A_ub = np.vstack([np.hstack([np.eye(N), -share]), np.hstack([-np.eye(N), -share])])
     # in units of the traction limit, so that the LP's absolute tolerances are relative to the ratio
     limit = robot.traction_limit_N
     res = linprog(c, A_ub=A_ub, b_ub=np.zeros(2 * N), A_eq=A_eq, b_eq=robot.mass_matrix @ a_body / limit,

@@ -13,6 +13,7 @@ from planner.cones.cones import no_slip_cone, velocity_cone
 from planner.errors import ModelError, ProblemFileError
 from planner.problem import load_robot
 from planner.robot.model import TWIST, Robot, Wheel
+from tests._loads import traction_caps
 from tests.conftest import ROOT
 
 S = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
@@ -142,13 +143,14 @@ def test_a_mecanum_robot_is_an_omni_robot_of_radius_r_cos_roller():
 
 
 def max_traction_use(robot: Robot, a_body) -> float:
-    """``min over T with sum_i T_i (a_i, p_i x a_i) = M a`` of ``max_i |T_i| / (mu m g / N)`` (an LP)."""
+    """``min over T with sum_i T_i (a_i, p_i x a_i) = M a`` of ``max_i |T_i| / (mu N_i)`` (an LP; the
+    static loads ``N_i`` from tests/_loads.py)."""
     a, g, p = roller_geometry(robot)
     A = np.column_stack([a[:, 0], a[:, 1], p[:, 0] * a[:, 1] - p[:, 1] * a[:, 0]])
-    N, lim = robot.wheel_count, robot.traction_limit_N
+    N, cap = robot.wheel_count, traction_caps(robot)[:, None]
     F = np.diag([robot.mass_kg, robot.mass_kg, robot.inertia_kg_m2]) @ a_body
     c = np.r_[np.zeros(N), 1.0]                             # variables (T, s): minimise s
-    A_ub = np.block([[np.eye(N), -lim * np.ones((N, 1))], [-np.eye(N), -lim * np.ones((N, 1))]])
+    A_ub = np.block([[np.eye(N), -cap], [-np.eye(N), -cap]])
     res = linprog(c, A_ub=A_ub, b_ub=np.zeros(2 * N), A_eq=np.hstack([A.T, np.zeros((3, 1))]), b_eq=F,
                   bounds=[(None, None)] * N + [(0, None)], method="highs")
     assert res.status == 0

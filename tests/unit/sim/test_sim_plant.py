@@ -8,6 +8,7 @@ import pytest
 
 from planner.robot.model import STATE_DIM, TWIST
 from planner.sim import ControllerGains, SimulationSettings, SlipPlant, simulate
+from tests._loads import loads, traction_caps
 from tests._sim_helpers import _five, _four, _HeldVoltages
 
 
@@ -70,8 +71,7 @@ def test_slipping_wheels_obey_newton_and_coulomb(any_robot):
         torque = robot.torque_per_volt_N_m_V * (E - robot.gear_ratio * robot.back_emf_V_s_rad * w) \
             - robot.wheel_axle_damping_N_m_s * w
         np.testing.assert_allclose(Jw * w_dot, torque - r * T, rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(T[slipping], 0.2 * robot.mass_kg * robot.gravity_m_s2 / N * direction[slipping],
-                                   rtol=1e-12)
+        np.testing.assert_allclose(T[slipping], 0.2 * loads(robot)[slipping] * direction[slipping], rtol=1e-10)
         s_dot = r * w_dot - robot.J @ v_dot
         np.testing.assert_allclose(s_dot[~slipping], 0.0, atol=1e-8)
         np.testing.assert_allclose(plant.contact(z, E, slipping, direction), T, rtol=1e-12, atol=1e-12)
@@ -94,22 +94,26 @@ def test_rolling_step_is_the_full_step(any_robot):
     slippy = SlipPlant(robot)
     z = slippy.rolling_state(np.zeros(STATE_DIM))
     big = slippy.step(z, np.full(robot.wheel_count, 12.0), none, zeros, 1e-3)
-    assert big.slipped.any() and np.abs(big.traction_N).max() == pytest.approx(robot.traction_limit_N, rel=1e-12)
+    caps = traction_caps(robot)
+    assert big.slipped.any()
+    np.testing.assert_allclose(np.abs(big.traction_N[big.slipped]), caps[big.slipped], rtol=1e-10)
 
 
 def test_slip_starts_where_the_demanded_traction_exceeds_mu_m_g_over_N(four):
     """At rest the rolling traction is linear in E: scale a voltage pattern to just below and
-    just above mu m g / N (N = 4) and the plant keeps rolling, then slips the wheel that needs most."""
+    just above mu N_i (N = 4, each wheel's static load) and the plant keeps rolling, then slips the
+    wheel that needs most of its own limit."""
     robot, N = four, 4
-    limit = robot.friction * robot.mass_kg * robot.gravity_m_s2 / N
-    assert robot.traction_limit_N == pytest.approx(limit, rel=1e-15)
+    caps = traction_caps(robot)
+    assert caps.sum() == pytest.approx(robot.friction * robot.mass_kg * robot.gravity_m_s2, rel=1e-12)
     plant = SlipPlant(robot)
     rest = np.zeros(STATE_DIM)
     z = plant.rolling_state(rest)
     pattern = np.array([1.0, -0.4, 0.7, 0.2])
     T1 = robot.traction_from_controls(rest, pattern)                     # the model's traction per unit pattern
-    i = int(np.argmax(np.abs(T1)))
-    scale = limit / np.abs(T1).max()
+    i = int(np.argmax(np.abs(T1) / caps))
+    scale = 1.0 / (np.abs(T1) / caps).max()
+    limit = caps[i]
     none, zeros = np.zeros(N, bool), np.zeros(N)
     mode, direction, T = plant.modes(z, 0.999 * scale * pattern, none, zeros)
     assert not mode.slipping.any()
@@ -117,7 +121,7 @@ def test_slip_starts_where_the_demanded_traction_exceeds_mu_m_g_over_N(four):
     mode, direction, T = plant.modes(z, 1.001 * scale * pattern, none, zeros)
     assert mode.slipping.tolist() == [j == i for j in range(N)]
     assert direction[i] == np.sign(T1[i]) and T[i] == pytest.approx(np.sign(T1[i]) * limit, rel=1e-12)
-    assert (np.abs(T[~mode.slipping]) <= limit).all()
+    assert (np.abs(T[~mode.slipping]) <= caps[~mode.slipping]).all()
     # the same through the closed loop (held voltages, no feedback): slips in the first period or not at all
     gains = ControllerGains(0.0, 0.0, (0.0,) * 3, (0.0,) * 3, voltage_feedforward=1.0)
     runs = {f: simulate(robot, _HeldVoltages([0.0, 0.01], [f * scale * pattern]), gains,
@@ -157,7 +161,7 @@ def test_full_voltage_from_rest_slips_and_dissipates(robot):
     res = simulate(robot, _HeldVoltages(times, [[12.0, 0.0, 0.0]]), gains, SimulationSettings(settle_s=0.0),
                    initial_state=np.zeros(6))
     assert res.slip_time_s[0] > 0.25
-    lim = robot.traction_limit_N
+    lim = traction_caps(robot)[0]
     slip = res.slipping[:, 0]
     np.testing.assert_allclose(np.abs(res.traction_N[slip, 0]), lim, rtol=1e-12)  # kinetic friction, mu_k = mu
     assert (res.slip_velocity_m_s[slip, 0][1:] > 0).all()                       # wheel faster than the ground
@@ -168,18 +172,19 @@ def test_full_voltage_from_rest_slips_and_dissipates(robot):
     # a smaller kinetic coefficient transmits less and lets the wheel spin faster
     low = simulate(robot, _HeldVoltages(times, [[12.0, 0.0, 0.0]]), gains,
                    SimulationSettings(settle_s=0.0, kinetic_friction=0.15), initial_state=np.zeros(6))
-    assert np.abs(low.traction_N[low.slipping[:, 0], 0]).max() == pytest.approx(0.15 * robot.mass_kg * 9.81 / 3)
+    assert np.abs(low.traction_N[low.slipping[:, 0], 0]).max() == pytest.approx(0.15 * loads(robot)[0])
     assert low.wheel_speeds_rad_s[-1, 0] > res.wheel_speeds_rad_s[-1, 0]
 
 
 def test_four_wheels_slip_at_a_quarter_of_the_weight(four):
-    """Full voltage on two opposite wheels of the four-wheel robot: kinetic friction mu_k m g / 4."""
+    """Full voltage on two opposite wheels of the four-wheel robot: kinetic friction mu_k N_i (each wheel's
+    static load; they sum to m g)."""
     gains = ControllerGains(0.0, 0.0, (0.0,) * 3, (0.0,) * 3, voltage_feedforward=1.0)
     res = simulate(four, _HeldVoltages([0.0, 0.2], [[12.0, 0.0, -12.0, 0.0]]), gains,
                    SimulationSettings(settle_s=0.0, kinetic_friction=0.3), initial_state=np.zeros(6))
     for i in (0, 2):
         slip = res.slipping[:, i]
         assert slip.sum() * res.dt_s > 0.15
-        np.testing.assert_allclose(np.abs(res.traction_N[slip, i]), 0.3 * four.mass_kg * 9.81 / 4, rtol=1e-12)
+        np.testing.assert_allclose(np.abs(res.traction_N[slip, i]), 0.3 * loads(four)[i], rtol=1e-10)
     assert min(res.slip_energy_J[0], res.slip_energy_J[2]) > 0
     assert len(res.slip_time_s) == 4 and res.summary()["wheels"] == 4

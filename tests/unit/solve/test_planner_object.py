@@ -28,6 +28,7 @@ from planner.robot.model import STATE_DIM, TWIST, Wheel
 from planner.solve.backoff import tightened_margins
 from planner.solve.compiled import Job, Planner
 from planner.solve.strategy import distinct, orientation_offsets, refine_mesh
+from tests._loads import traction_caps
 
 COARSE = Collocation(30, 3, "radau")
 
@@ -72,7 +73,7 @@ def test_traction_and_wheel_speed_rows_are_the_physical_ratios(robot, angles):
     state = np.concatenate([[0.2, -0.1, 0.7], rng.uniform(-0.5, 0.5, 2), [3.0]])
     E = rng.uniform(-12, 12, r.wheel_count)
     T = r.traction_from_controls(state, E)
-    np.testing.assert_allclose(_eval(TractionLimit(), model, state, E), T / r.traction_limit_N, rtol=1e-12)
+    np.testing.assert_allclose(_eval(TractionLimit(), model, state, E), T / traction_caps(r), rtol=1e-12)
     w = r.J @ state[3:] / r.wheel_radius_m     # r w = J v, recomputed here
     np.testing.assert_allclose(_eval(WheelSpeedLimit(), model, state, E), w / r.wheel_speed_limit_rad_s,
                                rtol=1e-12)
@@ -217,7 +218,7 @@ def test_short_verified_solve_for_n_wheels(robot, table3, angles, distances):
     # the check's figures, recomputed here from the returned trajectory
     w = res.states[:, 3:] @ r.J.T / r.wheel_radius_m
     assert np.abs(w).max() / r.wheel_speed_limit_rad_s == pytest.approx(res.check.max_wheel_speed_ratio, rel=1e-9)
-    assert np.abs(res.traction_N).max() <= 1.005 * r.friction * r.mass_kg * r.gravity_m_s2 / r.wheel_count
+    assert (np.abs(res.traction_N) / traction_caps(r)).max() <= 1.005
     assert np.hypot(*(res.states[-1, :2] - [1.0, 0.6])) < 2e-3
 
 
