@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PHYSICAL", "current_ratios", "normal_loads", "tip_ratios", "traction_ratios", "voltage_ratios",
-           "wheel_speed_ratios"]
+__all__ = ["PHYSICAL", "battery_current_ratios", "bus_voltage_ratios", "current_ratios", "normal_loads",
+           "tip_ratios", "traction_ratios", "voltage_ratios", "wheel_speed_ratios"]
 
 
 def _per_point(values: np.ndarray, limit: float) -> np.ndarray:
@@ -70,6 +70,28 @@ def current_ratios(robot, sim) -> np.ndarray:
     if robot.current_max_A is None:
         return np.zeros(len(sim.voltages_V))
     return _per_point(robot.motor_currents_A(sim.wheel_speeds_rad_s, sim.voltages_V), robot.current_max_A)
+
+
+def bus_voltage_ratios(robot, sim) -> np.ndarray:
+    """``max_i |E_i| / V_bus`` at each grid point, shape (n,): ``V_bus`` the sagging bus of
+    :meth:`Robot.bus_voltage_V <planner.robot.model.Robot.bus_voltage_V>` under the motors' power
+    (``inf`` where the bus collapses)."""
+    E = np.asarray(sim.voltages_V, float)
+    if not E.size:
+        return np.zeros(len(E))
+    bus = robot.bus_voltage_V(robot.electrical_power_W(sim.wheel_speeds_rad_s, E))
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isfinite(bus), np.abs(E).max(axis=1) / np.where(np.isfinite(bus), bus, 1.0), np.inf)
+
+
+def battery_current_ratios(robot, sim) -> np.ndarray:
+    """``(P / V_bus) / battery_current_max`` at each grid point, shape (n,) (the battery's current as a
+    fraction of its limit; negative while regenerating; ``inf`` where the bus collapses)."""
+    P = robot.electrical_power_W(sim.wheel_speeds_rad_s, sim.voltages_V)
+    bus = robot.bus_voltage_V(P)
+    with np.errstate(invalid="ignore"):
+        current = np.where(np.isfinite(bus), P / np.where(np.isfinite(bus), bus, 1.0), np.inf)
+    return current / robot.battery_current_max_A
 
 
 #: The physical limits every plan's check reports, by name, in the order they are reported.

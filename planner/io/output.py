@@ -103,7 +103,8 @@ def write_solution(directory, summary: dict, result, problem, force: bool = Fals
         (tmp / "summary.json").write_text(json.dumps(jsonable(summary), indent=2) + "\n")
         if result is not None and len(result.t_s):
             n_wheels = result.robot.wheel_count
-            _write_csv(tmp / "trajectory.csv", trajectory_columns(n_wheels), trajectory_rows(result))
+            battery = bool(getattr(result.robot, "has_battery", False))
+            _write_csv(tmp / "trajectory.csv", trajectory_columns(n_wheels, battery), trajectory_rows(result))
             if export_rate_hz is not None:
                 _write_csv(tmp / "setpoints.csv", setpoint_columns(n_wheels), setpoint_rows(result, export_rate_hz))
             if rosbag:

@@ -13,12 +13,13 @@ from planner.errors import ProblemFileError
 from planner.robot.model import HEADING, POSE, TWIST, to_world
 
 
-def trajectory_columns(n_wheels: int) -> list[str]:
-    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``8 + 4 N`` columns).
+def trajectory_columns(n_wheels: int, battery: bool = False) -> list[str]:
+    """Header of ``trajectory.csv`` for ``n_wheels`` wheels (``8 + 4 N`` columns, one more with a battery).
 
     ``t`` [s]; the pose ``x, y`` [m], ``phi`` [rad]; the world-frame velocity ``vx, vy`` [m/s],
     ``omega`` [rad/s]; the wheel speeds ``w1..wN`` [rad/s]; the voltages ``E1..EN`` [V]; the
-    traction forces ``T1..TN`` [N]; the motor currents ``I1..IN`` [A]; last, ``segment`` (integer,
+    traction forces ``T1..TN`` [N]; the motor currents ``I1..IN`` [A]; with ``battery``, the bus
+    voltage ``V_bus`` [V] under the motors' power; last, ``segment`` (integer,
     dimensionless): the segment the row lies in (0 from the start to the first waypoint, ``k`` from
     waypoint ``k`` to ``k + 1``; a waypoint's own row belongs to the segment that starts there; 0
     everywhere without waypoints).
@@ -30,7 +31,8 @@ def trajectory_columns(n_wheels: int) -> list[str]:
     """
     wheels = range(1, int(n_wheels) + 1)
     return (["t", "x", "y", "phi", "vx", "vy", "omega"] + [f"w{i}" for i in wheels]
-            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels] + [f"I{i}" for i in wheels] + ["segment"])
+            + [f"E{i}" for i in wheels] + [f"T{i}" for i in wheels] + [f"I{i}" for i in wheels]
+            + (["V_bus"] if battery else []) + ["segment"])
 
 
 def setpoint_columns(n_wheels: int) -> list[str]:
@@ -119,7 +121,8 @@ def row_voltages(result) -> np.ndarray:
 
 
 def trajectory_rows(result) -> np.ndarray:
-    """The rows of ``trajectory.csv``, shape (n, 8 + 4 N), in :func:`trajectory_columns` order.
+    """The rows of ``trajectory.csv``, shape (n, 8 + 4 N) (one more with a battery: ``V_bus``), in
+    :func:`trajectory_columns` order.
 
     One row per check-grid point of :func:`trajectory_keep`, so every control change has a row.
     The velocity is world-frame (:func:`~planner.robot.model.to_world` of the state's body
@@ -142,10 +145,11 @@ def trajectory_rows(result) -> np.ndarray:
     t = result.t_s
     X = result.states[keep]
     v_world = to_world(X[:, HEADING], X[:, TWIST])
-    w = result.wheel_speeds_rad_s[keep]
-    currents = result.robot.motor_currents_A(w, result.voltages_on_grid_V[keep])
+    w, robot = result.wheel_speeds_rad_s[keep], result.robot
+    E = result.voltages_on_grid_V[keep]
+    bus = ([robot.bus_voltage_V(robot.electrical_power_W(w, E))] if robot.has_battery else [])
     return np.column_stack([t[keep], X[:, POSE], v_world, w, row_voltages(result), result.traction_N[keep],
-                            currents, row_segments(result, t[keep])])
+                            robot.motor_currents_A(w, E), *bus, row_segments(result, t[keep])])
 
 
 def setpoint_rows(result, rate_hz: float) -> np.ndarray:

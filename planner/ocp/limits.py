@@ -34,6 +34,8 @@ import numpy as np
 
 from planner.check.measures import (
     PHYSICAL,
+    battery_current_ratios,
+    bus_voltage_ratios,
     current_ratios,
     tip_ratios,
     traction_ratios,
@@ -376,6 +378,71 @@ class CurrentLimit(Constraint):
 
     def ratios(self, robot, sim, phase_times_s=None):
         return current_ratios(robot, sim)
+
+
+class BusVoltageLimit(Constraint):
+    """``|E_i| <= V_bus``: no motor is given more than the sagging battery's bus
+    (``V_bus = (V + sqrt(V^2 - 4 R_b P)) / 2`` under the motors' electrical power ``P = sum E_i I_i``;
+    :meth:`Robot.battery_expr <planner.robot.model.Robot.battery_expr>`), and the bus does not collapse.
+
+    Rows: ``E_i / V_bus`` (N, two-sided) and ``4 R_b P / V^2`` (one row; its bound is 1 - margin
+    too, which keeps the bus above ``V / 2``), under the ``voltage`` margin. The motors' own
+    ``|E_i| <= e`` stays a box (:class:`VoltageLimit`).
+
+    Parameters
+    ----------
+    on_state : bool
+        The voltages are part of the state (:class:`~planner.ocp.models.RampModel`).
+    """
+
+    name = "bus_voltage"
+    margin = "voltage"
+
+    def __init__(self, on_state: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+
+    def expression(self, model, x, u):
+        state, E = model.robot_inputs(x, u)
+        _, v_bus, load = model.robot.battery_expr(state, E)
+        return ca.vertcat(E / v_bus, load)
+
+    def bounds(self, boundary, m):
+        keep = 1.0 - boundary.margins.voltage
+        lo = np.full(m, -keep)
+        lo[-1] = -np.inf
+        return lo, np.full(m, keep)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        return bus_voltage_ratios(robot, sim)
+
+
+class BatteryCurrentLimit(Constraint):
+    """``P / V_bus <= battery_current_max``: the battery's current (its discharge; regenerating
+    is not limited). One row, one-sided, under the ``current`` margin.
+
+    Parameters
+    ----------
+    on_state : bool
+        The voltages are part of the state (:class:`~planner.ocp.models.RampModel`).
+    """
+
+    name = "battery_current"
+    margin = "current"
+    two_sided = False
+
+    def __init__(self, on_state: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+
+    def expression(self, model, x, u):
+        robot = model.robot
+        state, E = model.robot_inputs(x, u)
+        P, v_bus, _ = robot.battery_expr(state, E)
+        return ca.vertcat(P / v_bus / robot.battery_current_max_A)
+
+    def ratios(self, robot, sim, phase_times_s=None):
+        return battery_current_ratios(robot, sim)
 
 
 class SlewLimit(Constraint):

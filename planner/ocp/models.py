@@ -21,6 +21,8 @@ import casadi as ca
 import numpy as np
 
 from planner.ocp.limits import (
+    BatteryCurrentLimit,
+    BusVoltageLimit,
     ControlBox,
     CurrentLimit,
     PolygonLimit,
@@ -147,13 +149,16 @@ def _velocity_scales(robot: Robot) -> tuple[float, float]:
 
 def robot_limits(robot: Robot, cset: ConstraintSet, on_state: bool) -> tuple:
     """The robot's own limits on the EOM: voltage, wheel speed, traction (with the constraint set's
-    traction), the driver's current (with ``current_max_A``) and the least normal load (with load
-    transfer). ``on_state``: the voltages are states (the ramp model)."""
+    traction), the driver's current (with ``current_max_A``), the least normal load (with load
+    transfer), the sagging bus and the battery's current (with a battery). ``on_state``: the voltages
+    are states (the ramp model)."""
     transfer = robot.has_load_transfer
     return ((VoltageLimit(), WheelSpeedLimit())
             + ((TractionLimit(on_state=on_state, transfer=transfer),) if cset.traction else ())
             + ((CurrentLimit(on_state=on_state),) if robot.current_max_A is not None else ())
-            + ((TipLimit(on_state=on_state),) if transfer else ()))
+            + ((TipLimit(on_state=on_state),) if transfer else ())
+            + ((BusVoltageLimit(on_state=on_state),) if robot.has_battery else ())
+            + ((BatteryCurrentLimit(on_state=on_state),) if robot.battery_current_max_A is not None else ()))
 
 
 class EOMModel(PlanningModel):

@@ -277,6 +277,9 @@ def robot_from_spec(spec: RobotFile) -> Robot:
         back_emf_V_s_rad=spec.motor.back_emf_constant, voltage_max_V=spec.motor.voltage_max,
         wheel_speed_max_rad_s=spec.motor.wheel_speed_max, current_max_A=spec.motor.current_max,
         friction=spec.ground.friction, gravity_m_s2=spec.ground.gravity,
+        **({} if spec.battery is None else {
+            "battery_voltage_V": spec.battery.voltage, "battery_resistance_ohm": spec.battery.internal_resistance,
+            "battery_current_max_A": spec.battery.current_max}),
     )
 
 

@@ -23,7 +23,8 @@ from planner.problem.yaml_errors import KeyPathError
 from planner.robot.model import Wheel, check_wheel_layout
 
 __all__ = [
-    "BaselineSpec", "BodySpec", "CircleSpec", "ExpectSpec", "FieldSpec", "GroundSpec", "KeepInSpec", "MarginsSpec",
+    "BaselineSpec", "BatterySpec", "BodySpec", "CircleSpec", "ExpectSpec", "FieldSpec", "GroundSpec", "KeepInSpec",
+    "MarginsSpec",
     "MotorSpec", "ObstacleSpec", "PlannerSpec", "PointAtSpec", "ProblemFile", "ReferenceSpec", "RobotFile",
     "SegmentSpec", "StateSpec", "VectorSpec", "WaypointSpec", "WheelPlacement", "WheelSpec",
 ]
@@ -96,6 +97,15 @@ class MotorSpec(_Strict):
                                                             "|E - k_E n w| / R <= current_max on every wheel")
 
 
+class BatterySpec(_Strict):
+    """``battery:``: the battery that feeds the motor drivers (without it: an ideal source at motor.voltage_max)."""
+
+    voltage: Num = Field(gt=0, description="V [V], the open-circuit voltage")
+    internal_resistance: Num = Field(gt=0, description="R_b [ohm]: the bus sags to (V + sqrt(V^2 - 4 R_b P)) / 2 "
+                                                       "under the motors' electrical power P")
+    current_max: Num | None = Field(None, gt=0, description="the battery's current limit [A] (null: none)")
+
+
 class GroundSpec(_Strict):
     """``ground:``: the floor."""
 
@@ -115,6 +125,7 @@ class RobotFile(_Strict):
     wheel: WheelSpec
     wheels: list[WheelPlacement] | None = Field(None, description="a list of 3 or more wheels")
     motor: MotorSpec
+    battery: BatterySpec | None = None
     ground: GroundSpec
     controller: dict[Str, Num | list[Num]] | None = None
 

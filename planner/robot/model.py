@@ -132,6 +132,14 @@ class Robot(PaperCoefficients):
         acceleration (load transfer); 0: the static loads only.
     tip_margin : float
         Least normal load on any wheel as a fraction of ``m g / N`` (in [0, 1); 0: no wheel lifts).
+    battery_voltage_V : float or None
+        The battery's open-circuit voltage ``V`` [V]; ``None``: an ideal source (the bus is always at
+        ``voltage_max_V``).
+    battery_resistance_ohm : float
+        The battery's internal resistance ``R_b`` [ohm] (with ``battery_voltage_V``): the bus sags to
+        ``V_bus = (V + sqrt(V^2 - 4 R_b P)) / 2`` under the motors' electrical power ``P``.
+    battery_current_max_A : float or None
+        The battery's current limit ``P / V_bus <= battery_current_max_A`` [A]; ``None``: none.
     name : str
         Free text.
     """
@@ -157,6 +165,9 @@ class Robot(PaperCoefficients):
     current_max_A: float | None = None
     com_height_m: float = 0.0
     tip_margin: float = 0.0
+    battery_voltage_V: float | None = None
+    battery_resistance_ohm: float = 0.0
+    battery_current_max_A: float | None = None
     name: str = "robot"
 
     def __post_init__(self):
@@ -167,7 +178,7 @@ class Robot(PaperCoefficients):
         ]
         non_negative = [
             "wheel_inertia_kg_m2", "wheel_damping_N_m_s", "motor_inertia_kg_m2",
-            "motor_damping_N_m_s", "com_height_m", "tip_margin",
+            "motor_damping_N_m_s", "com_height_m", "tip_margin", "battery_resistance_ohm",
         ]
         for name in positive + non_negative + ["friction"]:
             value = getattr(self, name)
@@ -183,7 +194,10 @@ class Robot(PaperCoefficients):
             raise ModelError(f"friction must be in (0, 2], got {self.friction!r}")
         if not self.tip_margin < 1:
             raise ModelError(f"tip_margin must be in [0, 1), got {self.tip_margin!r}")
-        for name in ("wheel_speed_max_rad_s", "wheel_distance_m", "body_radius_m", "current_max_A"):
+        if self.battery_voltage_V is None and (self.battery_resistance_ohm or self.battery_current_max_A is not None):
+            raise ModelError("battery_resistance_ohm and battery_current_max_A need battery_voltage_V")
+        for name in ("wheel_speed_max_rad_s", "wheel_distance_m", "body_radius_m", "current_max_A",
+                     "battery_voltage_V", "battery_current_max_A"):
             value = getattr(self, name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
                                       or not math.isfinite(value) or value <= 0):
@@ -316,10 +330,16 @@ class Robot(PaperCoefficients):
         return self.no_load_wheel_speed_rad_s
 
     @property
+    def supply_voltage_V(self) -> float:
+        """The most a motor can be given [V]: ``e``, or the battery's open-circuit ``V`` when lower."""
+        return self.voltage_max_V if not self.has_battery else min(self.voltage_max_V, self.battery_voltage_V)
+
+    @property
     def no_load_wheel_speed_rad_s(self) -> float:
-        """Steady no-load wheel speed ``e / (n (k_E + k3/(k_lr k_M)))`` [rad/s]."""
+        """Steady no-load wheel speed ``e / (n (k_E + k3/(k_lr k_M)))`` [rad/s] (``e`` the
+        :attr:`supply_voltage_V`: a battery below ``e`` lowers it)."""
         g = self.k_lr * self.torque_constant_N_m_A
-        return self.voltage_max_V / (self.gear_ratio * (self.back_emf_V_s_rad + self.k3 / g))
+        return self.supply_voltage_V / (self.gear_ratio * (self.back_emf_V_s_rad + self.k3 / g))
 
     @property
     def normal_load_N(self) -> float:
@@ -381,6 +401,36 @@ class Robot(PaperCoefficients):
         [rad/s] under voltages (..., N) [V] (the motor's inductance neglected, as in the EOM)."""
         back_emf = self.back_emf_V_s_rad * self.gear_ratio * np.asarray(wheel_speeds_rad_s, float)
         return (np.asarray(voltages_V, float) - back_emf) / self.resistance_ohm
+
+    @property
+    def has_battery(self) -> bool:
+        """A battery with its own voltage (``battery_voltage_V``): the bus sags with the power drawn."""
+        return self.battery_voltage_V is not None
+
+    def electrical_power_W(self, wheel_speeds_rad_s, voltages_V):
+        """The motors' electrical power ``P = sum_i E_i I_i`` [W], shape (...,) (negative: regenerating)."""
+        E = np.asarray(voltages_V, float)
+        return np.sum(E * self.motor_currents_A(wheel_speeds_rad_s, E), axis=-1)
+
+    def bus_voltage_V(self, power_W):
+        """``V_bus = (V + sqrt(V^2 - 4 R_b P)) / 2`` [V], shape of ``power_W`` [W]; NaN where the bus
+        collapses (``P > V^2 / (4 R_b)``); ``voltage_max_V`` without a battery."""
+        P = np.asarray(power_W, float)
+        if not self.has_battery:
+            return np.full(P.shape, self.voltage_max_V)
+        V, Rb = self.battery_voltage_V, self.battery_resistance_ohm
+        disc = V**2 - 4.0 * Rb * P
+        with np.errstate(invalid="ignore"):
+            return np.where(disc >= 0, 0.5 * (V + np.sqrt(np.maximum(disc, 0.0))), np.nan)
+
+    def battery_expr(self, state, E):
+        """CasADi ``(P [W], V_bus [V], 4 R_b P / V^2)`` of a state (6) and voltages (N); the square root's
+        argument is kept >= 1e-9 V^2 (the third, which must stay <= 1, says where the bus would collapse)."""
+        P = ca.dot(E, self.current_expr(state, E))
+        V, Rb = self.battery_voltage_V, self.battery_resistance_ohm
+        load = 4.0 * Rb * P / V**2
+        v_bus = 0.5 * V * (1.0 + ca.sqrt(ca.fmax(1.0 - load, 1e-9)))
+        return P, v_bus, load
 
     def current_expr(self, state, E):
         """:meth:`motor_currents_A` as a CasADi expression of a state (6,) and voltages (N,) [A]."""

@@ -58,6 +58,8 @@ class PIController:
         self.current_room_V = (None if robot.current_max_A is None
                                else robot.resistance_ohm * robot.current_max_A)
         self.emf_V_s_rad = robot.back_emf_V_s_rad * robot.gear_ratio
+        self.robot = robot
+        self.battery = robot.has_battery
         self.kp_pose = [float(k) for k in gains.pose_kp_1_s]             # [1/s]
         self.ki_pose = [float(k) for k in gains.pose_ki_1_s2]            # [1/s^2]
         self.kpw, self.kiw = gains.wheel_kp_V_s_rad, gains.wheel_ki_V_rad
@@ -104,6 +106,11 @@ class PIController:
         if self.current_room_V is not None:   # the driver holds the current: E within R I_max of the back-EMF
             emf = self.emf_V_s_rad * w
             E = np.minimum(np.maximum(E, emf - self.current_room_V), emf + self.current_room_V)
+        if self.battery:                      # no more than the sagging bus (its power from the clamped E, twice)
+            for _ in range(2):
+                bus = float(self.robot.bus_voltage_V(self.robot.electrical_power_W(w, E)))
+                bus = bus if math.isfinite(bus) else 0.5 * self.robot.battery_voltage_V
+                E = np.minimum(np.maximum(E, -bus), bus)
         saturated = E != eu
         if np.count_nonzero(saturated):
             # a clamped wheel integrates only an error that pulls it back inside (E - eu has the clamp's side)
@@ -172,6 +179,8 @@ def _run(plant: SlipPlant, ctrl: PIController, ref, E_ff, z0, settings: Simulati
                 wheel_speed_commands_rad_s=WC, voltages_V=U, saturated=SAT, traction_N=TR,
                 slip_velocity_m_s=SV, slipping=SL, slip_power_W=PW,
                 motor_currents_A=plant.robot.motor_currents_A(Z[:, STATE_DIM:], U), normal_loads_N=NL)
+    if plant.robot.has_battery:
+        hist["bus_voltage_V"] = plant.robot.bus_voltage_V(plant.robot.electrical_power_W(Z[:, STATE_DIM:], U))
     if hook is not None:   # the reference as the hook left it
         hist.update(reference_pose=np.array(ref_pose, float), reference_velocity=np.array(ref_vel, float))
     return hist

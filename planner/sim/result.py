@@ -75,6 +75,8 @@ class SimulationResult:
         Each wheel's normal load in the plant [N] (static, or moved by the acceleration).
     friction : float or None
         ``mu``: with ``normal_loads_N``, each wheel's traction limit is ``mu N_i``.
+    bus_voltage_V : ndarray, shape (n,), optional
+        With a battery: the bus voltage under the motors' power at each control instant [V].
     label : str
     """
 
@@ -101,6 +103,7 @@ class SimulationResult:
     current_max_A: float | None = None
     normal_loads_N: np.ndarray | None = None
     friction: float | None = None
+    bus_voltage_V: np.ndarray | None = None
     label: str = ""
 
     @property
@@ -208,6 +211,7 @@ class SimulationResult:
             "max_traction_ratio": self.max_traction_ratio,
             "max_current_A": self.max_current_A,
             "current_max_A": self.current_max_A,
+            "min_bus_voltage_V": None if self.bus_voltage_V is None else float(np.nanmin(self.bus_voltage_V)),
             "slipped": self.slipped,
             "gains": self.gains.to_dict(),
         }
