@@ -419,6 +419,12 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--gear-ratio", type=_floats, metavar="N,N,...", help="gear ratios to sweep")
     w.add_argument("--voltage", type=_floats, metavar="V,V,...", help="supply voltages to sweep [V]")
     w.add_argument("--friction", type=_floats, metavar="MU,MU,...", help="friction coefficients to sweep")
+    w.add_argument("--current-max", type=_floats, metavar="A,A,...", help="motor driver current limits to sweep [A]")
+    w.add_argument("--internal-resistance", type=_floats, metavar="OHM,OHM,...",
+                   help="battery internal resistances to sweep [ohm] (the robot needs a battery:)")
+    w.add_argument("--com-height", type=_floats, metavar="M,M,...", help="centre-of-mass heights to sweep [m]")
+    w.add_argument("--roller-deg", type=_floats, metavar="DEG,DEG,...",
+                   help="roller angles to sweep [deg] (each wheel keeps its sign; mecanum robots)")
     w.add_argument("--constraints", choices=["full", "cones", "no_slip_off"], default="full")
     w.add_argument("--intervals", type=int, default=30, help="collocation intervals of the fixed mesh (default 30)")
     _add_run_options(w, "stream one JSON line per solve to DIR/rows.jsonl as it finishes; sweep.json at the end")

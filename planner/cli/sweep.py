@@ -17,7 +17,9 @@ from pathlib import Path
 from planner.errors import ProblemFileError
 
 #: CLI option -> robot field swept.
-AXES = (("gear_ratio", "gear_ratio"), ("voltage", "voltage_max_V"), ("friction", "friction"))
+AXES = (("gear_ratio", "gear_ratio"), ("voltage", "voltage_max_V"), ("friction", "friction"),
+        ("current_max", "current_max_A"), ("internal_resistance", "battery_resistance_ohm"),
+        ("com_height", "com_height_m"), ("roller_deg", "roller_deg"))
 
 
 def sweep_axes(args) -> dict:
@@ -25,7 +27,7 @@ def sweep_axes(args) -> dict:
     axes = {field: getattr(args, opt) for opt, field in AXES if getattr(args, opt, None)}
     if not axes:
         raise ProblemFileError("--gear-ratio", "", "give the values of at least one of --gear-ratio, --voltage, "
-                               "--friction")
+                               "--friction, --current-max, --internal-resistance, --com-height, --roller-deg")
     return axes
 
 

@@ -218,7 +218,19 @@ class Robot(PaperCoefficients):
                              "inside the wheels' contact points")
 
     def replace(self, **changes) -> "Robot":
-        """A copy with some fields changed (the robot itself is immutable)."""
+        """A copy with some fields changed (the robot itself is immutable).
+
+        ``roller_deg=g`` (not a field) sets every wheel's roller angle to ``+-g`` [deg], keeping each
+        wheel's sign (a mecanum robot's rollers stay alternating); wheels with rollers at 0 cannot be
+        given one this way.
+        """
+        if "roller_deg" in changes:
+            g = float(changes.pop("roller_deg"))
+            if g and any(w.roller_deg == 0 for w in self.wheels):
+                raise ModelError("roller_deg: this robot has wheels with rollers at 0 deg; give each wheel's "
+                                 "roller_deg in its wheels: list")
+            changes["wheels"] = tuple(dataclasses.replace(w, roller_deg=math.copysign(g, w.roller_deg))
+                                      for w in self.wheels)
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ geometry

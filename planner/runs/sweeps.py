@@ -55,7 +55,7 @@ SWEEP_SIZES = ("ci", "full")
 #: Keys of :func:`cone_limits`.
 CONE_LIMIT_KEYS = ("velocity_D", "velocity_P", "dynamics_D", "dynamics_P", "no_slip_D", "no_slip_P")
 #: Robot fields a sweep records in every row.
-ROBOT_FIELDS = ("gear_ratio", "voltage_max_V", "friction")
+ROBOT_FIELDS = ("gear_ratio", "voltage_max_V", "friction", "current_max_A", "battery_resistance_ohm", "com_height_m")
 
 _QUANTITIES = {"translation": "D", "rotation": "P"}
 
@@ -337,10 +337,12 @@ def solve_row(problem: Problem, constraints: str = "full", intervals: int = 30, 
     Returns
     -------
     dict
-        ``problem``, the robot's :data:`ROBOT_FIELDS`, ``wheel_speed_limit_rad_s``, ``constraints``,
+        ``problem``, the robot's :data:`ROBOT_FIELDS`, ``roller_deg`` (the largest ``|roller_deg|``),
+        ``wheel_speed_limit_rad_s``, ``constraints``,
         ``intervals``, ``duration_s`` (``nan`` when infeasible or failed), ``status``,
         ``verified``, ``max_voltage_ratio``, ``max_traction_ratio``, ``max_wheel_speed_ratio``,
-        ``solve_time_s`` and ``reason`` (why there is no duration, else ``""``).
+        ``solve_time_s``, ``reason`` (why there is no duration, else ``""``) and ``limits`` (each checked
+        limit's ratio by name, ``{}`` without a plan).
     """
     from planner.errors import PlannerError
     from planner.ocp.transcription import Collocation
@@ -348,10 +350,11 @@ def solve_row(problem: Problem, constraints: str = "full", intervals: int = 30, 
 
     robot = problem.robot
     row = {"problem": problem.name, **{f: getattr(robot, f) for f in ROBOT_FIELDS},
+           "roller_deg": max(abs(w.roller_deg) for w in robot.wheels),
            "wheel_speed_limit_rad_s": robot.wheel_speed_limit_rad_s, "constraints": constraints,
            "intervals": intervals, "duration_s": math.nan, "status": "", "verified": False,
            "max_voltage_ratio": math.nan, "max_traction_ratio": math.nan, "max_wheel_speed_ratio": math.nan,
-           "solve_time_s": math.nan, "reason": ""}
+           "solve_time_s": math.nan, "reason": "", "limits": {}}
     t0 = time.perf_counter()
     try:
         p = problem.with_settings(constraints=constraints)
@@ -363,7 +366,8 @@ def solve_row(problem: Problem, constraints: str = "full", intervals: int = 30, 
     row.update(duration_s=res.duration_s if res.status.value != "solver_failed" else math.nan,
                status=res.status.value, verified=res.verified, max_voltage_ratio=c.max_voltage_ratio,
                max_traction_ratio=c.max_traction_ratio, max_wheel_speed_ratio=c.max_wheel_speed_ratio,
-               solve_time_s=res.solve_time_s, reason="; ".join(c.reasons))
+               solve_time_s=res.solve_time_s, reason="; ".join(c.reasons),
+               limits={name: lim.ratio for name, lim in c.limits.items()})
     return row
 
 
