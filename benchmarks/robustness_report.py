@@ -19,6 +19,7 @@ and ``DIR/summary.json`` is written at the end; ``--resume`` skips the problems 
 Usage::
 
     python benchmarks/robustness_report.py --count 20 --seed 0 [--json]
+    python benchmarks/robustness_report.py --count 1000 --seed 0 --robot random --scheduler dask-local:2
     python benchmarks/robustness_report.py --count 10000 --scheduler tcp://HOST:8786 --out robust/ [--resume]
 """
 
@@ -52,7 +53,9 @@ def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=20, help="random problems to try (default 20)")
     ap.add_argument("--seed", type=int, default=0, help="seed (default 0)")
-    ap.add_argument("--robot", default=str(ROOT / "models" / "ou_phase6.yaml"), help="robot file")
+    ap.add_argument("--robot", default=str(ROOT / "models" / "ou_phase6.yaml"),
+                    help="robot file, or 'random': each problem its own seeded random robot (3-6 omni wheels or "
+                         "mecanum; with or without a current limit, a battery, load transfer)")
     ap.add_argument("--scheduler", type=_scheduler, default="processes",
                     help="processes[:N] (default), dask-local[:N] or tcp://HOST:PORT")
     ap.add_argument("--out", metavar="DIR", help="stream rows to DIR/rows.jsonl, summary to DIR/summary.json")
@@ -75,6 +78,12 @@ def _print_table(rep: dict, verbose: bool) -> None:
     print(f"{'verified':32s} {summary['verified']:5d}")
     print(f"{'infeasible, with a reason':32s} {summary['infeasible']:5d}")
     print(f"{'crashed':32s} {summary['crashed']:5d}")
+    if len(summary.get("by_feature", {})) > 2:
+        print(f"\n{'robots with':24s} {'tried':>6s} {'verified':>9s} {'infeasible':>11s} {'crashed':>8s}")
+        for k, c in summary["by_feature"].items():
+            print(f"{k:24s} {sum(c.values()):6d} {c['verified']:9d} {c['infeasible']:11d} {c['crashed']:8d}")
+    if summary.get("max_verified_ratio") is not None:
+        print(f"largest limit ratio of a verified plan: {summary['max_verified_ratio']:.4f}")
     print(f"(seed {summary['seed']}; full constraints, {MESH.intervals} x degree {MESH.degree} {MESH.scheme}, "
           f"1 start, no refinement; scheduler {summary['scheduler']}, {summary['resumed']} rows resumed; "
           f"wall {summary['wall_time_s']:.1f} s)")
@@ -86,8 +95,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     stream = None
     try:
-        robot = load_robot(args.robot)
-        stream = stream_from_args(args, report_run_info(args.seed, Path(args.robot).resolve()))
+        robot = None if args.robot == "random" else load_robot(args.robot)
+        robot_id = "random" if robot is None else Path(args.robot).resolve()
+        stream = stream_from_args(args, report_run_info(args.seed, robot_id))
         rep = run_report(args.count, args.seed, robot, scheduler=args.scheduler, stream=stream,
                          progress=not args.no_progress)
         if stream is not None:

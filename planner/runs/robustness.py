@@ -34,7 +34,7 @@ MESH = Collocation(30, 3)
 OUTCOMES = ("verified", "infeasible", "crashed")
 
 
-def random_problems(count: int, seed: int, robot) -> list[Problem]:
+def random_problems(count: int, seed: int, robot=None) -> list[Problem]:
     """``count`` seeded random problems; every third one is deliberately hard.
 
     Problem ``i`` depends only on ``seed`` and ``i`` (not on ``count``), so a larger count extends
@@ -46,17 +46,23 @@ def random_problems(count: int, seed: int, robot) -> list[Problem]:
         Number of problems.
     seed : int
         Seed of ``numpy.random.default_rng``.
-    robot : Robot
+    robot : Robot or None
+        The robot of every problem; ``None``: each problem its own random robot
+        (:func:`planner.runs.random_robots.random_robot`, seeded by ``(seed, i)``): 3-6 omni wheels
+        or mecanum, with or without a current limit, a battery and load transfer.
 
     Returns
     -------
     list of Problem
         Named ``robust_<seed>_<i>`` (``_hard`` appended for the hard ones).
     """
+    from planner.runs.random_robots import random_robot
+
     rng = np.random.default_rng(seed)
-    d_v = velocity_cone(robot).translational_max
     out = []
     for i in range(count):
+        bot = robot if robot is not None else random_robot(np.random.default_rng([seed, i]))[0]
+        d_v = velocity_cone(bot).translational_max
         hard = i % 3 == 2
         reach = 4.0 if hard else 1.5
         p0 = rng.uniform(-reach, reach, 2)
@@ -69,7 +75,7 @@ def random_problems(count: int, seed: int, robot) -> list[Problem]:
             s, h = rng.uniform(0, vmax), rng.uniform(-math.pi, math.pi)
             return (s * math.cos(h), s * math.sin(h), 0.0)
 
-        out.append(Problem(name=f"robust_{seed}_{i:03d}{'_hard' if hard else ''}", robot=robot,
+        out.append(Problem(name=f"robust_{seed}_{i:03d}{'_hard' if hard else ''}", robot=bot,
                            start=BoundaryState((*p0, phi0), velocity()),
                            goal=BoundaryState((*p1, phi0 + float(turn)), velocity())))
     return out
@@ -82,12 +88,15 @@ def classify(problem: Problem) -> dict:
     -------
     dict
         ``problem``, ``outcome``, ``reason``, ``duration_s`` [s] (``None`` without a plan),
-        ``solve_time_s`` [s] (wall time of this call) and, for a crash, ``traceback``.
+        ``solve_time_s`` [s] (wall time of this call), ``robot`` (its features:
+        :func:`planner.runs.random_robots.features_of`), ``limits`` (each checked limit's ratio of a
+        returned plan, ``{}`` without one) and, for a crash, ``traceback``.
     """
+    from planner.runs.random_robots import features_of
     from planner.solve.api import shared_planner
 
     t0 = time.perf_counter()
-    row = {"problem": problem.name, "duration_s": None}
+    row = {"problem": problem.name, "duration_s": None, "robot": features_of(problem.robot), "limits": {}}
     try:
         r = shared_planner(problem).solve(problem, method=MESH, starts=1, refine=False)
     except InfeasibleProblem as exc:
@@ -97,6 +106,7 @@ def classify(problem: Problem) -> dict:
         row.update(outcome="crashed", reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
     else:
         row["duration_s"] = r.duration_s
+        row["limits"] = {name: float(lim.ratio) for name, lim in r.check.limits.items() if lim.checked}
         if r.verified:
             row.update(outcome="verified", reason="")
         elif r.check.reasons or r.notes:
@@ -115,9 +125,20 @@ def report_run_info(seed: int, robot_path) -> dict:
 
 
 def summarize(rows: list[dict], seed: int) -> dict:
-    """Counts of the outcomes: ``tried``, ``verified``, ``infeasible``, ``crashed``, ``seed``, ``mesh``."""
+    """Counts of the outcomes: ``tried``, ``verified``, ``infeasible``, ``crashed``, ``seed``, ``mesh``;
+    ``by_feature`` (the same counts over the rows whose robot has each feature, and ``wheels=N``) and
+    ``max_verified_ratio`` (the largest limit ratio of any verified plan)."""
     counts = {k: sum(r["outcome"] == k for r in rows) for k in OUTCOMES}
-    return {"tried": len(rows), **counts, "seed": seed,
+    by_feature = {}
+    for r in rows:
+        feats = r.get("robot") or {}
+        keys = [k for k, v in feats.items() if k != "wheels" and v] + [f"wheels={feats.get('wheels')}"]
+        for k in keys:
+            c = by_feature.setdefault(k, {o: 0 for o in OUTCOMES})
+            c[r["outcome"]] += 1
+    ratios = [max(r["limits"].values()) for r in rows if r["outcome"] == "verified" and r.get("limits")]
+    return {"tried": len(rows), **counts, "seed": seed, "by_feature": dict(sorted(by_feature.items())),
+            "max_verified_ratio": max(ratios) if ratios else None,
             "mesh": {"intervals": MESH.intervals, "degree": MESH.degree, "scheme": MESH.scheme,
                      "starts": 1, "refine": False, "constraints": "full"}}
 
