@@ -133,8 +133,12 @@ def polygon_vertices(A2, b):
             continue
         pts.append(np.linalg.solve(Mt, b[[i, j]]))
     pts = np.array(pts)
-    slack = (pts @ A2.T - b) / np.hypot(A2[:, 0], A2[:, 1])
-    return pts[np.max(slack, axis=1) <= 1e3 * TOL * max(np.abs(pts).max(), 1e-300)]
+    norms = np.hypot(A2[:, 0], A2[:, 1])
+    slack = (pts @ A2.T - b) / norms
+    # tolerance on the polygon's own scale (its facets' distances), not on the farthest intersection
+    # of two nearly parallel lines, which would let an outside point in
+    size = max(float(np.max(np.abs(b) / norms)), 1e-300)
+    return pts[np.max(slack, axis=1) <= 1e3 * TOL * size]
 
 
 __all__ = ["CUBE_VERTICES", "TOL", "polygon_vertices", "symmetric_polytope", "zonotope_rows"]

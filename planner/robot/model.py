@@ -212,7 +212,7 @@ class Robot(PaperCoefficients):
         object.__setattr__(self, "wheels", wheels)
         check_wheel_layout(wheels)
         low = self.static_loads_N.min() / self.normal_load_N
-        if low <= self.tip_margin:
+        if low <= self.tip_margin + 1e-9:   # (a wheel at exactly zero load, to rounding, lifts too)
             raise ModelError(f"the wheels' static loads lift a wheel: the least carries {low:.3g} of m g / N "
                              f"(tip_margin {self.tip_margin:g}); the centre of mass (the body origin) must lie "
                              "inside the wheels' contact points")

@@ -144,7 +144,7 @@ def test_solve_out_files_reproduce_the_plan(capsys, tmp_path):
     assert summary["speedup"] == pytest.approx(summary["baseline"]["duration_s"] / opt["duration_s"])
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header == ["t", "x", "y", "phi", "vx", "vy", "omega", "w1", "w2", "w3", "E1", "E2", "E3", "T1", "T2", "T3",
-                      "segment"]
+                      "I1", "I2", "I3", "segment"]
     rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     assert np.all(np.diff(rows[:, 0]) > 0) and rows[-1, 0] == pytest.approx(opt["duration_s"])
     p = load_problem(prob)

@@ -19,6 +19,7 @@ from planner.problem.frozen import BoundaryState, load_problem, load_robot
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PointAt, Segment, Waypoint
 from planner.robot.model import HEADING, POSITION, TWIST, to_world
 from planner.solve.api import solve
+from tests._loads import traction_caps
 from tests.conftest import ROOT
 
 REST = (0.0, 0.0, 0.0)
@@ -220,9 +221,11 @@ def test_a_plan_that_clipped_a_circle_between_points_is_backed_off_to_clearance(
 @pytest.mark.slow
 def test_traction_still_crossed_after_the_back_off_is_fixed_on_a_finer_mesh(ssl4):
     """A layout not in ``problems/`` (waypoints in the gaps between two circles and the keep-in edge),
-    on the problem's 40 intervals without refinement: three back-off rounds leave the traction 0.7 %
-    over between points; the re-solve on 80 intervals, backed off in its turn, is verified, and an
-    independent re-simulation (CVODES) keeps the traction within 0.5 % of its limit."""
+    on the problem's 40 intervals without refinement. The default pipeline backs the traction off on
+    40 intervals and is verified, and an independent re-simulation (CVODES) keeps every wheel's
+    traction within 0.5 % of its limit (``mu N_i``, each wheel's static load, from tests/_loads.py).
+    The finer-mesh step, given the first (unverified: the traction crossed between points) 40-interval
+    attempt directly, re-solves on 80 intervals, backs that off in its turn and is verified."""
     base = load_problem(ROOT / "problems" / "field_benchmark.yaml")
     layout = FieldLayout(obstacles=(CircleObstacle(center=(-0.2235, 0.3287), radius_m=0.4026),
                                     CircleObstacle(center=(1.3531, 0.1785), radius_m=0.4781)),
@@ -232,8 +235,20 @@ def test_traction_still_crossed_after_the_back_off_is_fixed_on_a_finer_mesh(ssl4
     p = base.replace(field_layout=layout, name="squeeze",
                      start=BoundaryState(pose=(-2.6, -0.0269, 0.0), velocity=rest, phi_free=False),
                      goal=BoundaryState(pose=(2.6, -0.1413, 0.0), velocity=rest, phi_free=False))
-    r = solve(p.with_settings(refine=False, starts=1))
+    p = p.with_settings(refine=False, starts=1)
+    r = solve(p)
     assert r.verified, r.describe()
-    assert r.intervals == 80 and any("re-solved on 80 intervals" in n for n in r.notes)
+    assert any("back-off" in n for n in r.notes)
     sim = _independent_resim(r, p)
-    assert np.abs(sim.traction_N).max() / p.robot.traction_limit_N <= 1.005
+    assert (np.abs(sim.traction_N) / traction_caps(p.robot)).max() <= 1.005
+    # the finer-mesh step on its own
+    from planner.solve.backoff import _finer_for_goal
+    from planner.solve.compiled import Job, Planner
+
+    job = Job(Planner.for_problem(p), p)
+    method = job.phased(Collocation(p.settings.intervals, p.settings.degree, p.settings.scheme))
+    first = job.attempt(method, job.first_motion().duration_s)
+    assert first.success and not first.check.verified and first.check.limits["traction"].ratio > 1.005
+    finer = _finer_for_goal(job, first, method)
+    assert finer is not first and finer.intervals == 2 * first.intervals and finer.check.verified
+    assert any(f"re-solved on {finer.intervals} intervals" in n for n in job.log.notes)

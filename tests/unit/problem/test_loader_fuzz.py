@@ -287,6 +287,18 @@ def _rank(J, distance_m):
     return int(np.sum(s > 1e-9 * s[0]))
 
 
+def _least_static_share(wheels) -> float:
+    """The least static normal load as a share of ``m g / N``: ``sum N = 1``, ``sum N p = 0``, nearest the
+    equal share (the KKT system of that least-squares problem), from the document's angles and distances."""
+    n = len(wheels)
+    P = np.array([[1.0] * n,
+                  [w.get("distance", L_DEFAULT) * np.cos(np.radians(w["angle_deg"])) for w in wheels],
+                  [w.get("distance", L_DEFAULT) * np.sin(np.radians(w["angle_deg"])) for w in wheels]])
+    K = np.block([[np.eye(n), P.T], [P, np.zeros((3, 3))]])
+    loads = np.linalg.solve(K, np.concatenate([np.full(n, 1.0 / n), [1.0, 0.0, 0.0]]))[:n]
+    return float(loads.min() * n)
+
+
 def _check_wheel_document(doc, defect, field):
     path = WORK / "models" / "fuzz_wheels.yaml"
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
@@ -294,6 +306,8 @@ def _check_wheel_document(doc, defect, field):
         J = _expected_jacobian(doc["wheels"])
         if _rank(J, max(w.get("distance", L_DEFAULT) for w in doc["wheels"])) < 3:
             defect, field = "concurrent", "wheels"
+        elif _least_static_share(doc["wheels"]) <= 1e-9:   # the centre of mass outside the wheels (or on
+            defect, field = "lifting", "wheels"            # their edge, to rounding): it tips
     try:
         robot = load_robot(path)
     except ProblemFileError as exc:
@@ -301,7 +315,8 @@ def _check_wheel_document(doc, defect, field):
         assert exc.path == str(path) and exc.field == field, (defect, str(exc))
         words = {"too_few": "at least 3 wheels", "duplicate": "same position", "parallel": "rank 2 < 3",
                  "radial": "rank 2 < 3", "concurrent": "rank 2 < 3", "unknown_key": "did you mean 'angle_deg'",
-                 "no_default_distance": "no body.wheel_distance", "missing_angle": "required field is missing"}
+                 "no_default_distance": "no body.wheel_distance", "missing_angle": "required field is missing",
+                 "lifting": "lift a wheel"}
         assert words.get(defect, "") in exc.reason, (defect, str(exc))
         assert exc.exit_code == 2
         return

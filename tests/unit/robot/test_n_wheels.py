@@ -17,6 +17,7 @@ from planner.io.jsonable import jsonable
 from planner.motion.baselines import Samples
 from planner.motion.membership import body_quantities, check_motion
 from planner.robot.model import STATE_DIM, TWIST, Robot, Wheel
+from tests._loads import traction_caps
 
 S = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
 CASES = [(n, seed) for n in (3, 4, 5, 6) for seed in range(3)]
@@ -26,6 +27,9 @@ def random_robot(n: int, seed: int) -> Robot:
     """A robot with ``n`` wheels at random angles, distances and drive directions, and random physics.
 
     ``seed < 0``: the wheels evenly spaced and tangential instead (degenerate polytope vertices).
+    A random draw is kept when the robot stands (every static load > 0) and its layout is generic (no
+    two planes of wheel-map rows within 1e-4 rad of parallel: nearly coincident facets are a precision
+    test of their own, not of the cones).
     """
     rng = np.random.default_rng(1000 * n + seed)
     while True:
@@ -33,6 +37,8 @@ def random_robot(n: int, seed: int) -> Robot:
         wheels = tuple(Wheel(float(a), float(rng.uniform(0.04, 0.15)) if seed >= 0 else 0.08,
                              float(a + 90.0 + (rng.uniform(-60.0, 60.0) if seed >= 0 else 0.0)))
                        for a in angles)
+        if seed >= 0 and not _generic(wheels):
+            continue
         try:
             mass = float(rng.uniform(1.0, 5.0))
             return Robot(mass_kg=mass, inertia_kg_m2=mass * float(rng.uniform(0.3, 0.6)) * 0.1**2,
@@ -48,6 +54,19 @@ def random_robot(n: int, seed: int) -> Robot:
                          wheels=wheels, name=f"random {n}-wheel #{seed}")
         except ModelError:
             continue
+
+
+def _generic(wheels) -> bool:
+    """No two planes spanned by pairs of wheel-map rows (the cones' facet normals) nearly parallel."""
+    import itertools
+
+    from planner.robot.geometry import wheel_jacobian
+
+    J = wheel_jacobian(wheels)
+    J = J / np.abs(J).max(axis=0)
+    normals = [np.cross(J[i], J[j]) for i, j in itertools.combinations(range(len(J)), 2)]
+    normals = [m / np.linalg.norm(m) for m in normals if np.linalg.norm(m) > 1e-9]
+    return all(np.linalg.norm(np.cross(a, b)) > 1e-4 for a, b in itertools.combinations(normals, 2))
 
 
 def jacobian(robot: Robot) -> np.ndarray:
@@ -127,16 +146,18 @@ def test_velocity_polytope_iff_every_wheel_speed_within_u(n, seed):
 
 
 def min_max_traction(robot, a):
-    """``min t`` s.t. ``J^T T = M a``, ``|T_i| <= t (mu m g / N)`` (LP), and whether ``|T_i| <= limit`` is feasible."""
+    """``min t`` s.t. ``J^T T = M a``, ``|T_i| <= t mu N_i`` (LP; ``N_i`` each wheel's static load from
+    tests/_loads.py), and whether ``|T_i| <= mu N_i`` is feasible."""
     p = physics(robot)
     N = robot.wheel_count
+    cap = traction_caps(robot)
     A_eq = np.hstack([p["J"].T, np.zeros((3, 1))])
-    A_ub = np.block([[np.eye(N), -p["lim"] * np.ones((N, 1))], [-np.eye(N), -p["lim"] * np.ones((N, 1))]])
+    A_ub = np.block([[np.eye(N), -cap[:, None]], [-np.eye(N), -cap[:, None]]])
     c = np.zeros(N + 1)
     c[-1] = 1.0
     res = linprog(c, A_ub=A_ub, b_ub=np.zeros(2 * N), A_eq=A_eq, b_eq=p["M"] @ a,
                   bounds=[(None, None)] * N + [(0, None)], method="highs")
-    feas = linprog(np.zeros(N), A_eq=p["J"].T, b_eq=p["M"] @ a, bounds=[(-p["lim"], p["lim"])] * N, method="highs")
+    feas = linprog(np.zeros(N), A_eq=p["J"].T, b_eq=p["M"] @ a, bounds=[(-c_, c_) for c_ in cap], method="highs")
     assert res.status == 0
     return res.x[-1], feas.status == 0
 
@@ -238,7 +259,7 @@ def test_D_prime_P_prime_and_best_translation_against_sampled_rays(n, seed, make
     assert cone.translational_max == pytest.approx(reach.min(), rel=1e-8)
     assert np.linalg.norm(cone.D_prime) == pytest.approx(cone.translational_max, rel=1e-12)
     assert cone.D_prime[2] == 0.0 and cone.ratio(cone.D_prime) == pytest.approx(1.0, rel=1e-12)
-    assert cone.best_translation == pytest.approx(reach.max(), rel=1e-4)
+    assert cone.best_translation == pytest.approx(reach.max(), rel=3e-4)   # sampling a sharp vertex: 1/(2e5) rad
     assert cone.best_translation >= reach.max() * (1 - 1e-12)
     assert cone.ratio(cone.best_translation_point) == pytest.approx(1.0, rel=1e-12)
     assert cone.P_prime[:2].tolist() == [0.0, 0.0] and cone.ratio(cone.P_prime) == pytest.approx(1.0, rel=1e-12)
@@ -249,7 +270,7 @@ def test_D_prime_P_prime_and_best_translation_against_sampled_rays(n, seed, make
     if make is no_slip_cone:   # P' by an LP: the largest pure angular acceleration tractions can give
         p = physics(robot)
         res = linprog(np.r_[np.zeros(n), -1.0], A_eq=np.hstack([p["J"].T, -p["M"] @ [[0.0], [0.0], [1.0]]]),
-                      b_eq=np.zeros(3), bounds=[(-p["lim"], p["lim"])] * n + [(0, None)], method="highs")
+                      b_eq=np.zeros(3), bounds=[(-c, c) for c in traction_caps(robot)] + [(0, None)], method="highs")
         assert cone.rotational_max == pytest.approx(res.x[-1], rel=1e-8)
     # the rotation-invariant cone lies inside the polytope (points on its surface)
     inv = cone.invariant
