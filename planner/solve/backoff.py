@@ -126,8 +126,8 @@ def tightened_scales(job, att, exceeded: dict | None = None):
 
     In each interval where the check finds a limit above the problem's own reserve ``kept`` by more
     than the ratio tolerance, that interval's factor ``s_k`` and its neighbours' (the interval
-    before ends at its start) are multiplied by ``kept / r_k - 0.001`` (``r_k`` the interval's largest
-    ratio on the check grid): the limit is tightened where the plan bulges between the collocation
+    before ends at its start) are multiplied by ``kept / r_k - 0.001``, at least 0.1 (``r_k`` the
+    interval's largest ratio on the check grid): the limit is tightened where the plan bulges between the collocation
     points, not along the whole plan. Limits whose rows the NLP
     does not hold per interval (the ``cones`` set) are left to :func:`tightened_margins`.
     ``exceeded``: :func:`_exceeded` of ``att`` when already computed.
@@ -140,7 +140,9 @@ def tightened_scales(job, att, exceeded: dict | None = None):
         if name not in local:
             continue
         over = r > job.options.tolerances.ratio * kept
-        f = np.where(over, (kept / np.maximum(r, 1e-12)) ** power - 0.001, 1.0)
+        # at most a tenfold tightening per round: a factor must stay positive (a ratio may be inf,
+        # e.g. the traction of a wheel whose load the acceleration took away between points)
+        f = np.where(over, np.maximum((kept / np.maximum(r, 1e-12)) ** power - 0.001, 0.1), 1.0)
         _with_neighbours(f, np.minimum)
         new[name], changed = np.array(old.get(name, np.ones(N)), float) * f, True
     return new if changed else None
