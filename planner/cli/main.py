@@ -62,7 +62,10 @@ def cones_report(robot) -> dict:
         ``velocity``, ``dynamics`` (zero speed), ``no_slip`` (each: D', P', the limit line, the
         best zero-rotation translation ``v_best_m_s`` / ``a_best_m_s2``, vertices, ``A``, ``b``)
         ``traction_limit_N`` (``mu m g / N``), ``current_max_A`` (the driver's limit, ``None``: none;
-        the dynamics cone includes it) and ``roller_deg`` (each wheel's roller angle, 0 for omni wheels).
+        the dynamics cone includes it), ``roller_deg`` (each wheel's roller angle, 0 for omni wheels),
+        ``static_loads_N`` (each wheel's load at rest; ``no_slip`` uses them) and ``no_slip_transfer``
+        (with load transfer: D', P', the largest accelerations straight ahead and back, vertices,
+        ``A a <= b``; else ``None``).
     """
     vc, dc, nc = velocity_cone(robot), dynamics_cone(robot), no_slip_cone(robot)
 
@@ -78,7 +81,20 @@ def cones_report(robot) -> dict:
             "dynamics": cone(dc, "a_max_m_s2", "alpha_max_rad_s2", "a_best_m_s2"),
             "no_slip": cone(nc, "a_max_m_s2", "alpha_max_rad_s2", "a_best_m_s2"),
             "traction_limit_N": robot.traction_limit_N, "current_max_A": robot.current_max_A,
-            "roller_deg": [float(w.roller_deg) for w in robot.wheels]}
+            "roller_deg": [float(w.roller_deg) for w in robot.wheels],
+            "static_loads_N": robot.static_loads_N, "no_slip_transfer": _transfer_report(robot)}
+
+
+def _transfer_report(robot):
+    """The No-Slip Cone with load transfer (:func:`planner.cones.transfer.no_slip_transfer_cone`), or None."""
+    if not robot.has_load_transfer:
+        return None
+    from planner.cones.transfer import no_slip_transfer_cone
+
+    c = no_slip_transfer_cone(robot)
+    forward, backward = c.forward_backward_m_s2()
+    return {"a_max_m_s2": c.translational_max, "alpha_max_rad_s2": c.rotational_max, "forward_m_s2": forward,
+            "backward_m_s2": backward, "vertices": c.vertices, "A": c.A, "b": c.b}
 
 
 def _cmd_cones(args):
@@ -111,6 +127,12 @@ def _cmd_cones(args):
                  + ("" if robot.current_max_A is None else f"; driver current limit {robot.current_max_A:.4g} A"))
     if robot.has_rollers:
         lines.append("rollers [deg]: " + ", ".join(f"{w.roller_deg:g}" for w in robot.wheels))
+    lines.append("static loads [N]: " + ", ".join(f"{n:.3f}" for n in robot.static_loads_N))
+    t = rep["no_slip_transfer"]
+    if t is not None:
+        lines.append(f"No-Slip Acceleration Cone with load transfer (h = {robot.com_height_m:g} m): "
+                     f"D' = {t['a_max_m_s2']:.4g} m/s^2, P' = {t['alpha_max_rad_s2']:.4g} rad/s^2; "
+                     f"straight ahead {t['forward_m_s2']:.4g} m/s^2, straight back {t['backward_m_s2']:.4g} m/s^2")
     if args.plot:
         from planner.plots import write_cone_plots
 

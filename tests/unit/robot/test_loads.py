@@ -141,3 +141,40 @@ def test_bad_body_keys_name_the_field(tmp_path, key, value, field, words):
     assert info.value.field == field and info.value.exit_code == 2, str(info.value)
     for w in words:
         assert w in info.value.reason, str(info.value)
+
+
+def _transfer_gauge_lp(robot, a):
+    """``min t`` with ``a`` in ``t`` times the cone: ``M a = J^T C T``, ``|T_i| <= mu (t N_static,i + K_i a_xy)``
+    (the loads written in tests/_loads.py: ``N(a) = N(0) + (N(a) - N(0))``, linear), by linear programming."""
+    from scipy.optimize import linprog
+
+    N = robot.wheel_count
+    static = loads(robot)
+    shift = loads(robot, a[:2]) - static                 # K a_xy
+    mu = robot.friction
+    A_eq = np.hstack([(robot.J.T * robot.roller_cos), np.zeros((3, 1))])
+    M = np.diag([robot.mass_kg, robot.mass_kg, robot.inertia_kg_m2])
+    A_ub = np.block([[np.eye(N), -mu * static[:, None]], [-np.eye(N), -mu * static[:, None]]])
+    b_ub = np.concatenate([mu * shift, mu * shift])
+    res = linprog(np.r_[np.zeros(N), 1.0], A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=M @ a,
+                  bounds=[(None, None)] * N + [(0, None)], method="highs")
+    assert res.status == 0
+    return float(res.x[-1])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_no_slip_cone_with_load_transfer_against_an_lp(seed):
+    from planner.cones.cones import no_slip_cone
+    from planner.cones.transfer import no_slip_transfer_cone
+
+    robot = random_roller_robot(seed + 60).replace(com_height_m=0.05)
+    cone = no_slip_transfer_cone(robot)
+    rng = np.random.default_rng(seed)
+    for d in rng.normal(size=(12, 3)) * np.array([3.0, 3.0, 20.0]):
+        assert cone.ratio(d) == pytest.approx(_transfer_gauge_lp(robot, d), rel=1e-6, abs=1e-9)
+    # straight ahead and straight back differ (not centrally symmetric); without h it is the zonotope
+    fwd, back = cone.forward_backward_m_s2()
+    assert abs(fwd - back) > 1e-3 * fwd
+    flat = no_slip_transfer_cone(robot.replace(com_height_m=0.0))
+    for d in rng.normal(size=(12, 3)):
+        assert flat.ratio(d) == pytest.approx(float(no_slip_cone(robot.replace(com_height_m=0.0)).ratio(d)), rel=1e-7)
