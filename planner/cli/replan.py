@@ -67,6 +67,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--deadline-ms", type=_tolerance, default=None, metavar="D",
                    help="return every update within D ms: the optimum, else the shifted previous plan, else a "
                         "stop (counted in source_counts)")
+    r.add_argument("--control", choices=["hold", "ramp"], default="hold",
+                   help="voltages held per interval (default) or ramped (the main planner's default)")
     r.add_argument("--json", action="store_true", help="one JSON object on stdout")
     r.set_defaults(func=run)
     return r
@@ -87,7 +89,7 @@ def run(args) -> int:
                         intervals=args.intervals, solver=args.solver, seed=args.seed,
                         reference_every=args.reference_every, check=not args.no_check, shift=args.shift,
                         check_backend=args.check_backend, scheme=args.scheme, options=options,
-                        deadline_ms=args.deadline_ms,
+                        deadline_ms=args.deadline_ms, control=args.control,
                         **({} if args.tol is None else {"tol": args.tol}))
     if args.json:
         print(json.dumps(jsonable(rep), indent=2))

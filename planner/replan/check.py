@@ -25,7 +25,11 @@ DESCRIPTION = "CasADi CVODES (BDF), rtol=atol=1e-10, one compiled sweep"
 
 
 class MeshCheck:
-    """Dense re-simulation of ``K`` held voltages through the EOM in one CasADi call.
+    """Dense re-simulation of ``K`` held controls through the EOM in one CasADi call.
+
+    The controls are the robot's voltages (held per interval), or with ``ramp`` the voltage slew
+    rates of the ramp model (:class:`~planner.ocp.models.RampModel`: state ``(pose, body velocity,
+    E)``, each voltage ramping linearly across an interval).
 
     Parameters
     ----------
@@ -47,16 +51,20 @@ class MeshCheck:
         ``rk4``: compile the interval step to machine code with the system's C compiler (CasADi's
         ``jit``, ``-O2``; about 0.8 s once): the same numbers, 2.5 ms -> 0.31 ms per 100-interval
         sweep (measured). Without a working compiler the step stays CasADi's virtual machine.
+    ramp : bool
+        The controls are slew rates [V/s] and the state carries the voltages (the ramp model's
+        ``dynamics``).
     """
 
     def __init__(self, robot, intervals: int, points_per_interval: int, rtol: float = 1e-10, atol: float = 1e-10,
-                 backend: str = "cvodes", rk_steps: int = 4, jit: bool = False):
+                 backend: str = "cvodes", rk_steps: int = 4, jit: bool = False, ramp: bool = False):
         if points_per_interval < 2:
             raise ValueError("points_per_interval must be >= 2")
         self.robot = robot
         self.intervals = int(intervals)
         self.ppi = int(points_per_interval)
-        f = robot.dynamics
+        self.ramp = bool(ramp)
+        f = _ramp_dynamics(robot) if self.ramp else robot.dynamics
         nx, nu = f.size1_in(0), f.size1_in(1)
         self.nx, self.nu = nx, nu
         x = ca.SX.sym("x", nx)
@@ -74,8 +82,10 @@ class MeshCheck:
         else:
             raise ValueError(f"backend must be 'cvodes' or 'rk4', got {backend!r}")
         u = ca.repmat(args[1][:nu], 1, self.ppi)
+        n6 = TWIST.stop
+        volts = X[n6:, :] if self.ramp else u     # the voltages in force at each grid point
         step = ca.Function("step", list(args), [X[:, -1], X, f.map(self.ppi)(X, u),
-                                                 robot.traction_function.map(self.ppi)(X, u)])
+                                                 robot.traction_function.map(self.ppi)(X[:n6, :], volts)])
         self.backend = backend
         self.description = (DESCRIPTION if backend == "cvodes" else
                             f"RK4, {int(rk_steps)} fixed steps per grid spacing, one compiled sweep")
@@ -97,17 +107,18 @@ class MeshCheck:
 
         Parameters
         ----------
-        x0 : array_like, shape (6,)
-            Start state (pose, body velocity).
+        x0 : array_like, shape (6,), or (6 + N,) with ``ramp``
+            Start state (pose, body velocity; with ``ramp`` the start voltages [V] too).
         times_s : array_like, shape (K+1,)
             Switching times [s].
         voltages_V : array_like, shape (K, N)
-            Held voltages [V].
+            Held voltages [V], or with ``ramp`` the held slew rates [V/s].
 
         Returns
         -------
         Resimulation
-            On ``K * points_per_interval`` points.
+            On ``K * points_per_interval`` points (its ``states`` the robot's 6; ``voltages_V`` the
+            voltages in force, ramped with ``ramp``; ``controls`` the held controls).
         """
         times_s = np.asarray(times_s, float)
         U = np.asarray(voltages_V, float).reshape(self.intervals, self.nu)
@@ -117,9 +128,20 @@ class MeshCheck:
         t = (times_s[:-1, None] + tau[None] * np.diff(times_s)[:, None]).ravel()
         Ug = np.repeat(U, self.ppi, axis=0)
         robot = self.robot
+        n6 = TWIST.stop
+        E = X[:, n6:] if self.ramp else Ug
+        X = X[:, :n6]
         a_body = robot.body_acceleration(X[:, TWIST], xdot[:, TWIST])
         return Resimulation(t_s=t, states=X, controls=Ug, accelerations=to_world(X[:, HEADING], a_body),
-                            wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=Ug)
+                            wheel_speeds_rad_s=robot.wheel_speeds(X[:, TWIST]), traction_N=T, voltages_V=E)
+
+
+def _ramp_dynamics(robot) -> ca.Function:
+    """The ramp model's dynamics ``d/dt (state, E) = (f(state, E), s)`` under slew rates ``s`` [V/s]
+    (:class:`~planner.ocp.models.RampModel`'s own)."""
+    from planner.ocp.models import FULL, RampModel
+
+    return RampModel(robot, FULL).dynamics
 
 
 def compiled(fn: ca.Function) -> tuple[ca.Function, bool]:

@@ -65,22 +65,28 @@ def replanner_options(options: SolverOptions) -> SolverOptions:
     return dataclasses.replace(options, expand=True, tol=1e-6)
 
 
-def held_planner(problem: Problem, options: SolverOptions | None = None, extra_limits: tuple = ()) -> Planner:
-    """The :class:`Planner` of ``problem`` with the voltages held per interval (the re-planner's model).
+def held_planner(problem: Problem, options: SolverOptions | None = None, extra_limits: tuple = (),
+                 control: str = "hold") -> Planner:
+    """The :class:`Planner` of ``problem`` with the voltages held per interval (the re-planner's model),
+    or ramped (``control="ramp"``: the voltages are states, their slew rates the controls).
 
     Raises
     ------
     ValueError
-        When the planning model is not the held-voltage EOM (``cones``, or a planner without it).
+        When the planning model is not the EOM with that control (``cones``, or a planner without it).
     """
     ps = problem.settings
+    slew = getattr(ps, "smooth", None) if control == "ramp" else None
     try:
-        planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits, control="hold")
+        planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits,
+                          control=control, slew_V_s=slew)
     except TypeError:   # a Planner without a choice of voltage control holds them
         planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits)
-    model = planner.model
-    if not planner.cset.dynamic or model.nx != 6 or model.nu != problem.robot.wheel_count:
-        raise ValueError("the re-planner needs held voltages on the EOM: constraint set 'full' or 'no_slip_off'")
+    model, n = planner.model, problem.robot.wheel_count
+    nx = 6 + (n if control == "ramp" else 0)
+    if not planner.cset.dynamic or model.nx != nx or model.nu != n:
+        raise ValueError(f"the re-planner needs {'ramped' if control == 'ramp' else 'held'} voltages on the EOM: "
+                         "constraint set 'full' or 'no_slip_off'")
     return planner
 
 
@@ -156,22 +162,35 @@ class Replanner:
         Under a deadline, the next update's warm start is where a stopped solve stopped (default),
         not the last converged point: measured on ``goal_moves`` at 50 ms, 126 of 150 updates
         returned the optimum against 25 (:mod:`planner.replan.deadline`).
+    control : str
+        ``"hold"`` (default: the voltages held per interval) or ``"ramp"`` (the main planner's default:
+        each voltage ramps linearly across an interval, continuous in time; the plan's
+        ``node_voltages_V`` and ``controls``). Under a deadline a ramped re-planner's fallback is the
+        stop (held voltages), never the shifted plan.
     """
 
     def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
                  options: SolverOptions | None = None, solver: str = "ipopt", check: bool = True,
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
-                 backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True):
+                 backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
+                 control: str = "hold"):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
+        if control not in ("hold", "ramp"):
+            raise ValueError(f"control must be 'hold' or 'ramp', got {control!r}")
         require_boundaries(problem, "re-plan between")
-        problem = held_problem(problem)
+        self.control = control
+        self.ramp = control == "ramp"
+        if not self.ramp:
+            problem = held_problem(problem)
+        elif getattr(problem.settings, "control", "ramp") != "ramp":
+            problem = problem.with_settings(control="ramp")
         self.problem = problem
         m = problem.settings.margins
         self.margins = dataclasses.replace(m, friction=m.friction + float(traction_margin))
         self.options = replanner_options(SolverOptions()) if options is None else options
-        self.planner = held_planner(problem, self.options, tuple(extra_limits))
+        self.planner = held_planner(problem, self.options, tuple(extra_limits), control=control)
         self.backoff = bool(backoff)
         self.resume_stopped = bool(resume_stopped)
         if scheme is None:
@@ -198,10 +217,12 @@ class Replanner:
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
-        self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True)
+        self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True,
+                                 ramp=self.ramp)
         import planner.field.geometry  # noqa: F401  (the preflight's field check, with shapely: now, not in an update)
         self._stop = stop_sweep(problem.robot, STOP_INTERVALS, jit=True)
-        self._stop_check = self.checker.with_intervals(STOP_INTERVALS)
+        self._stop_check = (MeshCheck(problem.robot, STOP_INTERVALS, ppi, backend=check_backend, jit=True)
+                            if self.ramp else self.checker.with_intervals(STOP_INTERVALS))
         self._v_max = speed_bound_m_s(problem.robot)
         self._point = self._followed = None
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
@@ -221,7 +242,7 @@ class Replanner:
         v = self.nlp.unpack(sol["x"])
         times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
         t0 = time.perf_counter()
-        sim, _ = self._checked(job, times, v["U"])
+        sim, _ = self._checked(job, times, v["U"], self._start_voltages(v))
         t1 = time.perf_counter()
         self._stopping(job, sim.states[len(sim.states) // 2])
         return DeadlineBudget(iteration_s=iteration_s, check_s=t1 - t0, stop_s=time.perf_counter() - t1)
@@ -373,7 +394,8 @@ class Replanner:
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
         if t_end is not None:
             self.budget.observe("overshoot", max(0.0, time.perf_counter() - t_end))
-        self._followed = (res.times_s, res.voltages_V) if res.status == ReplanStatus.OK else None
+        self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
+                          else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return res
 
@@ -454,11 +476,22 @@ class Replanner:
                             times_s=times, voltages_V=U, t_s=sim.t_s, states=sim.states,
                             accelerations=sim.accelerations, check=ver, source="stop", **common)
 
+    def _start_voltages(self, v: dict):
+        """A ramped plan's voltages at its start [V] (N,) (a state of the ramp model), else None."""
+        return np.asarray(v["X"], float)[0, 6:] if self.ramp else None
+
+    def _plan_controls(self, v: dict) -> dict:
+        """The result's control fields: held voltages, or a ramp's node voltages and slew rates."""
+        if not self.ramp:
+            return {"voltages_V": v["U"]}
+        nodes = np.asarray(v["X"], float)[:, 6:]                # (K+1, N) [V]
+        return {"voltages_V": nodes[:-1], "node_voltages_V": nodes, "slew_V_s": np.asarray(v["U"], float)}
+
     def _result(self, job: Job, sol, t0: float, timings: dict, iterations: int, fell_back: bool,
                 t_end: float | None = None) -> ReplanResult:
         v = self.nlp.unpack(sol["x"])
         times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, "voltages_V": v["U"],
+        common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, **self._plan_controls(v),
                   "fallback": fell_back, "source": "optimum"}
         if not self.check:
             t, X, acc = self._mesh_states(v)
@@ -466,14 +499,14 @@ class Replanner:
             return ReplanResult(status=ReplanStatus.OK, reason="check off", verified=False, t_s=t, states=X,
                                 accelerations=acc, solve_time_s=timings["total"], timings_s=timings, **common)
         t1 = time.perf_counter()
-        sim, ver = self._checked(job, times, v["U"])
+        sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
         self.budget.observe("check", time.perf_counter() - t1)
         room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
         if not ver.verified and self.backoff and room:
             backed = self._backed_off(job, sol, sim, ver, times)
             if backed is not None:
                 sol, v, times, sim, ver = backed
-                common.update(duration_s=v["T"], times_s=times, voltages_V=v["U"])
+                common.update(duration_s=v["T"], times_s=times, **self._plan_controls(v))
                 self._keep(sol)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
@@ -482,9 +515,15 @@ class Replanner:
                             states=sim.states, accelerations=sim.accelerations, check=ver,
                             solve_time_s=timings["total"], timings_s=timings, **common)
 
-    def _checked(self, job: Job, times, voltages_V):
-        """The dense re-simulation of held voltages and its verdict over the job's constraint list."""
-        sim = self.checker.run(job.x_start(self.nlp.model), times, voltages_V)
+    def _checked(self, job: Job, times, controls, start_voltages_V=None):
+        """The dense re-simulation of the plan's controls (held voltages, or a ramp's slew rates from its
+        start voltages) and its verdict over the job's constraint list."""
+        x0 = job.x_start(self.nlp.model)[:6]
+        if self.ramp and start_voltages_V is not None:
+            sim = self.checker.run(np.concatenate([x0, start_voltages_V]), times, controls)
+        else:
+            sim = (self.checker if not self.ramp else self._stop_check.with_intervals(len(controls))).run(
+                x0, times, controls)
         g = job.problem.goal
         phase_times = np.asarray(times, float)[self.method.phase_starts]
         ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
@@ -506,7 +545,7 @@ class Replanner:
             return None
         v = self.nlp.unpack(sol2["x"])
         times2 = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        sim2, ver2 = self._checked(job, times2, v["U"])
+        sim2, ver2 = self._checked(job, times2, v["U"], self._start_voltages(v))
         return (sol2, v, times2, sim2, ver2) if ver2.verified else None
 
     def _mesh_states(self, v: dict):
@@ -519,6 +558,8 @@ class Replanner:
         times = np.concatenate([[0.0], np.cumsum(v["H"])])
         U = v["U"][np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(v["U"]) - 1)]
         robot = self.problem.robot
+        if self.ramp:                      # the voltages are states: the ramp's value at each point
+            X, U = X[:, :6], X[:, 6:]
         xdot = robot.f(X, U)
         acc = to_world(X[:, HEADING], robot.body_acceleration(X[:, TWIST], xdot[:, TWIST]))
         return t, X, acc

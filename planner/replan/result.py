@@ -47,7 +47,11 @@ class ReplanResult:
     times_s : ndarray, shape (K+1,)
         Control switching times [s].
     voltages_V : ndarray, shape (K, N)
-        Held voltages [V].
+        Held voltages [V]; for a ramp (``Replanner(control="ramp")``), each interval's start voltage.
+    node_voltages_V : ndarray, shape (K+1, N), or None
+        A ramp's voltages at the switching times [V] (linear between them); ``None``: held.
+    slew_V_s : ndarray, shape (K, N), or None
+        A ramp's slew rates [V/s] per interval; ``None``: held.
     t_s : ndarray, shape (n,)
         Times of ``states`` [s]: the check grid, or the mesh and collocation points with the check off.
     states : ndarray, shape (n, 6)
@@ -85,6 +89,21 @@ class ReplanResult:
     fallback: bool = False
     source: str = ""
     duration_lower_bound_s: float = math.nan
+    node_voltages_V: np.ndarray | None = None
+    slew_V_s: np.ndarray | None = None
+
+    @property
+    def controls(self):
+        """The plan's controls as a :class:`~planner.result.ControlPlan` (held voltages, or a ramp),
+        ``None`` without a plan: what the simulator feeds forward."""
+        from planner.result import ControlPlan
+
+        if not len(self.times_s):
+            return None
+        if self.node_voltages_V is not None:
+            return ControlPlan(times_s=self.times_s, values=self.slew_V_s, kind="voltage_ramp",
+                               voltages_V=self.voltages_V, node_voltages_V=self.node_voltages_V)
+        return ControlPlan(times_s=self.times_s, values=self.voltages_V, kind="voltage", voltages_V=self.voltages_V)
 
     def sample(self, t) -> Samples:
         """World-frame samples at times ``t`` [s], shape (n,) (clipped to ``[0, T]``; linear

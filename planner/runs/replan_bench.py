@@ -43,7 +43,7 @@ import numpy as np
 
 from planner.linsolve.kkt import resolved
 from planner.replan.deadline import SOURCES, limits_kept
-from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner, held_problem
+from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner
 from planner.robot.model import to_body
 from planner.solve.compiled import Planner
 
@@ -219,7 +219,7 @@ def _reference_ratio(reference: Planner, problem, method, start, goal, plan, obs
 
     from planner.replan.obstacles import circle_obstacles
 
-    q = held_problem(problem).replace(start=boundary_state(start, problem.start, "start"),
+    q = problem.replace(start=boundary_state(start, problem.start, "start"),
                         goal=boundary_state(goal, problem.goal, "goal"))
     if obstacles:
         q = q.replace(field_layout=dataclasses.replace(q.field_layout, obstacles=circle_obstacles(obstacles, 99)))
@@ -316,7 +316,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     build_s = time.perf_counter() - t0
     rng = np.random.default_rng(seed)
     gen = _GENERATORS[scenario](problem, rng)
-    reference, method = held_planner(problem), rp.method   # the reference solves on the same mesh
+    # the reference solves on the same mesh, with the same control
+    reference, method = held_planner(rp.problem, control=rp.control), rp.method
     ms, its, statuses, ratios, split, plan, fallbacks, clearances = [], [], [], [], [], None, 0, []
     sources, kept, exempt, bound_ms = [], [], 0, []
     for i in range(count):
@@ -343,10 +344,10 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
         split.append([1e3 * plan.timings_s.get(k, 0.0) for k in ("bounds", "solve", "check")])
         solved = plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
         if reference_every and i % reference_every == 0 and solved:
-            ratios.append(_reference_ratio(reference, problem, method, start, goal, plan, obstacles))
+            ratios.append(_reference_ratio(reference, rp.problem, method, start, goal, plan, obstacles))
     return {**_summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances, check, reference_every),
             "solver": solver, "intervals": int(intervals), "fallbacks": int(fallbacks),
-            "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
+            "control": rp.control, "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
             "deadline": (None if deadline_ms is None
                          else _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms)),
             "wall_s": time.perf_counter() - t0}
