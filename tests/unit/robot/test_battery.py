@@ -74,7 +74,7 @@ def test_plans_keep_under_the_sagging_bus_and_the_battery_current(tmp_path):
 @pytest.mark.slow
 def test_the_simulated_driver_stays_under_the_bus():
     p = load_problem(ROOT / "problems" / "mecanum_sideways.yaml")
-    plan = solve(p, starts=1)                     # planned for an ideal source
+    plan = solve(p, starts=1, refine=False)       # planned for an ideal source (the first mesh is enough here)
     robot = p.robot.replace(battery_voltage_V=12.6, battery_resistance_ohm=0.3)
     run = simulate(robot, plan)
     P = np.sum(run.voltages_V * run.motor_currents_A, axis=1)

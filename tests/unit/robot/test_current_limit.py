@@ -86,7 +86,7 @@ def test_the_simulated_driver_limits_the_current():
     """A plan made without the limit, run on the current-limited robot: the driver clamps (saturation) and
     the currents stay within the limit; the same plan on the unlimited robot draws more."""
     p = load_problem(ROOT / "problems" / "mecanum_sideways.yaml")
-    plan = solve(p, starts=1)
+    plan = solve(p, starts=1, refine=False)   # the first mesh: a plan to run is all this needs
     free_run = simulate(p.robot, plan)
     limit_A = 0.5 * free_run.max_current_A
     limited = p.robot.replace(current_max_A=limit_A)
