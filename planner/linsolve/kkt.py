@@ -86,6 +86,10 @@ def converged(stats: dict) -> bool:
     return bool(stats.get("success")) or stats.get("return_status") == "Solved_To_Acceptable_Level"
 
 
+#: The key of an ``nlpsol`` options dict that carries the LDLᵀ's own iteration limit (not CasADi's).
+LDL_MAX_ITER_KEY = "omniplan_ldl_max_iter"
+
+
 class FallbackSolver:
     """An IPOPT solver with the LDLᵀ that solves again with MUMPS when it does not converge.
 
@@ -104,11 +108,24 @@ class FallbackSolver:
         ``build(options) -> casadi.Function``, the ``nlpsol`` of the NLP for some options.
     options : dict
         ``nlpsol`` options selecting the LDLᵀ (:func:`uses_ldl`).
+    ldl_max_iter : int or None
+        The LDLᵀ solve's own iteration limit (below IPOPT's ``max_iter``, which MUMPS keeps): where
+        the LDLᵀ's steps are poor it crawls (measured: 841 iterations on a mecanum robot's straight
+        move where MUMPS takes 21; a sideways one ran into the 1500 limit, 28 s against 1.6 s), so
+        past this it is given up for MUMPS early. ``None``: IPOPT's own.
     """
 
-    def __init__(self, build, options: dict):
+    def __init__(self, build, options: dict, ldl_max_iter: int | None = None):
+        options = dict(options)
+        key_cap = options.pop(LDL_MAX_ITER_KEY, None)      # CasADi must not see omniplan's key
+        ldl_max_iter = key_cap if ldl_max_iter is None else ldl_max_iter
         self._build, self._options = build, options
-        self.primary = build(options)
+        primary = options
+        if ldl_max_iter is not None:
+            ip = options.get("ipopt", {})
+            cap = min(int(ldl_max_iter), int(ip.get("max_iter", ldl_max_iter)))
+            primary = {**options, "ipopt": {**ip, "max_iter": cap}}
+        self.primary = build(primary)
         self._fallback = None
         self._stats: dict = {}
         self.fallbacks = 0
@@ -137,8 +154,11 @@ class FallbackSolver:
 
 
 def nlpsol(build, options: dict):
-    """``build(options)``, wrapped in a :class:`FallbackSolver` when the options select the LDLᵀ."""
-    return FallbackSolver(build, options) if uses_ldl(options) else build(options)
+    """``build(options)``, wrapped in a :class:`FallbackSolver` when the options select the LDLᵀ
+    (with the options' :data:`LDL_MAX_ITER_KEY`, which is taken out before CasADi sees them)."""
+    options = dict(options)
+    cap = options.pop(LDL_MAX_ITER_KEY, None)
+    return FallbackSolver(build, options, ldl_max_iter=cap) if uses_ldl(options) else build(options)
 
 
 def counts() -> dict:

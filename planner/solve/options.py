@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from planner.check.verdict import Tolerances
-from planner.linsolve.kkt import ipopt_linear_solver, resolved
+from planner.linsolve.kkt import LDL_MAX_ITER_KEY, ipopt_linear_solver, resolved
 
 
 @dataclasses.dataclass(frozen=True)
@@ -16,6 +16,11 @@ class SolverOptions:
     ----------
     max_iter : int
         IPOPT iteration limit per solve.
+    ldl_max_iter : int
+        The iteration limit of a solve with omniplan's LDLᵀ (default 300): past it the solve is made
+        again with MUMPS, which keeps ``max_iter``. On the shipped problems a converging LDLᵀ solve
+        took at most 246 iterations except two that crawled (1059 and 841 iterations, where MUMPS
+        takes tens) and two that ran into ``max_iter`` (measured; docs/linear-solver.md).
     tol : float
         IPOPT's convergence tolerance (its scaled NLP error). 1e-6 (was 1e-8): on Table III's
         default pipeline the duration moves by 9e-5 s (2e-5 of it), far inside the mesh's error
@@ -109,6 +114,7 @@ class SolverOptions:
     """
 
     max_iter: int = 1500
+    ldl_max_iter: int = 300
     tol: float = 1e-6
     print_level: int = 0
     linear_solver: str = "auto"
@@ -139,7 +145,7 @@ class SolverOptions:
 
     def ipopt(self) -> dict:
         """The ``nlpsol`` options dict."""
-        return {"print_time": False, "expand": self.expand,
+        return {"print_time": False, "expand": self.expand, LDL_MAX_ITER_KEY: self.ldl_max_iter,
                 "ipopt": {"max_iter": self.max_iter, "tol": self.tol, "print_level": self.print_level,
                           "sb": "yes",
                           **ipopt_linear_solver(self.linear_solver, self.mumps_pivot_order, self.mumps_scaling),
