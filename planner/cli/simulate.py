@@ -26,6 +26,8 @@ def register_cli(subparsers) -> None:
                         "(a divisor of the 1 kHz control rate; planner.sim.replan)")
     p.add_argument("--replan-intervals", type=int, default=30, metavar="N",
                    help="mesh intervals of the re-planner (default 30)")
+    p.add_argument("--replan-control", choices=["hold", "ramp"], default="hold",
+                   help="the re-planner's voltages: held per interval (default) or ramped")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--plot", metavar="DIR", help="write commanded-vs-actual PNGs into DIR")
     p.set_defaults(func=cli_simulate)
@@ -43,7 +45,8 @@ def cli_simulate(args) -> int:
         rep = {"problem": problem.name, "plan": result.label.split(": ", 1)[-1], **result.summary()}
         text = result.describe()
     else:
-        run = replanned(problem, args.plan, hz, getattr(args, "replan_intervals", 30))
+        run = replanned(problem, args.plan, hz, getattr(args, "replan_intervals", 30),
+                        getattr(args, "replan_control", "hold"))
         result = run.result
         rep = {"problem": problem.name, "plan": "optimal", **result.summary(), "replan": run.summary()}
         text = run.describe()

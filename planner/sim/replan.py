@@ -260,6 +260,7 @@ def field_truth(problem):
 
 def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
+                        control: str = "hold",
                         max_delay_s: float | None = None, max_overrun_s: float = 1.0, truth=None) -> ReplannedRun:
     """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
 
@@ -273,6 +274,9 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
         Re-plan rate [Hz]; ``settings.rate_hz / replan_hz`` must be a whole number.
     intervals : int
         Mesh intervals of the :class:`~planner.replan.replanner.Replanner` built when ``replanner`` is None.
+    control : str
+        The voltages of that re-planner: ``"hold"`` (default) or ``"ramp"`` (:class:`Replanner`'s
+        ``control``; the ramps are fed forward as ramps).
     gains : ControllerGains, optional
         Default: :meth:`ControllerGains.for_problem`. With ``voltage_feedforward > 0`` each accepted
         plan's own held voltages are fed forward (:func:`~planner.sim.reference.feedforward_voltages`).
@@ -312,7 +316,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     truth = field_truth(problem) if truth is None else truth
     if replanner is None:
         slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0))}
-        replanner = Replanner(problem, intervals=intervals, **slots)
+        replanner = Replanner(problem, intervals=intervals, control=control, **slots)
     first = replanner.update(**({} if truth is None else {"obstacles": list(truth.at(0.0))}))
     if first.status not in ACCEPTED or not first.duration_s > 0:
         raise SimulationError(f"{problem.name}: the first plan failed ({first.status.value}: {first.reason})")

@@ -56,3 +56,20 @@ def test_bad_control_is_refused():
     p = load_problem(ROOT / "problems" / "table3.yaml")
     with pytest.raises(ValueError, match="control must be 'hold' or 'ramp'"):
         Replanner(p, intervals=10, control="linear")
+
+
+@pytest.mark.slow
+def test_closed_loop_replanning_with_ramps_plans_nearer_the_optimum():
+    """The closed loop at 50 Hz on Table III with a 30-interval re-planner: ramped voltages' first plan
+    is within 1 % of the main planner's optimum (its own default, refined), held voltages' is not, and
+    the ramped loop still tracks within 5 mm."""
+    from planner.sim.replan import simulate_replanning
+
+    p = load_problem(ROOT / "problems" / "table3.yaml")
+    optimum = solve(p).duration_s
+    ramp = simulate_replanning(p, 50.0, intervals=30, control="ramp")
+    assert ramp.first_duration_s == pytest.approx(optimum, rel=0.01)
+    held = Replanner(p, intervals=30)
+    assert held.first_duration_s > 1.05 * optimum
+    assert ramp.result.tracking_error_max_m < 5e-3
+    assert sum(o == "accepted" for o in ramp.outcomes) > 0.8 * len(ramp.outcomes)

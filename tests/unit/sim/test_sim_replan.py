@@ -169,15 +169,15 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
 
     calls = []
 
-    def fake(problem, replan_hz, intervals):
-        calls.append((problem.name, replan_hz, intervals))
+    def fake(problem, replan_hz, intervals, control="hold"):
+        calls.append((problem.name, replan_hz, intervals, control))
         return replanned
 
     monkeypatch.setattr(sim_replan, "simulate_replanning", fake)
     path = str(ROOT / "problems" / "table3.yaml")
     assert _cli(["simulate", path, "--replan-hz", "50", "--replan-intervals", "20", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert calls == [("table3", 50.0, 20)]
+    assert calls == [("table3", 50.0, 20, "hold")]
     assert rep["problem"] == "table3" and rep["plan"] == "optimal"
     for key in ("tracking_error_rms_m", "tracking_error_max_m", "final_position_error_m", "max_traction_ratio"):
         assert isinstance(rep[key], float)
@@ -190,7 +190,9 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
     assert _cli(["simulate", path, "--replan-hz", "50"]) == 0
     out = capsys.readouterr().out
     assert "re-planned at 50 Hz" in out and "re-planning at 50 Hz" in out and "planned arrival" in out
-    assert calls[-1] == ("table3", 50.0, 30)                              # the default mesh
+    assert calls[-1] == ("table3", 50.0, 30, "hold")                      # the default mesh and voltages
+    assert _cli(["simulate", path, "--replan-hz", "50", "--replan-control", "ramp"]) == 0
+    assert calls[-1] == ("table3", 50.0, 30, "ramp")
 
 
 def test_cli_refuses_what_it_cannot_replan():
