@@ -178,3 +178,20 @@ def test_the_no_slip_cone_with_load_transfer_against_an_lp(seed):
     flat = no_slip_transfer_cone(robot.replace(com_height_m=0.0))
     for d in rng.normal(size=(12, 3)):
         assert flat.ratio(d) == pytest.approx(float(no_slip_cone(robot.replace(com_height_m=0.0)).ratio(d)), rel=1e-7)
+
+
+def test_the_cones_report_carries_the_loads_and_the_transfer_cone():
+    from planner.cli.main import cones_report
+    from planner.cones.transfer import no_slip_transfer_cone
+
+    flat = load_robot(SSL)
+    rep = cones_report(flat)
+    assert rep["no_slip_transfer"] is None
+    np.testing.assert_allclose(rep["static_loads_N"], loads(flat), rtol=1e-12)
+    tall = flat.replace(com_height_m=0.08)
+    t = cones_report(tall)["no_slip_transfer"]
+    cone = no_slip_transfer_cone(tall)
+    assert t["a_max_m_s2"] == pytest.approx(cone.translational_max) and t["forward_m_s2"] < t["backward_m_s2"]
+    # its facets hold every vertex, and the origin is inside
+    A, b, V = np.asarray(t["A"]), np.asarray(t["b"]), np.asarray(t["vertices"])
+    assert np.all(V @ A.T <= b * (1 + 1e-9)) and np.all(b > 0)
