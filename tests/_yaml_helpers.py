@@ -41,3 +41,20 @@ def assert_names(err, path, field, words) -> None:
     for w in words:
         assert w in err.reason, str(err)
     assert str(err).startswith(f"{path}: {field}: ")
+
+
+def assert_robot_file_error(folder, base, old, new, field, words) -> None:
+    """The robot file ``base`` with ``old`` replaced by ``new`` (which must change it), written to
+    ``folder``, is refused by ``load_robot``: exit 2, naming ``field``, every one of ``words`` in the reason."""
+    from planner.problem import load_robot
+
+    text = base.read_text()
+    assert old in text, f"{old!r} is not in {base}"
+    path = folder / "robot.yaml"
+    path.write_text(text.replace(old, new))
+    with pytest.raises(ProblemFileError) as info:
+        load_robot(path)
+    err = info.value
+    assert err.field == field and err.exit_code == 2, str(err)
+    for w in words:
+        assert w in err.reason, str(err)

@@ -277,7 +277,17 @@ class VoltageLimit(Constraint):
         model.bound_voltages(box, e)
 
 
-class TractionLimit(Constraint):
+class _RobotRows(Constraint):
+    """A limit whose rows read the robot's state and voltages (``model.robot_inputs``): with the ramp
+    model (``on_state``) the voltages are states, so the rows are state-only (not repeated at an
+    interval's start)."""
+
+    def __init__(self, on_state: bool = False):
+        self.on_state = bool(on_state)
+        self.uses_control = not self.on_state
+
+
+class TractionLimit(_RobotRows):
     """``|T_i| <= mu N_i``: no wheel slips; ``T`` from the EOM at the state and voltages, ``N_i`` each
     wheel's normal load (:meth:`Robot.normal_loads_N <planner.robot.model.Robot.normal_loads_N>`).
 
@@ -300,8 +310,7 @@ class TractionLimit(Constraint):
     margin = "friction"
 
     def __init__(self, on_state: bool = False, transfer: bool = False):
-        self.on_state = bool(on_state)
-        self.uses_control = not self.on_state
+        super().__init__(on_state)
         self.transfer = bool(transfer)
         self.two_sided = not self.transfer
 
@@ -320,7 +329,7 @@ class TractionLimit(Constraint):
         return traction_ratios(robot, sim)
 
 
-class TipLimit(Constraint):
+class TipLimit(_RobotRows):
     """``N_i >= tip_margin m g / N``: no wheel lifts (with load transfer, ``com_height_m > 0``).
 
     One-sided rows ``(N_static,i - N_i) / (N_static,i - N_min) <= 1`` with ``N_min = tip_margin m g / N``
@@ -337,10 +346,6 @@ class TipLimit(Constraint):
     name = "normal_load"
     two_sided = False
 
-    def __init__(self, on_state: bool = False):
-        self.on_state = bool(on_state)
-        self.uses_control = not self.on_state
-
     def expression(self, model, x, u):
         robot = model.robot
         state, E = model.robot_inputs(x, u)
@@ -352,7 +357,7 @@ class TipLimit(Constraint):
         return tip_ratios(robot, sim)
 
 
-class CurrentLimit(Constraint):
+class CurrentLimit(_RobotRows):
     """``|E_i - k_E n w_i| / R <= current_max``: the motor driver's current limit on every wheel.
 
     Rows ``I_i / current_max`` (:meth:`Robot.current_expr <planner.robot.model.Robot.current_expr>`),
@@ -368,10 +373,6 @@ class CurrentLimit(Constraint):
     name = "current"
     margin = "current"
 
-    def __init__(self, on_state: bool = False):
-        self.on_state = bool(on_state)
-        self.uses_control = not self.on_state
-
     def expression(self, model, x, u):
         robot = model.robot
         return robot.current_expr(*model.robot_inputs(x, u)) / robot.current_max_A
@@ -380,7 +381,7 @@ class CurrentLimit(Constraint):
         return current_ratios(robot, sim)
 
 
-class BusVoltageLimit(Constraint):
+class BusVoltageLimit(_RobotRows):
     """``|E_i| <= V_bus``: no motor is given more than the sagging battery's bus
     (``V_bus = (V + sqrt(V^2 - 4 R_b P)) / 2`` under the motors' electrical power ``P = sum E_i I_i``;
     :meth:`Robot.battery_expr <planner.robot.model.Robot.battery_expr>`), and the bus does not collapse.
@@ -398,10 +399,6 @@ class BusVoltageLimit(Constraint):
     name = "bus_voltage"
     margin = "voltage"
 
-    def __init__(self, on_state: bool = False):
-        self.on_state = bool(on_state)
-        self.uses_control = not self.on_state
-
     def expression(self, model, x, u):
         state, E = model.robot_inputs(x, u)
         _, v_bus, load = model.robot.battery_expr(state, E)
@@ -417,7 +414,7 @@ class BusVoltageLimit(Constraint):
         return bus_voltage_ratios(robot, sim)
 
 
-class BatteryCurrentLimit(Constraint):
+class BatteryCurrentLimit(_RobotRows):
     """``P / V_bus <= battery_current_max``: the battery's current (its discharge; regenerating
     is not limited). One row, one-sided, under the ``current`` margin.
 
@@ -430,10 +427,6 @@ class BatteryCurrentLimit(Constraint):
     name = "battery_current"
     margin = "current"
     two_sided = False
-
-    def __init__(self, on_state: bool = False):
-        self.on_state = bool(on_state)
-        self.uses_control = not self.on_state
 
     def expression(self, model, x, u):
         robot = model.robot

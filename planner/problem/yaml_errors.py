@@ -231,3 +231,36 @@ def validate(path, model: type[BaseModel], data: object) -> BaseModel:
         return model.model_validate(data)
     except ValidationError as exc:
         raise _first_error(Path(path), model, exc, data) from None
+
+
+def validate_entry(key: str, index: int, model: type[BaseModel], item, expected: str) -> BaseModel:
+    """One entry of a list given in Python (a re-planner update's ``obstacles=`` or ``waypoints=``),
+    validated against the schema of that list's items in a problem file.
+
+    Parameters
+    ----------
+    key : str
+        The list's name (``"obstacles"``).
+    index : int
+        The entry's place in it.
+    model : type of pydantic.BaseModel
+        The item schema (``ObstacleSpec``, ``WaypointSpec``).
+    item : object
+        The entry (a mapping).
+    expected : str
+        What an entry should be, for the message when it is not a mapping.
+
+    Raises
+    ------
+    ValueError
+        Naming ``key[index]`` and the key inside it: ``waypoints[1].tolerance: ...``.
+    """
+    from collections.abc import Mapping
+
+    if not isinstance(item, Mapping):
+        raise ValueError(f"{key}[{index}]: expected {expected}, got {type(item).__name__}")
+    try:
+        return validate(f"{key}[{index}]", model, dict(item))
+    except ProblemFileError as exc:
+        raise ValueError(f"{key}[{index}].{exc.field}: {exc.reason}" if exc.field else
+                         f"{key}[{index}]: {exc.reason}") from None

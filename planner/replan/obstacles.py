@@ -3,13 +3,10 @@ and checked."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
-from planner.errors import ProblemFileError
 from planner.problem.frozen import circle_obstacle
 from planner.problem.layout import CircleObstacle
 from planner.problem.schema import ObstacleSpec
-from planner.problem.yaml_errors import validate
+from planner.problem.yaml_errors import validate_entry
 
 __all__ = ["circle_obstacles"]
 
@@ -32,14 +29,8 @@ def circle_obstacles(items, max_obstacles: int) -> tuple:
         if isinstance(item, CircleObstacle):
             out.append(item)
             continue
-        if not isinstance(item, Mapping):
-            raise ValueError(f"obstacles[{i}]: expected a dict {{circle: {{x, y, radius}}, velocity: {{x, y}}}} or "
-                             f"a CircleObstacle, got {type(item).__name__}")
-        try:
-            spec = validate(f"obstacles[{i}]", ObstacleSpec, dict(item))
-        except ProblemFileError as exc:
-            raise ValueError(f"obstacles[{i}].{exc.field}: {exc.reason}" if exc.field else
-                             f"obstacles[{i}]: {exc.reason}") from None
+        spec = validate_entry("obstacles", i, ObstacleSpec, item,
+                              "a dict {circle: {x, y, radius}, velocity: {x, y}} or a CircleObstacle")
         if spec.circle is None:
             raise ValueError(f"obstacles[{i}].polygon: the re-planner's obstacles are circles")
         out.append(circle_obstacle(spec))

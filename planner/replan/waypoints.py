@@ -6,11 +6,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from planner.errors import ProblemFileError
 from planner.problem.frozen import waypoint
 from planner.problem.layout import TimeWindow, Waypoint
 from planner.problem.schema import WaypointSpec
-from planner.problem.yaml_errors import validate
+from planner.problem.yaml_errors import validate_entry
 
 __all__ = ["replan_waypoints"]
 
@@ -69,13 +68,7 @@ def replan_waypoints(items, count: int) -> tuple:
         if isinstance(item, Waypoint):
             out.append(_checked(i, item))
             continue
-        if not isinstance(item, Mapping):
-            raise ValueError(f"waypoints[{i}]: expected a dict {{x, y, ...}} (a problem file's waypoints: entry) "
-                             f"or a Waypoint, got {type(item).__name__}")
-        try:
-            spec = validate(f"waypoints[{i}]", WaypointSpec, dict(item))
-        except ProblemFileError as exc:
-            raise ValueError(f"waypoints[{i}].{exc.field}: {exc.reason}" if exc.field else
-                             f"waypoints[{i}]: {exc.reason}") from None
+        spec = validate_entry("waypoints", i, WaypointSpec, item,
+                              "a dict {x, y, ...} (a problem file's waypoints: entry) or a Waypoint")
         out.append(waypoint(spec))
     return tuple(out)

@@ -7,11 +7,11 @@ import pytest
 from scipy.optimize import brentq
 
 from planner.cli.main import main
-from planner.errors import ProblemFileError
 from planner.problem import load_robot
 from planner.problem.frozen import load_problem
 from planner.sim.loop import simulate
 from planner.solve.api import solve
+from tests._yaml_helpers import assert_robot_file_error
 from tests.conftest import ROOT
 
 MECANUM = ROOT / "models" / "mecanum_4wheel.yaml"
@@ -92,14 +92,7 @@ def test_the_simulated_driver_stays_under_the_bus():
     ("{voltage: .inf, internal_resistance: 0.1}", "battery.voltage", ["finite"]),
 ])
 def test_bad_battery_names_the_key(tmp_path, battery, field, words):
-    text = MECANUM.read_text().replace("ground: {", f"battery: {battery}\nground: {{")
-    path = tmp_path / "robot.yaml"
-    path.write_text(text)
-    with pytest.raises(ProblemFileError) as info:
-        load_robot(path)
-    assert info.value.field == field and info.value.exit_code == 2, str(info.value)
-    for w in words:
-        assert w in info.value.reason, str(info.value)
+    assert_robot_file_error(tmp_path, MECANUM, "ground: {", f"battery: {battery}\nground: {{", field, words)
 
 
 def test_a_start_faster_than_the_battery_can_drive_is_infeasible(tmp_path, capsys):

@@ -7,12 +7,11 @@ import pytest
 from scipy.optimize import linprog
 
 from planner.cones.cones import dynamics_cone, velocity_cone
-from planner.errors import ProblemFileError
-from planner.problem import load_robot
 from planner.problem.frozen import load_problem
 from planner.robot.model import STATE_DIM, TWIST
 from planner.sim.loop import simulate
 from planner.solve.api import solve
+from tests._yaml_helpers import assert_robot_file_error
 from tests.conftest import ROOT
 from tests.unit.robot.test_mecanum import random_roller_robot
 
@@ -103,12 +102,5 @@ def test_the_simulated_driver_limits_the_current():
 @pytest.mark.parametrize("value, words", [("0", ["greater than 0"]), ("-2", ["greater than 0"]),
                                           (".inf", ["finite"]), ("'4 A'", ["valid number"])])
 def test_bad_current_max_names_the_key(tmp_path, value, words):
-    text = MECANUM.read_text().replace("voltage_max: 12.0}", f"voltage_max: 12.0, current_max: {value}}}")
-    assert text != MECANUM.read_text()
-    path = tmp_path / "robot.yaml"
-    path.write_text(text)
-    with pytest.raises(ProblemFileError) as info:
-        load_robot(path)
-    assert info.value.field == "motor.current_max" and info.value.exit_code == 2, str(info.value)
-    for w in words:
-        assert w in info.value.reason, str(info.value)
+    assert_robot_file_error(tmp_path, MECANUM, "voltage_max: 12.0}", f"voltage_max: 12.0, current_max: {value}}}",
+                            "motor.current_max", words)

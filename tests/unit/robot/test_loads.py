@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.errors import ModelError, ProblemFileError
+from planner.errors import ModelError
 from planner.problem import load_robot
 from planner.problem.frozen import load_problem
 from planner.robot.model import TWIST, Wheel
@@ -18,6 +18,7 @@ from planner.sim.loop import simulate
 from planner.sim.settings import SimulationSettings
 from planner.solve.api import solve
 from tests._loads import loads
+from tests._yaml_helpers import assert_robot_file_error
 from tests.conftest import ROOT
 from tests.unit.robot.test_mecanum import corner_robot, random_roller_robot
 
@@ -132,15 +133,7 @@ def test_a_plan_made_with_static_loads_slips_on_the_tall_robot():
     ("com_height", ".nan", "body.com_height", ["finite"]),
 ])
 def test_bad_body_keys_name_the_field(tmp_path, key, value, field, words):
-    text = SSL.read_text().replace("radius: 0.09}", f"radius: 0.09, {key}: {value}}}")
-    assert text != SSL.read_text()
-    path = tmp_path / "robot.yaml"
-    path.write_text(text)
-    with pytest.raises(ProblemFileError) as info:
-        load_robot(path)
-    assert info.value.field == field and info.value.exit_code == 2, str(info.value)
-    for w in words:
-        assert w in info.value.reason, str(info.value)
+    assert_robot_file_error(tmp_path, SSL, "radius: 0.09}", f"radius: 0.09, {key}: {value}}}", field, words)
 
 
 def _transfer_gauge_lp(robot, a):

@@ -10,10 +10,11 @@ import pytest
 from scipy.optimize import linprog
 
 from planner.cones.cones import no_slip_cone, velocity_cone
-from planner.errors import ModelError, ProblemFileError
+from planner.errors import ModelError
 from planner.problem import load_robot
 from planner.robot.model import TWIST, Robot, Wheel
 from tests._loads import traction_caps
+from tests._yaml_helpers import assert_robot_file_error
 from tests.conftest import ROOT
 
 S = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
@@ -196,17 +197,8 @@ def test_roller_angle_out_of_range_is_a_model_error(roller):
 @pytest.mark.parametrize("roller, words", [("90", ["less than 90"]), ("-90", ["greater than -90"]),
                                            ("-135", ["greater than -90"]), (".nan", ["finite"])])
 def test_robot_file_roller_errors_name_the_key(tmp_path, roller, words):
-    text = MECANUM.read_text().replace("drive_deg: 0, roller_deg: 45}    # rear left",
-                                       f"drive_deg: 0, roller_deg: {roller}}}    # rear left")
-    assert text != MECANUM.read_text()
-    path = tmp_path / "robot.yaml"
-    path.write_text(text)
-    with pytest.raises(ProblemFileError) as info:
-        load_robot(path)
-    err = info.value
-    assert err.field == "wheels[1].roller_deg" and err.exit_code == 2, str(err)
-    for w in words:
-        assert w in err.reason, str(err)
+    assert_robot_file_error(tmp_path, MECANUM, "drive_deg: 0, roller_deg: 45}    # rear left",
+                            f"drive_deg: 0, roller_deg: {roller}}}    # rear left", "wheels[1].roller_deg", words)
 
 
 def test_a_zero_roller_angle_is_the_omni_wheel():
