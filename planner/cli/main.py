@@ -17,37 +17,11 @@ import traceback
 import numpy as np
 
 from planner import __version__
+from planner.cli.common import _emit, _floats, _Parser, _UsageError
+from planner.cli.solve import _cmd_solve
 from planner.cones.cones import dynamics_cone, no_slip_cone, velocity_cone
 from planner.errors import InfeasibleProblem, PlannerError, ProblemFileError
 from planner.io.jsonable import jsonable as _jsonable
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # bad arguments: exit 2 with one line
-        raise _UsageError(f"{self.prog}: {message}")
-
-
-class _UsageError(Exception):
-    pass
-
-
-def _floats(text: str) -> list[float]:
-    """``"7,14,28"`` -> ``[7.0, 14.0, 28.0]`` (an argparse type)."""
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not values:
-        raise argparse.ArgumentTypeError("expected at least one number")
-    return values
-
-
-def _emit(args, payload: dict, text: str):
-    if getattr(args, "json", False):
-        print(json.dumps(_jsonable(payload), indent=2))
-    else:
-        print(text)
-
 
 # ---------------------------------------------------------------------------- cones
 
@@ -171,84 +145,6 @@ def _cmd_check(args):
 
 
 # ---------------------------------------------------------------------------- solve
-
-
-def _cmd_solve(args):
-    from planner.cli.files import load_problem_file
-    from planner.field.problem_baseline import baseline_motion, baseline_summary
-    from planner.problem.frozen import require_boundaries
-
-    if args.rosbag and not args.out:
-        raise _UsageError("omniplan solve: --rosbag needs --out DIR (the bag is written to DIR/plan_bag)")
-    if args.rosbag and args.method == "cubic":
-        raise _UsageError("omniplan solve: --rosbag needs an optimal plan (--method optimal or both)")
-    problem = load_problem_file(args.problem, "solve")
-    require_boundaries(problem)  # a tracking problem: before the cubic's or the preflight's vaguer error
-    if args.constraints:
-        problem = problem.with_settings(constraints=args.constraints)
-    if args.out:
-        from planner.io.output import ensure_writable
-
-        ensure_writable(args.out, args.force)
-    if args.rosbag:
-        from planner.io.bag import require_rosbags, stamp_ns
-
-        require_rosbags()
-        stamp_ns(args.stamp)  # a bad --stamp fails before the solve
-    if args.method in ("optimal", "both"):
-        from planner.ocp.models import constraint_set
-        from planner.solve.api import check_boundaries
-
-        check_boundaries(problem, constraint_set(problem.settings.constraints))  # before the cubic's vaguer error
-    rep: dict = {"problem": problem.name}
-    lines = []
-    base = None
-    if args.method in ("cubic", "both"):
-        base = baseline_motion(problem)
-        rep["baseline"] = baseline_summary(base)
-        lines.append(f"{problem.name}: baseline {base.kind}: duration {base.duration_s:.3f} s, "
-                     f"peak speed {base.peak_speed_m_s:.3f} m/s, peak acceleration {base.peak_accel_m_s2:.3f} m/s^2")
-    code = 0
-    result = None
-    if args.method in ("optimal", "both"):
-        from planner.solve.api import solve
-
-        result = solve(problem)
-        rep["optimal"] = result.summary()
-        lines.append(result.describe())
-        if base is not None and result.verified and result.duration_s > 0:
-            rep["speedup"] = base.duration_s / result.duration_s
-            lines.append(f"speedup over the baseline: {rep['speedup']:.3f}x")
-        if not result.verified:
-            code = 3
-    if args.out and code == 0:  # a failed run (no verified plan) leaves no folder
-        from planner.io.output import write_solution
-
-        rate = getattr(args, "export_rate", None)
-        if args.rosbag:
-            from planner.io.bag import BAG_DIR, DEFAULT_BAG_RATE_HZ, TOPICS
-
-            rate = DEFAULT_BAG_RATE_HZ if rate is None else rate
-            rep["rosbag"] = {"path": BAG_DIR, "storage": "mcap", "stamp_s": args.stamp, "rate_hz": rate,
-                             "topics": TOPICS}
-        write_solution(args.out, rep, result, problem, force=args.force, export_rate_hz=rate,
-                       rosbag=args.rosbag, stamp_s=args.stamp)
-        lines.append(f"wrote {args.out}" + (f" (ROS 2 bag: {args.out}/plan_bag)" if args.rosbag else ""))
-    elif args.out:
-        lines.append(f"no verified plan: {args.out} not written")
-    if args.plot:
-        from planner.plots import write_solution_plots
-
-        motions = {}
-        if base is not None:
-            motions[f"{base.kind} baseline"] = base
-        if result is not None and len(result.t_s) > 1:
-            motions[f"optimal ({result.constraints})"] = result
-        paths = write_solution_plots(problem, motions, args.plot)
-        rep["plots"] = [str(p) for p in paths]
-        lines.append("plots: " + ", ".join(str(p) for p in paths))
-    _emit(args, rep, "\n".join(lines))
-    return code
 
 
 # ---------------------------------------------------------------------------- bench
@@ -377,7 +273,8 @@ def _add_run_options(p, out_help: str) -> None:
 DESCRIPTION = ("Time-optimal trajectories for omni-directional robots with any number of wheels at any angles: "
                "the velocity and acceleration cones of a robot, minimum-time motions between a start and a goal "
                "through a field (waypoints, obstacles, a keep-in region, per-segment limits), closed-loop "
-               "simulation with the paper's controller and re-planning, benchmarks and robot-parameter sweeps.")
+               "simulation with the paper's controller and re-planning, benchmarks and robot-parameter sweeps, and a "
+               "plan editor in the browser.")
 EPILOG = ("Robot files: models/*.yaml; problem files: problems/*.yaml. Exit status: 0 success, 1 internal "
           "error, 2 bad input (names the file, the field and the reason), 3 infeasible or not applicable "
           "(says why, and which command takes the file). 'omniplan COMMAND --help' describes each command.")
@@ -419,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--stamp", type=float, default=0.0, metavar="S",
                    help="the bag's start time [s] (header stamp of t = 0; default 0)")
     s.add_argument("--plot", metavar="DIR", help="write path, speed/acceleration, cone and actuator figures (PNG)")
+    s.add_argument("--html", metavar="FILE", help="write a self-contained HTML report (the field, playback, the "
+                                                  "limits over time; opens without a server)")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.set_defaults(func=_cmd_solve)
 
@@ -459,6 +358,10 @@ def build_parser() -> argparse.ArgumentParser:
     from planner.cli.replan import add_parser as add_replan_bench
 
     add_replan_bench(sub)
+
+    from planner.cli.serve import add_serve_parser
+
+    add_serve_parser(sub)
     return p
 
 

@@ -23,6 +23,7 @@ leaves neither partial files nor the folder.
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import os
 import shutil
@@ -70,9 +71,16 @@ def atomic_directory(directory, force: bool = False):
         raise
 
 
+def csv_text(columns, rows) -> str:
+    """``rows`` (n, len(columns)) as CSV text with a header line, 12 significant digits per value."""
+    buf = io.StringIO()
+    np.savetxt(buf, rows, delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
+    return buf.getvalue()
+
+
 def _write_csv(path: Path, columns, rows):
     """Write ``rows`` (n, len(columns)) with a header line, 12 significant digits per value."""
-    np.savetxt(path, rows, delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
+    Path(path).write_text(csv_text(columns, rows))
 
 
 def write_solution(directory, summary: dict, result, problem, force: bool = False,

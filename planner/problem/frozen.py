@@ -38,7 +38,7 @@ from planner.problem.schema import (
     StateSpec,
 )
 from planner.problem.yaml_errors import validate
-from planner.problem.yaml_read import read_yaml
+from planner.problem.yaml_read import parse_yaml, read_yaml
 from planner.robot.model import Robot
 
 __all__ = [
@@ -283,28 +283,32 @@ def robot_from_spec(spec: RobotFile) -> Robot:
     )
 
 
-def load_robot_file(path) -> RobotFile:
+def load_robot_file(path, text: str | None = None) -> RobotFile:
     """Read and validate a robot YAML file (the raw, validated schema object).
 
+    ``text``: the file's content, given (errors name ``path``); default: read from ``path``.
+
     Raises
     ------
     ProblemFileError
         On a missing file, a YAML syntax error or an invalid field (file, key path, reason).
     """
     path = Path(path)
-    return validate(path, RobotFile, read_yaml(path))
+    return validate(path, RobotFile, read_yaml(path) if text is None else parse_yaml(text, path))
 
 
-def load_robot(path) -> Robot:
+def load_robot(path, text: str | None = None) -> Robot:
     """Load ``models/*.yaml`` into an immutable :class:`~planner.robot.model.Robot`.
 
+    ``text``: the file's content, given (errors name ``path``); default: read from ``path``.
+
     Raises
     ------
     ProblemFileError
         On a missing file, a YAML syntax error or an invalid field (file, key path, reason).
     """
     path = Path(path)
-    spec = load_robot_file(path)
+    spec = load_robot_file(path, text)
     try:
         return robot_from_spec(spec)
     except ModelError as exc:  # the schema checks what the model does; kept as a safety net
@@ -364,8 +368,21 @@ def circle_obstacle(spec) -> CircleObstacle:
                           until_s=None if spec.until_s is None else float(spec.until_s))
 
 
-def load_problem(path) -> Problem:
+def load_problem(path, text: str | None = None, robot_text: str | None = None,
+                 robot_path="robot.yaml") -> Problem:
     """Load ``problems/*.yaml`` (and the robot it names, relative to the problem file).
+
+    Parameters
+    ----------
+    path : str or Path
+        The problem file (with ``text``: the name its errors give it).
+    text : str, optional
+        The problem file's content (YAML or JSON), given instead of read from ``path``.
+    robot_text : str, optional
+        The robot file's content, used instead of the file the problem's ``robot:`` names
+        (its errors name ``robot_path``).
+    robot_path : str or Path
+        The robot's name with ``robot_text``.
 
     Raises
     ------
@@ -373,8 +390,11 @@ def load_problem(path) -> Problem:
         Naming the problem file (or the robot file), the key path and the reason.
     """
     path = Path(path)
-    spec = validate(path, ProblemFile, read_yaml(path))
-    robot, robot_path = _problem_robot(path, spec)
+    spec = validate(path, ProblemFile, read_yaml(path) if text is None else parse_yaml(text, path))
+    if robot_text is None:
+        robot, robot_path = _problem_robot(path, spec)
+    else:
+        robot = load_robot(robot_path, robot_text)
 
     def vertices(polygon):
         return tuple((float(x), float(y)) for x, y in polygon)

@@ -81,7 +81,24 @@ def read_yaml(path) -> object:
         The file cannot be read, is not UTF-8, or is not valid YAML (``field`` is ``""``).
     """
     path = Path(path)
-    text = _read_text(path)
+    return parse_yaml(_read_text(path), path)
+
+
+def parse_yaml(text: str, path) -> object:
+    """The parsed content of YAML ``text``, as :func:`read_yaml` reads a file (duplicate keys refused).
+
+    Parameters
+    ----------
+    text : str
+        The YAML (JSON is YAML too).
+    path : str or Path
+        The name the errors give the text (a file name, or what a browser called it).
+
+    Raises
+    ------
+    ProblemFileError
+        ``text`` is not valid YAML (``field`` is ``""``).
+    """
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:

@@ -23,10 +23,10 @@ def test_top_level_help(capsys):
     flat = " ".join(text.split())
     assert "three-wheel" not in flat.lower()
     assert "any number of wheels" in flat
-    for word in ("waypoints", "obstacles", "keep-in", "simulation", "re-planning", "sweeps"):
+    for word in ("waypoints", "obstacles", "keep-in", "simulation", "re-planning", "sweeps", "browser"):
         assert word in flat, word
     commands = _subcommands()
-    assert set(commands) == {"cones", "check", "solve", "bench", "sweep", "simulate", "replan-bench"}
+    assert set(commands) == {"cones", "check", "solve", "bench", "sweep", "simulate", "replan-bench", "serve"}
     for name, line in commands.items():
         assert name in text and line, name
         assert " ".join(line.split())[:30] in flat  # its one-line help is shown
