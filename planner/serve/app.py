@@ -115,9 +115,20 @@ class _Worker:
 
     def __init__(self):
         self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="omniplan-solver")
+        self.jobs = 0   # queued or running (read and written on the event loop only)
+
+    def submit(self, fn, *args) -> asyncio.Future:
+        """Queue ``fn(*args)``; the future is counted in :attr:`jobs` until it is done."""
+        self.jobs += 1
+        future = asyncio.get_running_loop().run_in_executor(self.pool, fn, *args)
+        future.add_done_callback(self._done)
+        return future
+
+    def _done(self, future) -> None:
+        self.jobs -= 1
 
     async def run(self, fn, *args):
-        return await asyncio.get_running_loop().run_in_executor(self.pool, fn, *args)
+        return await self.submit(fn, *args)
 
 
 def create_app(service: PlanService, live: LivePlanner | None = None, loopback_only: bool = True,
@@ -185,7 +196,7 @@ def create_app(service: PlanService, live: LivePlanner | None = None, loopback_o
         view = request.query_params.get("view", "").lower() in ("1", "true", "yes")
         out, code = await worker.run(plan_and_prepare, req, view)
         if view:   # the page's plan: build the drags' re-planner next, in the solver thread
-            asyncio.get_running_loop().run_in_executor(worker.pool, prepare_live, req)
+            worker.submit(prepare_live, req)
         return _json(out, headers={"X-Omniplan-Exit-Code": str(code)})
 
     async def to_yaml(request: Request):
@@ -201,7 +212,7 @@ def create_app(service: PlanService, live: LivePlanner | None = None, loopback_o
         return Response(content, media_type=media, headers={"Content-Disposition": f'attachment; filename="{name}"'})
 
     async def health(request: Request):
-        return _json({"version": __version__})
+        return _json({"version": __version__, "live_ready": live.ready, "jobs": worker.jobs})
 
     async def live_socket(ws: WebSocket):
         await ws.accept()

@@ -82,9 +82,14 @@ class PlanRequest:
 
     @property
     def key(self) -> str:
-        """A digest of the four strings (what identifies a plan in the cache)."""
+        """A digest of the robot's text, the problem's content and the names (what identifies a plan in
+        the cache: the page's JSON of a problem and the file's YAML are one plan)."""
+        try:
+            problem = json.dumps(jsonable(parse_yaml(self.problem_text, self.problem_name)), sort_keys=True)
+        except ProblemFileError:
+            problem = self.problem_text
         h = hashlib.sha256()
-        for s in (self.robot_text, self.problem_text, self.robot_name, self.problem_name):
+        for s in (self.robot_text, problem, self.robot_name, self.problem_name):
             h.update(s.encode("utf-8", "surrogatepass"))
             h.update(b"\0")
         return h.hexdigest()

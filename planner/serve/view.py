@@ -37,7 +37,8 @@ def robot_view(robot) -> dict:
 def speed_limits_m_s(robot, states) -> np.ndarray:
     """The Velocity Cone's largest translational speed [m/s] in each state's direction of motion at its turn
     rate, shape (n,): ``max s`` with ``|J (s d, omega)| <= r u`` row by row (``d`` the unit body-frame
-    velocity, the body x axis at rest); 0 where the turn rate alone leaves the cone.
+    velocity, the body x axis at rest); 0 where no speed in that direction is inside the cone at that
+    turn rate.
 
     Parameters
     ----------
@@ -51,9 +52,12 @@ def speed_limits_m_s(robot, states) -> np.ndarray:
     rows = velocity_cone(robot).rows                    # |rows (vx, vy, omega)| <= 1
     along = d @ rows[:, :2].T                           # (n, h)
     turn = X[:, 5:6] * rows[:, 2][None, :]              # (n, h)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        room = np.where(along > 0, (1.0 - turn) / along, np.where(along < 0, (-1.0 - turn) / along, np.inf))
-    return np.clip(room.min(axis=1), 0.0, None)
+    with np.errstate(divide="ignore", invalid="ignore"):     # each row: -1 <= along s + turn <= 1
+        hi = np.where(along > 0, (1.0 - turn) / along, np.where(along < 0, (-1.0 - turn) / along, np.inf))
+        lo = np.where(along > 0, (-1.0 - turn) / along, np.where(along < 0, (1.0 - turn) / along, -np.inf))
+    upper, lower = hi.min(axis=1), lo.max(axis=1)
+    feasible = (upper >= lower) & ~((along == 0) & (np.abs(turn) > 1.0)).any(axis=1)
+    return np.where(feasible, np.clip(upper, 0.0, None), 0.0)
 
 
 def _uniform(t_s: np.ndarray, count: int) -> np.ndarray:
