@@ -37,6 +37,7 @@ nav:
   - Re-planning: replanning.md
   - Simulation: simulation.md
   - Outputs: outputs.md
+  - The browser editor: serve.md
   - Sweeps and clusters: clusters.md
   - Linear solver: linear-solver.md
   - Architecture: architecture.md

@@ -105,6 +105,36 @@ class ControlPlan:
         k = np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, max(len(held) - 1, 0))
         return held[k]
 
+    def span_average_V(self, a, b) -> np.ndarray:
+        """The plan's average voltage [V] over each span ``[a_k, b_k]`` [s], shape (n, N).
+
+        Exact for ramped (piecewise-linear) and held (piecewise-constant) voltages
+        (:meth:`~planner.result.ControlPlan.voltages_at`); a span of zero length gets the voltages at
+        ``a_k`` (at a switch of held voltages: the interval's that starts there).
+        """
+        a = np.atleast_1d(np.asarray(a, float))
+        b = np.maximum(np.atleast_1d(np.asarray(b, float)), a)
+        t = np.asarray(self.times_s, float)
+        if self.continuous:     # integral of the linear interpolation of the node voltages
+            E = np.asarray(self.node_voltages_V, float)
+            area = np.vstack([np.zeros((1, E.shape[1])), np.cumsum(0.5 * np.diff(t)[:, None] * (E[:-1] + E[1:]), 0)])
+
+            def integral(x):
+                k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 1)
+                return area[k] + 0.5 * (x - t[k])[:, None] * (E[k] + self.voltages_at(x))
+        else:                       # integral of the held voltages
+            held = np.asarray(self.voltages_V, float)
+            area = np.vstack([np.zeros((1, held.shape[1])), np.cumsum(np.diff(t)[:, None] * held, 0)])
+
+            def integral(x):
+                k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(held) - 1)
+                return area[k] + (x - t[k])[:, None] * held[k]
+        h = b - a
+        out = self.voltages_at(a)
+        span = h > 0
+        out[span] = (integral(b[span]) - integral(a[span])) / h[span, None]
+        return out
+
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class SolverStats:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
+import json
 import sys
 from pathlib import Path
 
@@ -54,7 +55,12 @@ def _cmd_serve(args) -> int:
     service = PlanService(project_root(), initial_problem=problem, initial_robot=robot)
     app = create_app(service, LivePlanner(intervals=args.live_intervals), loopback_only=is_loopback(host))
     shown = f"[{host}]" if ":" in host else host
-    print(f"omniplan serve: http://{shown}:{args.port}/ (Ctrl-C stops it)", flush=True)
+    url = f"http://{shown}:{args.port}/"
+    if args.json:   # one line a program can read before the server starts
+        print(json.dumps({"url": url, "host": host, "port": args.port, "loopback_only": is_loopback(host)}),
+              flush=True)
+    else:
+        print(f"omniplan serve: {url} (Ctrl-C stops it)", flush=True)
     if not is_loopback(host):
         print(f"omniplan serve: listening on {host}: other machines can reach it", file=sys.stderr)
     uvicorn.run(app, host=host, port=args.port, log_level="warning")
@@ -82,6 +88,8 @@ def add_serve_parser(sub) -> None:
     s.add_argument("--host", default="127.0.0.1",
                    help="the address to listen on (default 127.0.0.1, this machine only; another address, "
                         "e.g. 0.0.0.0, lets other machines reach it)")
-    s.add_argument("--live-intervals", type=int, default=40, metavar="K",
-                   help="the drags' re-planner mesh (default 40 intervals)")
+    s.add_argument("--live-intervals", type=int, default=100, metavar="K",
+                   help="the drags' re-planner mesh (default 100 intervals, ramped voltages)")
+    s.add_argument("--json", action="store_true", help="print the address as one JSON object "
+                                                       "({url, host, port, loopback_only})")
     s.set_defaults(func=_cmd_serve)

@@ -69,37 +69,6 @@ def row_segments(result, t) -> np.ndarray:
     return np.zeros(t.shape, int) if segment_of is None else np.asarray(segment_of(t), int)
 
 
-def span_average_voltages(controls, a, b) -> np.ndarray:
-    """The plan's average voltage [V] over each span ``[a_k, b_k]`` [s], shape (n, N).
-
-    Exact for ramped (piecewise-linear) and held (piecewise-constant) voltages
-    (:meth:`~planner.result.ControlPlan.voltages_at`); a span of zero length gets the voltages at
-    ``a_k`` (at a switch of held voltages: the interval's that starts there).
-    """
-    a = np.atleast_1d(np.asarray(a, float))
-    b = np.maximum(np.atleast_1d(np.asarray(b, float)), a)
-    t = np.asarray(controls.times_s, float)
-    if controls.continuous:     # integral of the linear interpolation of the node voltages
-        E = np.asarray(controls.node_voltages_V, float)
-        area = np.vstack([np.zeros((1, E.shape[1])), np.cumsum(0.5 * np.diff(t)[:, None] * (E[:-1] + E[1:]), 0)])
-
-        def integral(x):
-            k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 1)
-            return area[k] + 0.5 * (x - t[k])[:, None] * (E[k] + controls.voltages_at(x))
-    else:                       # integral of the held voltages
-        held = np.asarray(controls.voltages_V, float)
-        area = np.vstack([np.zeros((1, held.shape[1])), np.cumsum(np.diff(t)[:, None] * held, 0)])
-
-        def integral(x):
-            k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(held) - 1)
-            return area[k] + (x - t[k])[:, None] * held[k]
-    h = b - a
-    out = controls.voltages_at(a)
-    span = h > 0
-    out[span] = (integral(b[span]) - integral(a[span])) / h[span, None]
-    return out
-
-
 def row_voltages(result) -> np.ndarray:
     """The ``E1..EN`` columns [V] of the rows of ``trajectory.csv`` (:func:`trajectory_keep`), shape (n, N).
 
@@ -116,7 +85,7 @@ def row_voltages(result) -> np.ndarray:
     if controls is None or not getattr(controls, "continuous", False) or len(t) < 2:
         return grid
     E = np.array(grid, float)
-    E[:-1] = span_average_voltages(controls, t[:-1], t[1:])
+    E[:-1] = controls.span_average_V(t[:-1], t[1:])
     return E
 
 
@@ -181,7 +150,7 @@ def setpoint_rows(result, rate_hz: float) -> np.ndarray:
     if not len(result.voltages_V):
         E = np.zeros((n, robot.wheel_count))
     elif result.controls.continuous:   # the ramp's average over each sample period
-        E = span_average_voltages(result.controls, t, np.minimum(t + 1.0 / rate_hz, result.duration_s))
+        E = result.controls.span_average_V(t, np.minimum(t + 1.0 / rate_hz, result.duration_s))
     else:                              # held: the voltages in force at each sample
         E = result.controls.voltages_at(t)
     return np.column_stack([t, v_body, robot.wheel_speeds(v_body), E])

@@ -88,6 +88,14 @@ class Collocation:
         counts = tuple(int(c) for c in counts)
         return dataclasses.replace(self, intervals=sum(counts), phases=counts if len(counts) > 1 else ())
 
+    def in_proportion(self, durations_s) -> "Collocation":
+        """One phase per segment, ``intervals`` split in proportion to the segments' ``durations_s`` [s]
+        (at least 4 each); the method itself for one segment."""
+        durations = np.asarray(durations_s, float)
+        if len(durations) <= 1:
+            return self
+        return self.with_phases(np.maximum(4, np.round(self.intervals * durations / durations.sum())).astype(int))
+
     def scaled(self, factor: float) -> "Collocation":
         """Every phase's interval count multiplied by ``factor`` (at least 2 per phase)."""
         return self.with_phases([max(2, int(round(c * factor))) for c in self.phase_counts])

@@ -13,7 +13,9 @@ Each update restarts the solver from the previous primal-dual point (shifted in 
 start's advance when ``shift_s`` is given), with no multi-start and no refinement; a solve that
 fails is tried once more from the cubic guess of the new boundary conditions (``fallback``).
 Every plan is re-simulated (:class:`~planner.replan.check.MeshCheck`) unless ``check=False``, and
-a bad state is a status with a reason, never an exception.
+a bad state is a status with a reason, never an exception. The first solve starts from the cubic
+guess, or from a given plan (``first_plan=solve(problem)``, or later :meth:`Replanner.seed`)
+interpolated onto the mesh (:func:`~planner.replan.seeding.guess_from_plan`).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from planner.replan.deadline import (
 )
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
+from planner.replan.seeding import checked_first_plan, guess_from_plan, plan_segment_durations_s
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.replan.waypoints import replan_waypoints
 from planner.robot.model import HEADING, TWIST, to_world
@@ -167,6 +170,34 @@ class Replanner:
         each voltage ramps linearly across an interval, continuous in time; the plan's
         ``node_voltages_V`` and ``controls``). Under a deadline a ramped re-planner's fallback is the
         stop (held voltages), never the shifted plan.
+    first_plan : PlanResult or ReplanResult, optional
+        A plan of the problem's own boundary conditions (e.g. ``solve(problem)``: the main planner's
+        multi-start over the ways around the obstacles, refined; held or ramped voltages) to start the
+        first (cold) solve from, interpolated onto this mesh
+        (:func:`~planner.replan.seeding.guess_from_plan`), instead of the cubic guess; with waypoints,
+        the mesh is split into phases in proportion to its segment durations (:meth:`Collocation.in_proportion
+        <planner.ocp.transcription.Collocation.in_proportion>`). When that solve does not converge, the
+        first solve is the cubic's (``first_seeded`` False). A plan is only a guess: the NLP's bounds hold the
+        problem's start, goal and field. Measured on ``field_benchmark`` (docs/replanning.md): ramped,
+        100 intervals, 5.83 s from ``solve(p)`` (5.80 s) against 6.25 s from the cubic; held, the
+        ramped plan's way is not the held optimum's (7.78 s against the cubic's 7.42 s).
+
+    Attributes
+    ----------
+    first_duration_s : float
+        The first solve's duration [s].
+    first_seeded : bool
+        The first solve started from ``first_plan`` and converged.
+
+    Raises
+    ------
+    TypeError
+        ``first_plan`` neither a ``PlanResult`` nor a ``ReplanResult``.
+    ValueError
+        A bad argument; a ``first_plan`` without a motion, of accelerations (``cones``), or of another
+        number of wheels or waypoints (:func:`~planner.replan.seeding.checked_first_plan`).
+    InfeasibleProblem
+        The first solve did not converge (from the cubic either).
     """
 
     def __init__(self, problem: Problem, intervals: int = 100, degree: int | None = None, scheme: str | None = None,
@@ -174,12 +205,15 @@ class Replanner:
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
                  backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
-                 control: str = "hold"):
+                 control: str = "hold", first_plan=None):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if control not in ("hold", "ramp"):
             raise ValueError(f"control must be 'hold' or 'ramp', got {control!r}")
         require_boundaries(problem, "re-plan between")
+        if first_plan is not None:
+            first_plan = checked_first_plan(first_plan, problem.field_layout.segment_count,
+                                            problem.robot.wheel_count)
         self.control = control
         self.ramp = control == "ramp"
         if not self.ramp:
@@ -202,7 +236,9 @@ class Replanner:
             raise ValueError(f"max_obstacles must be an integer >= 0, got {max_obstacles!r}")
         self.max_obstacles = max_obstacles
         layout = problem.field_layout
-        if layout.waypoints:   # one phase per segment, in proportion to the guess's segment durations
+        if layout.waypoints and first_plan is not None:   # one phase per segment, in proportion to the
+            self.method = self.method.in_proportion(plan_segment_durations_s(first_plan))  # plan's
+        elif layout.waypoints:                            # segment durations, or to the guess's
             self.method = Job(self.planner, problem).phased(self.method)
         self._fixed = tuple(o for o in layout.obstacles if not (max_obstacles and isinstance(o, CircleObstacle)))
         self.obstacles = circle_obstacles((o for o in layout.obstacles if o not in self._fixed), max_obstacles)
@@ -227,11 +263,16 @@ class Replanner:
         self._point = self._followed = None
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         t0 = time.perf_counter()
-        first = self._cold_solve(job)
+        first = None if first_plan is None else self._seeded_solve(job, first_plan)
+        self.first_seeded = first is not None and converged(first[1])
+        iterations = 0 if first is None else int(first[1].get("iter_count", 0))
+        if not self.first_seeded:
+            first = self._cold_solve(job)
+            iterations += int(first[1].get("iter_count", 0))
         if not converged(first[1]):
             raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
                                     f"{first[1].get('return_status')}")
-        iteration_s = (time.perf_counter() - t0) / max(int(first[1].get("iter_count", 0)), 1)
+        iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
         self._keep(first[0])
         self._first_point = self._point
         self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
@@ -290,6 +331,18 @@ class Replanner:
             if best is not None:
                 sol, stats = best
         return sol, stats
+
+    def _seeded_solve(self, job: Job, plan):
+        """IPOPT (the cold solver's options) from ``plan`` interpolated onto the mesh, each segment of
+        the plan on its phase (:func:`~planner.replan.seeding.guess_from_plan`): ``(sol, stats)``."""
+        T = float(plan.duration_s)
+        counts = np.asarray(self.method.phase_counts)
+        alpha = None
+        if len(counts) > 1:    # each phase's intervals share the plan's duration of that segment
+            alpha = np.repeat(plan_segment_durations_s(plan) / counts, counts) / T
+        b = self._bounds(job, T)
+        sol = self._cold(x0=guess_from_plan(self.nlp, plan, alpha), **b)
+        return sol, self._cold.stats()
 
     def shifted(self, dt_s: float) -> np.ndarray:
         """The kept primal point advanced by ``dt_s`` [s]: the remaining motion on the same mesh."""
@@ -377,9 +430,7 @@ class Replanner:
         if not np.all(np.isfinite(values)):
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason="non-finite start or goal value",
                                 solve_time_s=time.perf_counter() - t0)
-        layout = dataclasses.replace(self.problem.field_layout, obstacles=self._fixed + self.obstacles,
-                                     waypoints=self.waypoints)
-        q = self.problem.replace(start=s, goal=g, field_layout=layout)
+        q = self._current(s, g)
         try:
             check_boundaries(q, self.planner.cset)
         except InfeasibleProblem as exc:
@@ -397,6 +448,56 @@ class Replanner:
         self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
                           else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
+        return res
+
+    def _current(self, start, goal) -> Problem:
+        """The problem from ``start`` to ``goal`` (:class:`BoundaryState`) among the circles and waypoints now."""
+        layout = dataclasses.replace(self.problem.field_layout, obstacles=self._fixed + self.obstacles,
+                                     waypoints=self.waypoints)
+        return self.problem.replace(start=start, goal=goal, field_layout=layout)
+
+    def seed(self, plan) -> ReplanResult:
+        """Re-solve the problem's own start and goal, among the circles and waypoints now, from ``plan``
+        (as ``first_plan`` does at construction: :func:`guess_from_plan` on the phases built then), and
+        keep the solution as the next update's warm start.
+
+        Parameters
+        ----------
+        plan : PlanResult or ReplanResult
+            Held or ramped voltages, as many segments as the problem
+            (:func:`~planner.replan.seeding.checked_first_plan`).
+
+        Returns
+        -------
+        ReplanResult
+            Checked (and backed off) like an update; NOT_CONVERGED, the warm start unchanged, when
+            the solve from ``plan`` fails (no fallback). :meth:`reset` still returns to the first
+            solve's point.
+
+        Raises
+        ------
+        TypeError, ValueError
+            A bad ``plan`` (:func:`~planner.replan.seeding.checked_first_plan`, naming ``plan``).
+        """
+        t0 = time.perf_counter()
+        plan = checked_first_plan(plan, self.problem.field_layout.segment_count, self.problem.robot.wheel_count,
+                                  name="plan")
+        q = self._current(self.problem.start, self.problem.goal)
+        job = self._job(q)
+        t1 = time.perf_counter()
+        sol, stats = self._seeded_solve(job, plan)
+        timings = {"bounds": t1 - t0, "solve": time.perf_counter() - t1, "check": 0.0}
+        iterations = int(stats.get("iter_count", 0))
+        if not converged(stats):
+            return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=f"solver: {stats.get('return_status')}",
+                                iterations=iterations, solve_time_s=time.perf_counter() - t0, timings_s=timings)
+        self._keep(sol)
+        res = self._result(job, sol, t0, timings, iterations, False)
+        res = dataclasses.replace(res, duration_lower_bound_s=duration_lower_bound_s(q, self.planner.cset,
+                                                                                     self._v_max))
+        self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
+                          else None)
+        self._kept_last = True
         return res
 
     def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None) -> ReplanResult:
@@ -492,7 +593,7 @@ class Replanner:
         v = self.nlp.unpack(sol["x"])
         times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
         common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, **self._plan_controls(v),
-                  "fallback": fell_back, "source": "optimum"}
+                  "fallback": fell_back, "source": "optimum", "waypoint_times_s": self._waypoint_times(times)}
         if not self.check:
             t, X, acc = self._mesh_states(v)
             timings["total"] = time.perf_counter() - t0
@@ -506,7 +607,8 @@ class Replanner:
             backed = self._backed_off(job, sol, sim, ver, times)
             if backed is not None:
                 sol, v, times, sim, ver = backed
-                common.update(duration_s=v["T"], times_s=times, **self._plan_controls(v))
+                common.update(duration_s=v["T"], times_s=times, waypoint_times_s=self._waypoint_times(times),
+                              **self._plan_controls(v))
                 self._keep(sol)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
@@ -514,6 +616,10 @@ class Replanner:
         return ReplanResult(status=status, reason="; ".join(ver.reasons), verified=ver.verified, t_s=sim.t_s,
                             states=sim.states, accelerations=sim.accelerations, check=ver,
                             solve_time_s=timings["total"], timings_s=timings, **common)
+
+    def _waypoint_times(self, times) -> tuple:
+        """When a plan of switching times ``times`` [s] reaches each waypoint (its phases' starts) [s]."""
+        return tuple(float(t) for t in np.asarray(times, float)[self.method.phase_starts[1:-1]])
 
     def _checked(self, job: Job, times, controls, start_voltages_V=None):
         """The dense re-simulation of the plan's controls (held voltages, or a ramp's slew rates from its

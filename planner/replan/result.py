@@ -71,6 +71,10 @@ class ReplanResult:
     duration_lower_bound_s : float
         A lower bound [s] on the duration of any motion to the goal
         (:func:`planner.solve.preflight.duration_lower_bound_s`; ``nan`` when not computed).
+    waypoint_times_s : tuple of float
+        When each waypoint is reached [s] (the mesh times where the segments meet), as
+        :attr:`PlanResult.waypoint_times_s <planner.result.PlanResult.waypoint_times_s>`; ``()``
+        without waypoints or without a solved plan.
     """
 
     status: ReplanStatus
@@ -91,6 +95,7 @@ class ReplanResult:
     duration_lower_bound_s: float = math.nan
     node_voltages_V: np.ndarray | None = None
     slew_V_s: np.ndarray | None = None
+    waypoint_times_s: tuple = ()
 
     @property
     def controls(self):

@@ -50,20 +50,33 @@ class LivePlanner:
     Parameters
     ----------
     intervals : int
-        The re-planner's mesh (:class:`~planner.replan.replanner.Replanner`).
+        The re-planner's mesh (:class:`~planner.replan.replanner.Replanner`), default 100.
     control : str
-        ``"hold"`` or ``"ramp"``.
+        ``"ramp"`` (default: the main planner's voltages) or ``"hold"``.
+    traction_margin : float
+        The re-planner's extra friction margin (default 0.05). Measured on ``field_benchmark`` (20
+        drags of a waypoint or a circle by 2 cm, started from the main planner's plan): ramped on 100
+        intervals with 0.05, every update verified, p50 18–31 ms, plans about 3 % longer than the full
+        solve's; with the re-planner's default 0.005, 10 to 15 of 20 verified (traction 3–5 % over
+        between collocation points); held voltages on 40–100 intervals, none verified.
     spare_circles : int
         Places for this many circles beyond the problem's own (obstacles added while dragging).
 
     Not thread-safe: the application calls it from its one solver thread.
     """
 
-    def __init__(self, intervals: int = 40, control: str = "hold", spare_circles: int = 2):
+    def __init__(self, intervals: int = 100, control: str = "ramp", traction_margin: float = 0.05,
+                 spare_circles: int = 2):
         self.intervals = int(intervals)
         self.control = control
+        self.traction_margin = float(traction_margin)
         self.spare_circles = int(spare_circles)
         self._live: _Live | None = None
+
+    @property
+    def ready(self) -> bool:
+        """Whether a re-planner is built (for the structure of the last plan prepared)."""
+        return self._live is not None
 
     @staticmethod
     def _circles(problem) -> list:
@@ -82,7 +95,7 @@ class LivePlanner:
             return False
         self._live = None
         rp = Replanner(problem, intervals=self.intervals, control=self.control, max_obstacles=places,
-                       first_plan=result)
+                       traction_margin=self.traction_margin, first_plan=result)
         self._live = _Live(key=key, replanner=rp)
         return True
 

@@ -16,12 +16,15 @@ from planner.check.measures import normal_loads
 from planner.cones.cones import velocity_cone
 from planner.field.geometry import clearance_m
 
-__all__ = ["BINDS_WITHIN", "MAX_SAMPLES", "baseline_view", "plan_view", "robot_view", "speed_limits_m_s"]
+__all__ = ["BINDS_WITHIN", "DECIMALS", "MAX_SAMPLES", "baseline_view", "plan_view", "robot_view", "speed_limits_m_s"]
 
 #: The most samples a plan's arrays carry to the page.
 MAX_SAMPLES = 400
 #: A limit binds where it is used to within this fraction (1 %).
 BINDS_WITHIN = 0.01
+#: The arrays are rounded to this many decimals (10 um, 10 us, 10 uV ...: far below what is drawn; the
+#: JSON is a third of the unrounded size).
+DECIMALS = 5
 
 
 def robot_view(robot) -> dict:
@@ -138,12 +141,14 @@ def plan_view(problem, result, source: str = "solve", max_samples: int = MAX_SAM
     reasons = list(getattr(check, "reasons", ()) or ())
     if not reasons and getattr(result, "reason", ""):
         reasons = [result.reason]
+    arrays = {"t_s": g.t_s[keep], "x_m": X[:, 0], "y_m": X[:, 1], "phi_rad": X[:, 2], "speed_m_s": speed,
+              "speed_limit_m_s": limit, "omega_rad_s": X[:, 5], "voltages_V": E, "voltage_limit_V": e,
+              "traction_N": T, "traction_limit_N": cap, "wheel_speeds_rad_s": w,
+              "clearance_m": clearance}
     return {"source": source, "verified": bool(result.verified), "reasons": reasons,
             "duration_s": float(result.duration_s), "solve_time_s": float(result.solve_time_s),
-            "t_s": g.t_s[keep], "x_m": X[:, 0], "y_m": X[:, 1], "phi_rad": X[:, 2], "speed_m_s": speed,
-            "speed_limit_m_s": limit, "omega_rad_s": X[:, 5], "voltages_V": E, "voltage_limit_V": e,
-            "traction_N": T, "traction_limit_N": cap, "wheel_speeds_rad_s": w, "wheel_speed_limit_rad_s": u,
-            "clearance_m": clearance, "waypoint_times_s": [float(x) for x in _waypoint_times(result)],
+            **{k: None if a is None else np.round(np.asarray(a, float), DECIMALS) for k, a in arrays.items()},
+            "wheel_speed_limit_rad_s": u, "waypoint_times_s": [float(x) for x in _waypoint_times(result)],
             "binding": binding}
 
 
@@ -161,5 +166,5 @@ def baseline_view(base, max_samples: int = MAX_SAMPLES) -> dict | None:
         return None
     samples = base.samples(max_samples)   # every baseline (the cubic, the trapezoid, the segmented cubic)
     t, pose = np.asarray(samples.t, float), np.asarray(samples.pose, float)
-    return {"kind": base.kind, "duration_s": float(base.duration_s), "t_s": t, "x_m": pose[:, 0],
-            "y_m": pose[:, 1]}
+    return {"kind": base.kind, "duration_s": float(base.duration_s), "t_s": np.round(t, DECIMALS),
+            "x_m": np.round(pose[:, 0], DECIMALS), "y_m": np.round(pose[:, 1], DECIMALS)}

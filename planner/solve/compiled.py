@@ -306,9 +306,7 @@ class Job:
         K = self.layout.segment_count
         if K == 1 or len(method.phase_counts) == K:
             return method
-        durations = np.asarray(self.first_motion().phase_durations_s, float)
-        counts = np.maximum(4, np.round(method.intervals * durations / durations.sum())).astype(int)
-        return method.with_phases(counts)
+        return method.in_proportion(self.first_motion().phase_durations_s)
 
     def motion_alpha(self, method: Collocation, motion) -> np.ndarray | None:
         """Mesh fractions matching ``motion``'s segment durations on ``method``'s phases (``None``:

@@ -1212,7 +1212,7 @@
     clearTimeout(live.timer);
     live.inFlight = null;
     const status = msg.status || {};
-    api.liveReplies.push({t_ms: performance.now(), id: msg.id, ok: !!msg.ok,
+    api.liveReplies.push({t_ms: performance.now(), id: msg.id, ok: !!msg.ok, verified: !!(msg.ok && status.verified),
                           solve_time_s: msg.ok && isNum(status.solve_time_s) ? status.solve_time_s : null});
     if (!msg.ok) {
       showMessage(msg.reason || "the live re-plan failed", "info");

@@ -10,7 +10,6 @@ from planner.io.output import write_solution
 from planner.io.rows import (
     setpoint_columns,
     setpoint_rows,
-    span_average_voltages,
     trajectory_columns,
     trajectory_keep,
     trajectory_rows,
@@ -146,9 +145,9 @@ def test_span_averages_are_exact_on_a_hand_made_ramp():
     a, b = np.array([0.0, 0.5, 0.5, 2.0, 3.0]), np.array([1.0, 1.0, 2.0, 2.0, 3.5])
     # [0, 1]: mean of 0..4 = 2; [0.5, 1]: 3; [0.5, 2]: (0.5*3 + 1*3) / 1.5 = 3; [2, 2]: the value, 2;
     # [3, 3.5]: past the end, the final voltage
-    np.testing.assert_allclose(span_average_voltages(ramp, a, b)[:, 0], [2.0, 3.0, 3.0, 2.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(span_average_voltages(ramp, a, b)[:, 1], [2.0, 2.0, 4 / 3, 0.0, -2.0],
+    np.testing.assert_allclose(ramp.span_average_V(a, b)[:, 0], [2.0, 3.0, 3.0, 2.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(ramp.span_average_V(a, b)[:, 1], [2.0, 2.0, 4 / 3, 0.0, -2.0],
                                atol=1e-12)
     held = ControlPlan(times_s=times, values=nodes[:-1], kind="voltage", voltages_V=nodes[:-1])
-    np.testing.assert_allclose(span_average_voltages(held, [0.5, 1.0, 1.0], [1.5, 3.0, 1.0])[:, 0],
+    np.testing.assert_allclose(held.span_average_V([0.5, 1.0, 1.0], [1.5, 3.0, 1.0])[:, 0],
                                [2.0, 4.0, 4.0], atol=1e-12)

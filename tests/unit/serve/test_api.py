@@ -70,7 +70,7 @@ def test_plan_is_the_object_of_solve_json(client, planned, capsys):
     assert {k: v for k, v in planned.items() if k not in ("view", "request_s")}.keys() == api.keys()
     assert planned["optimal"]["duration_s"] == pytest.approx(api["optimal"]["duration_s"], rel=1e-12)
     plan = planned["view"]["plan"]
-    assert plan["verified"] and plan["t_s"][-1] == pytest.approx(api["optimal"]["duration_s"], rel=1e-9)
+    assert plan["verified"] and plan["t_s"][-1] == pytest.approx(api["optimal"]["duration_s"], abs=1e-5)
 
 
 def test_a_bad_problem_is_a_400_with_the_cli_message(client, capsys, tmp_path):

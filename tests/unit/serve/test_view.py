@@ -54,13 +54,13 @@ def test_plan_view_limits_and_clearance(slalom):
     p, r = slalom
     v = plan_view(p, r)
     n = len(v["t_s"])
-    assert 100 < n <= MAX_SAMPLES and v["t_s"][0] == 0.0 and v["t_s"][-1] == pytest.approx(r.duration_s)
+    assert 100 < n <= MAX_SAMPLES and v["t_s"][0] == 0.0 and v["t_s"][-1] == pytest.approx(r.duration_s, abs=1e-5)
     assert np.all(np.diff(v["t_s"]) > 0)
     # the loads from scratch (no load transfer in this robot: the static split)
-    assert np.asarray(v["traction_limit_N"]) == pytest.approx(np.tile(traction_caps(p.robot), (n, 1)), rel=1e-9)
+    assert np.asarray(v["traction_limit_N"]) == pytest.approx(np.tile(traction_caps(p.robot), (n, 1)), abs=1e-5)
     # traction and voltage within their limits (the plan is verified), and the check's figures reproduced
     T, cap = np.asarray(v["traction_N"]), np.asarray(v["traction_limit_N"])
-    assert (T / cap).max() <= r.check.max_traction_ratio + 1e-9
+    assert (T / cap).max() <= r.check.max_traction_ratio + 1e-5
     assert (T / cap).max() > 0.95 * r.check.max_traction_ratio     # the samples catch the binding stretch
     assert v["binding"]["traction"] is True
     assert np.abs(v["voltages_V"]).max() <= p.robot.voltage_max_V * 1.005
@@ -73,7 +73,7 @@ def test_plan_view_limits_and_clearance(slalom):
     for k in range(0, n, 17):
         pt = Point(v["x_m"][k], v["y_m"][k])
         want = min([pt.distance(d) - rf for d in discs] + [lane.exterior.distance(pt) - rf])
-        assert v["clearance_m"][k] == pytest.approx(want, abs=2e-5)
+        assert v["clearance_m"][k] == pytest.approx(want, abs=3e-5)   # the view rounds to 1e-5
     assert min(v["clearance_m"]) == pytest.approx(r.check.min_clearance_m, abs=5e-3)
 
 
@@ -99,5 +99,5 @@ def test_voltage_limit_sags_with_the_battery():
     n_gear, k_E, R = robot.gear_ratio, robot.back_emf_V_s_rad, robot.resistance_ohm
     P = (E * (E - k_E * n_gear * w) / R).sum(axis=1)
     bus = (12.5 + np.sqrt(12.5**2 - 4 * 0.25 * P)) / 2
-    assert np.asarray(v["voltage_limit_V"]) == pytest.approx(np.minimum(robot.voltage_max_V, bus), rel=1e-9)
+    assert np.asarray(v["voltage_limit_V"]) == pytest.approx(np.minimum(robot.voltage_max_V, bus), abs=1e-4)
     assert min(v["voltage_limit_V"]) < robot.voltage_max_V - 0.05       # it sags
