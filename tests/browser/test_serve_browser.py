@@ -8,13 +8,13 @@ printed, not asserted (``pytest -s`` shows them; ``docs/serve.md`` gives the pro
 
 import json
 import os
-import time
 from pathlib import Path
 
 import pytest
 
 from planner.problem.frozen import load_problem
 from planner.serve.app import create_app
+from planner.serve.drive import drag_handle, status, wait_idle_server, wait_plan
 from planner.serve.live import LivePlanner
 from planner.serve.service import PlanService
 from planner.solve.api import solve
@@ -45,24 +45,6 @@ def page(browser):
     context.close()
 
 
-def status(page) -> dict:
-    return page.eval_on_selector("#status", "e => ({...e.dataset})")
-
-
-def wait_plan(page, after_id: int, source: str = "solve", timeout_s: float = 90.0) -> dict:
-    """The status once a plan newer than ``after_id`` from ``source`` is drawn."""
-    page.wait_for_function(
-        "([id, src]) => { const d = document.querySelector('#status').dataset;"
-        " return Number(d.planId) > id && d.source === src && d.busy !== 'true'; }",
-        arg=[after_id, source], timeout=timeout_s * 1000)
-    return status(page)
-
-
-def centre(page, selector: str) -> tuple[float, float]:
-    box = page.locator(selector).bounding_box()
-    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-
-
 def test_drag_a_waypoint_replans_plays_and_saves(server, page, tmp_path):
     page.goto(server.url)
     first = wait_plan(page, 0)
@@ -71,40 +53,15 @@ def test_drag_a_waypoint_replans_plays_and_saves(server, page, tmp_path):
     assert float(first["durationS"]) == pytest.approx(want, rel=1e-9)
     handle = '.handle[data-kind="waypoint"][data-index="1"]'
     before = page.evaluate("() => window.omniplan.problemData().waypoints[1]")
-    # let the drags' re-planner build (it follows the first verified plan) and the solver thread go idle
-    deadline = time.monotonic() + 120
-    while not page.evaluate("async () => { const h = await (await fetch('/api/health')).json();"
-                            " return h.live_ready && h.jobs === 0; }"):
-        assert time.monotonic() < deadline, "the drags' re-planner was not built in 120 s"
-        page.wait_for_timeout(250)
-    x0, y0 = centre(page, handle)
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    replies_before = page.evaluate("() => window.omniplan.liveReplies.length")
-    t_drag = time.perf_counter()
-    steps = 30
-    for k in range(1, steps + 1):        # about 1.5 s of dragging, 40 px down-right in all
-        page.mouse.move(x0 + 40 * k / steps, y0 + 25 * k / steps)
-        page.wait_for_timeout(50)
-    drag_s = time.perf_counter() - t_drag
-    page.wait_for_timeout(300)
-    every = page.evaluate("() => window.omniplan.liveReplies")[replies_before:]
-    replies = [r for r in every if r["ok"]]
-    live_id = int(status(page)["planId"])
-    t_release = time.perf_counter()
-    page.mouse.up()
-    after = wait_plan(page, live_id)
-    release_s = time.perf_counter() - t_release
+    wait_idle_server(page)       # the drags' re-planner follows the first verified plan
+    figures = drag_handle(page, handle, 40, 25)      # 40 px right, 25 px down, in 30 moves 50 ms apart
+    after = figures.after
     moved = page.evaluate("() => window.omniplan.problemData().waypoints[1]")
     assert moved["x"] > before["x"] + 0.05 and moved["y"] < before["y"] - 0.03      # y up on screen
     assert after["verified"] == "true", after
     assert float(after["durationS"]) != pytest.approx(float(first["durationS"]), rel=1e-6)
-    assert len(replies) >= 3        # the drag was re-planned live, not only on release
-    print(json.dumps({"problem": "field_benchmark", "drag_s": drag_s, "live_replies": len(replies),
-                      "live_redraws_per_s": len(replies) / drag_s,
-                      "live_verified": sum(bool(r.get("verified")) for r in replies),
-                      "release_to_verified_s": release_s,
-                      "live_solve_ms": [round(1e3 * r["solve_time_s"], 1) for r in replies if r.get("solve_time_s")]}))
+    assert figures.live_replies >= 3        # the drag was re-planned live, not only on release
+    print(json.dumps({"problem": "field_benchmark", **figures.to_dict()}))
 
     shots = os.environ.get("OMNIPLAN_SCREENSHOTS")     # a folder: the docs' figures are taken here
     if shots:
