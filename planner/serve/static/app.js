@@ -644,6 +644,12 @@
     if (pd.start) point(pd.start, "start", undefined, "start");
     (pd.waypoints || []).forEach((w, i) => point(w, "waypoint", i, String(i)));
     if (pd.goal) point(pd.goal, "goal", undefined, "goal");
+    for (const seg of pd.segments || []) {          // the points a segment's body x axis aims at
+      if (!seg.point_at || !isNum(seg.point_at.x) || !isNum(seg.point_at.y)) continue;
+      const [sx, sy] = toScreen(seg.point_at.x, seg.point_at.y);
+      svgEl("path", {d: `M${sx - 7},${sy}H${sx + 7}M${sx},${sy - 7}V${sy + 7}`, class: "aim deco"}, g);
+      svgEl("text", {x: sx + 9, y: sy + 14, class: "label"}, g).textContent = `aim (segment ${seg.index})`;
+    }
     if (pd.keep_in && pd.keep_in.polygon) {
       pd.keep_in.polygon.forEach(([x, y], i) => {
         const [sx, sy] = toScreen(x, y);
@@ -893,6 +899,31 @@
       const del = htmlEl("button", {id: "delete-selected", class: "danger"}, actions, "Delete");
       del.addEventListener("click", () => (sel.kind === "waypoint" ? deleteWaypoint : deleteObstacle)(sel.index));
     }
+    if (!readOnly && sel.kind === "keepin-vertex") {
+      const actions = htmlEl("div", {class: "actions"}, box);
+      const add = htmlEl("button", {id: "add-vertex", title: "a corner half-way to the next one"}, actions,
+                         "+ corner after it");
+      add.addEventListener("click", () => addKeepInVertex(sel.index));
+      const del = htmlEl("button", {id: "delete-selected", class: "danger"}, actions, "Delete");
+      del.disabled = problem().keep_in.polygon.length <= 3;       // a polygon keeps three corners
+      del.addEventListener("click", () => deleteKeepInVertex(sel.index));
+    }
+  }
+
+  /** Inserts a keep-in corner half-way between corner i and the next (the polygon stays convex). */
+  function addKeepInVertex(i) {
+    const poly = problem().keep_in.polygon, a = poly[i], b = poly[(i + 1) % poly.length];
+    poly.splice(i + 1, 0, [round3((a[0] + b[0]) / 2), round3((a[1] + b[1]) / 2)]);
+    state.selection = {kind: "keepin-vertex", index: i + 1};
+    problemChanged({structure: true});
+  }
+
+  function deleteKeepInVertex(i) {
+    const poly = problem().keep_in.polygon;
+    if (poly.length <= 3) return;
+    poly.splice(i, 1);
+    state.selection = null;
+    problemChanged({structure: true});
   }
 
   /** The plan's arrival time at a waypoint or the goal, if known. */
@@ -1030,8 +1061,15 @@
         input.disabled = readOnly;
         input.addEventListener("input", () => applySegmentInput(seg, key, input));
       }
+      for (const key of ["x", "y", "tolerance_deg"]) {      // point_at: the body x axis aims at (x, y)
+        const td = htmlEl("td", {}, tr);
+        const input = htmlEl("input", {type: "text", inputmode: "decimal", "data-key": `point_at.${key}`,
+                                       title: `point_at.${key}: empty all three for none`}, td);
+        input.value = seg.point_at && isNum(seg.point_at[key]) ? exactText(seg.point_at[key]) : "";
+        input.disabled = readOnly;
+        input.addEventListener("input", () => applyPointAtInput(seg, key, input, tr));
+      }
       const td = htmlEl("td", {}, tr);
-      if (seg.point_at) htmlEl("span", {class: "note", title: JSON.stringify(seg.point_at)}, td, "point_at ");
       if (!readOnly) {
         const del = htmlEl("button", {title: "delete this segment limit"}, td, "✕");
         del.addEventListener("click", () => {
@@ -1054,6 +1092,22 @@
     }
     input.classList.remove("invalid");
     if (value === null) delete seg[key]; else seg[key] = value;
+    problemChanged();
+  }
+
+  /** A point_at entry of a segment: the three numbers together (x, y [m], tolerance [deg]), or none. */
+  function applyPointAtInput(seg, key, input, row) {
+    const {ok, value} = parseNumber(input.value);
+    if (!ok) { input.classList.add("invalid"); return; }
+    input.classList.remove("invalid");
+    const p = {...(seg.point_at || {})};
+    if (value === null) delete p[key]; else p[key] = value;
+    const given = ["x", "y", "tolerance_deg"].filter((k) => isNum(p[k]));
+    row.querySelectorAll("input[data-key^='point_at.']").forEach((el) => el.classList.toggle(
+      "invalid", given.length > 0 && given.length < 3 && el.value.trim() === ""));
+    if (given.length === 0) delete seg.point_at;
+    else if (given.length === 3) seg.point_at = p;
+    else return;                                   // wait for the other numbers
     problemChanged();
   }
 
