@@ -40,7 +40,7 @@ def _cmd_serve(args) -> int:
     import uvicorn
 
     from planner.cli.files import load_problem_file, robot_file_path
-    from planner.serve.app import create_app
+    from planner.serve.app import MAX_BODY_BYTES, create_app
     from planner.serve.live import LivePlanner
     from planner.serve.service import PlanService
 
@@ -63,7 +63,7 @@ def _cmd_serve(args) -> int:
         print(f"omniplan serve: {url} (Ctrl-C stops it)", flush=True)
     if not is_loopback(host):
         print(f"omniplan serve: listening on {host}: other machines can reach it", file=sys.stderr)
-    uvicorn.run(app, host=host, port=args.port, log_level="warning")
+    uvicorn.run(app, host=host, port=args.port, log_level="warning", ws_max_size=MAX_BODY_BYTES)
     return 0
 
 
