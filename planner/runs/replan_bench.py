@@ -43,7 +43,14 @@ import numpy as np
 
 from planner.linsolve.kkt import resolved
 from planner.replan.deadline import SOURCES, limits_kept
-from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, boundary_state, held_planner
+from planner.replan.replanner import (
+    STATE_KEYS,
+    Replanner,
+    ReplanStatus,
+    boundary_state,
+    held_planner,
+    held_problem,
+)
 from planner.robot.model import to_body
 from planner.solve.compiled import Planner
 
@@ -59,6 +66,16 @@ MPC_NOISE = (2e-3, 1e-2, 1e-2, 1e-2)
 OPPONENT_FIELD_M, OPPONENT_RADIUS_M, OPPONENT_SPEED_M_S = (4.5, 3.0), 0.09, 2.0
 OPPONENT_TURN_CHANCE, OPPONENTS_MAX = 0.05, 6
 
+
+#: Named re-planner set-ups (``Replanner`` arguments) that :func:`run_interleaved` compares; ``"default"``:
+#: 100 Hermite-Simpson intervals, held voltages. ``"ramp40"``: 40 Hermite-Simpson intervals, ramped
+#: voltages (the main planner's control, second-order accurate), a 0.05 traction margin (the traction
+#: bulges between 40 intervals' collocation points; at 0.03, 98 % of ``goal_moves`` verified). Measured
+#: 2026-12-23 against ``"default"`` in the same runs (docs/performance.md, "Re-planner latency: what was
+#: tried"): p50 and p99 lower, plans about 1 % shorter than the default's, but 1.0-1.3 % longer than a
+#: cold ramped solve on its own mesh without the margin; an option, not the default.
+PRESETS = {"default": {},
+           "ramp40": {"intervals": 40, "scheme": "hermite_simpson", "control": "ramp", "traction_margin": 0.05}}
 
 #: Statuses whose plan the scenarios' robot follows (the next start is on it): a stop under a deadline too.
 FOLLOWED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED, ReplanStatus.STOPPING)
@@ -353,5 +370,71 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
             "wall_s": time.perf_counter() - t0}
 
 
+def run_interleaved(problem, setups: dict, count: int = 150, scenario: str = "goal_jumps", seed: int = 0,
+                    reference_every: int = 30, baseline_intervals: int | None = 100) -> dict:
+    """Several re-planner set-ups stepped one update at a time, alternating, on the same scenario and
+    seed (each its own scenario generator: the same draws while their plans agree), so that a machine
+    whose speed drifts slows them alike.
+
+    Parameters
+    ----------
+    setups : dict
+        ``{name: Replanner keyword arguments}`` (e.g. :data:`PRESETS`); ``intervals`` defaults to 100.
+    baseline_intervals : int, optional
+        Also compare every ``reference_every``-th plan with a cold multi-start solve of held voltages
+        on this many Hermite-Simpson intervals (the default set-up's mesh): ``duration_ratio_baseline_*``.
+
+    Returns
+    -------
+    dict
+        ``{name: summary}``, each summary with :func:`run_benchmark`'s figures (no deadline).
+    """
+    from planner.ocp.transcription import Collocation
+
+    if scenario not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {SCENARIOS}, got {scenario!r}")
+    extra = {"max_obstacles": OPPONENTS_MAX} if scenario == "opponents" else {}
+    runs = {}
+    for name, kw in setups.items():
+        rp = Replanner(problem, **{"intervals": 100, **extra, **kw})
+        runs[name] = {"rp": rp, "gen": _GENERATORS[scenario](problem, np.random.default_rng(seed)), "plan": None,
+                      "ref": held_planner(rp.problem, control=rp.control), "ms": [], "its": [], "st": [],
+                      "ratios": [], "base": [], "split": [], "clear": [], "fallbacks": 0}
+    held = held_problem(problem)
+    base_ref = held_planner(held)
+    base_method = None if baseline_intervals is None else Collocation(int(baseline_intervals), 1, "hermite_simpson")
+    for i in range(count):
+        for r in runs.values():
+            rp, gen = r["rp"], r["gen"]
+            start, goal, _, reset = gen.next(r["plan"])
+            obstacles = gen.obstacles() if hasattr(gen, "obstacles") else None
+            if reset:
+                rp.reset()
+            plan = r["plan"] = rp.update(start=start, goal=goal, obstacles=obstacles)
+            r["ms"].append(1e3 * plan.solve_time_s)
+            r["its"].append(plan.iterations)
+            r["st"].append(plan.status.value)
+            r["fallbacks"] += plan.fallback
+            r["split"].append([1e3 * plan.timings_s.get(k, 0.0) for k in ("bounds", "solve", "check")])
+            if plan.check is not None and np.isfinite(plan.check.min_clearance_m):
+                r["clear"].append(plan.check.min_clearance_m)
+            solved = plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+            if reference_every and i % reference_every == 0 and solved:
+                r["ratios"].append(_reference_ratio(r["ref"], rp.problem, rp.method, start, goal, plan, obstacles))
+                if base_method is not None:
+                    r["base"].append(_reference_ratio(base_ref, held, base_method, start, goal, plan, obstacles))
+    out = {}
+    for name, r in runs.items():
+        rep = _summary(problem, scenario, r["rp"], r["ms"], r["its"], r["st"], r["ratios"], r["split"], r["clear"],
+                       r["rp"].check, reference_every)
+        rep.update(setup=dict(setups[name]), intervals=r["rp"].method.intervals, control=r["rp"].control,
+                   fallbacks=int(r["fallbacks"]), seed=int(seed),
+                   duration_ratio_baseline_median=float(np.median(r["base"])) if r["base"] else None,
+                   duration_ratio_baseline_max=float(np.max(r["base"])) if r["base"] else None)
+        out[name] = rep
+    return out
+
+
 __all__ = ["MOVING_GOAL_EVERY", "MPC_DT_S", "MPC_MIN_REMAINING_S", "MPC_NOISE", "OPPONENTS_MAX", "OPPONENT_FIELD_M",
-           "OPPONENT_RADIUS_M", "OPPONENT_SPEED_M_S", "OPPONENT_TURN_CHANCE", "SCENARIOS", "run_benchmark"]
+           "OPPONENT_RADIUS_M", "OPPONENT_SPEED_M_S", "OPPONENT_TURN_CHANCE", "PRESETS", "SCENARIOS", "run_benchmark",
+           "run_interleaved"]
