@@ -1,11 +1,12 @@
 """``omniplan solve --html FILE``: one self-contained HTML file with the page's field view, playback and
-plots of a plan (the page's script and style inlined, the plan embedded): it opens without a server or a
+plots of a plan (the page's scripts and style inlined, the plan embedded): it opens without a server or a
 network, for sharing a plan."""
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -13,15 +14,26 @@ from planner.errors import ProblemFileError
 from planner.io.jsonable import jsonable
 from planner.serve.view import baseline_view, plan_view, robot_view
 
-__all__ = ["MARKERS", "STATIC", "report_html", "write_report"]
+__all__ = ["MARKERS", "SCRIPTS", "STATIC", "report_html", "write_report"]
 
-#: The page's files (``index.html``, ``app.js``, ``style.css``).
+#: The page's files (``index.html``, ``style.css`` and the scripts :data:`SCRIPTS`).
 STATIC = Path(__file__).resolve().parent / "static"
 
-#: The lines of ``static/index.html`` the report replaces: the style, the script, the embedded data.
+#: The page's scripts, in the order ``static/index.html`` loads them: the report inlines each in its place.
+#: A script added to (or removed from) the page is added here too, or :func:`report_html` refuses.
+SCRIPTS = ("dom.js", "api.js", "problem.js", "status.js", "field.js", "plots.js", "panel.js", "files.js", "app.js")
+
+
+def _script_marker(name: str) -> str:
+    """The line of ``static/index.html`` that loads the script ``name``."""
+    return f'<script src="static/{name}"></script><!--OMNIPLAN:JS-->'
+
+
+#: The lines of ``static/index.html`` the report replaces: the style, the embedded data, each script
+#: (keyed by its file name).
 MARKERS = {"css": '<link rel="stylesheet" href="static/style.css"><!--OMNIPLAN:CSS-->',
-           "js": '<script src="static/app.js"></script><!--OMNIPLAN:JS-->',
-           "data": "<!--OMNIPLAN:DATA-->"}
+           "data": "<!--OMNIPLAN:DATA-->",
+           **{name: _script_marker(name) for name in SCRIPTS}}
 
 
 def _script_safe(text: str) -> str:
@@ -43,19 +55,25 @@ def report_html(problem, report, problem_data: dict, problem_name: str, robot_na
         The file names shown.
     """
     page = (STATIC / "index.html").read_text(encoding="utf-8")
+    loaded = re.findall(r"""<script\b[^>]*\bsrc\s*=\s*["']?([^"'\s>]+)""", page)
+    if loaded != [f"static/{name}" for name in SCRIPTS]:
+        raise RuntimeError(f"planner/serve/static/index.html loads the scripts {loaded}, but "
+                           f"planner/serve/report.py's SCRIPTS inlines {list(SCRIPTS)}: make them agree, in order")
+    for key, marker in MARKERS.items():
+        if marker not in page:
+            raise RuntimeError(f"planner/serve/static/index.html lacks the {key} marker {marker!r}")
     css = (STATIC / "style.css").read_text(encoding="utf-8")
-    js = (STATIC / "app.js").read_text(encoding="utf-8")
+    scripts = {name: (STATIC / name).read_text(encoding="utf-8") for name in SCRIPTS}
     data = {"problem_data": problem_data, "problem_name": problem_name, "robot_name": robot_name,
             "summary": report.summary,
             "view": {"robot": robot_view(problem.robot), "plan": plan_view(problem, report.result, "solve"),
                      "baseline": baseline_view(report.baseline)}}
-    for key, marker in MARKERS.items():
-        if marker not in page:
-            raise RuntimeError(f"planner/serve/static/index.html lacks the {key} marker {marker!r}")
     blob = json.dumps(jsonable(data), separators=(",", ":"))
-    return (page.replace(MARKERS["css"], f"<style>\n{css}\n</style>")
-            .replace(MARKERS["data"], f"<script>window.OMNIPLAN_REPORT = {_script_safe(blob)};</script>")
-            .replace(MARKERS["js"], f"<script>\n{_script_safe(js)}\n</script>"))
+    page = (page.replace(MARKERS["css"], f"<style>\n{css}\n</style>")
+            .replace(MARKERS["data"], f"<script>window.OMNIPLAN_REPORT = {_script_safe(blob)};</script>"))
+    for name, text in scripts.items():
+        page = page.replace(MARKERS[name], f"<script>\n{_script_safe(text)}\n</script>")
+    return page
 
 
 def write_report(path, html: str) -> Path:

@@ -51,3 +51,14 @@ def test_solve_html_writes_one_self_contained_file(capsys, tmp_path):
     assert data["view"]["plan"]["t_s"][-1] == pytest.approx(rep["optimal"]["duration_s"], abs=1e-5)
     assert data["problem_data"]["goal"]["speed"] == 0.3          # the file as written, for the field view
     assert [p.name for p in tmp_path.iterdir()] == ["report.html"]        # no temporary file left behind
+
+
+def test_the_report_inlines_exactly_the_scripts_the_page_loads():
+    """``planner.serve.report.SCRIPTS`` and ``index.html``'s ``<script src>`` list agree, in order; a page
+    that loads another script is refused loudly (the report would miss it)."""
+    from planner.serve import report
+
+    page = (report.STATIC / "index.html").read_text()
+    loaded = re.findall(r'<script src="static/([\w.]+)"></script>', page)
+    assert tuple(loaded) == tuple(report.SCRIPTS)
+    assert all((report.STATIC / name).is_file() for name in loaded)
