@@ -1,5 +1,6 @@
 """The browser editor's drag, measured in headless Chromium (not asserted): live redraws per second while
-dragging, and the time from the mouse release to the full solve's verified plan on screen.
+dragging, the time from the mouse release to a verified plan of the released position on screen (the
+last live re-plan's, or the full solve's if it comes first), and to the full solve's.
 
 For each problem a server (``omniplan serve``'s application, in this process) opens it, the page plans it,
 the drags' re-planner is built, then a handle is dragged 40 px right and 25 px down in 30 mouse moves 50 ms
@@ -142,6 +143,9 @@ def main() -> None:
                "median_release_to_verified_s": (statistics.median(r["release_to_verified_s"] for r in done)
                                                 if done else None),
                "max_release_to_verified_s": max((r["release_to_verified_s"] for r in done), default=None),
+               "median_release_to_full_solve_s": (statistics.median(r["release_to_full_solve_s"] for r in done)
+                                                  if done else None),
+               "max_release_to_full_solve_s": max((r["release_to_full_solve_s"] for r in done), default=None),
                "released_verified": sum(bool(r["verified"]) for r in done)}
     print(json.dumps({"summary": summary, "rows": rows} if args.json else summary, indent=2))
 

@@ -56,6 +56,9 @@ class DragFigures:
     live_solve_ms : tuple of float
         Each live re-plan's server-side solve time [ms].
     release_to_verified_s : float
+        From the mouse release to a verified plan of the released position on screen [s]: the live
+        re-plan of it, or the full solve if that comes first (``nan``: none was verified).
+    release_to_full_solve_s : float
         From the mouse release to the full solve's plan on screen [s].
     after : dict
         The status then (:func:`status`).
@@ -66,6 +69,7 @@ class DragFigures:
     live_verified: int
     live_solve_ms: tuple
     release_to_verified_s: float
+    release_to_full_solve_s: float
     after: dict
 
     @property
@@ -80,9 +84,10 @@ class DragFigures:
 
 
 def drag_handle(page, selector: str, dx_px: float, dy_px: float, steps: int = 30, step_ms: float = 50.0,
-                timeout_s: float = 90.0) -> DragFigures:
+                settle_ms: float = 0.0, timeout_s: float = 90.0) -> DragFigures:
     """Drag the handle ``selector`` by ``(dx_px, dy_px)`` screen pixels in ``steps`` mouse moves ``step_ms``
-    apart, release, and wait for the full solve's plan."""
+    apart, hold still ``settle_ms`` [ms] (0: let go at once, as a hand does), release, and wait for the
+    full solve's plan."""
     box = page.locator(selector).bounding_box()
     x0, y0 = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     page.mouse.move(x0, y0)
@@ -93,14 +98,30 @@ def drag_handle(page, selector: str, dx_px: float, dy_px: float, steps: int = 30
         page.mouse.move(x0 + dx_px * k / steps, y0 + dy_px * k / steps)
         page.wait_for_timeout(step_ms)
     drag_s = time.perf_counter() - t0
-    page.wait_for_timeout(300)
+    if settle_ms > 0:
+        page.wait_for_timeout(settle_ms)
     replies = [r for r in page.evaluate("() => window.omniplan.liveReplies")[first_reply:] if r["ok"]]
-    live_id = int(status(page)["planId"])
+    before = status(page)
+    current = page.evaluate("() => window.omniplan.drawnIsCurrent()")
+    live_id = int(before["planId"])
     t_release = time.perf_counter()
     page.mouse.up()
-    after = wait_plan(page, live_id, timeout_s=timeout_s)
-    release_s = time.perf_counter() - t_release
+    if current and before["verified"] == "true":   # the last live re-plan is of the released position already
+        verified_s, first = 0.0, before
+    else:
+        first = None
+    page.wait_for_function(   # a plan drawn for the released position: verified, or the full solve
+        "(id) => { const d = document.querySelector('#status').dataset;"
+        " return Number(d.planId) > id && window.omniplan.drawnIsCurrent()"
+        " && (d.verified === 'true' || d.source === 'solve'); }",
+        arg=live_id, timeout=timeout_s * 1000)
+    if first is None:
+        first = status(page)
+        verified_s = time.perf_counter() - t_release if first["verified"] == "true" else float("nan")
+    shown = status(page)
+    after = shown if shown["source"] == "solve" else wait_plan(page, int(shown["planId"]), timeout_s=timeout_s)
     return DragFigures(drag_s=drag_s, live_replies=len(replies),
                        live_verified=sum(bool(r.get("verified")) for r in replies),
                        live_solve_ms=tuple(round(1e3 * r["solve_time_s"], 1) for r in replies if r.get("solve_time_s")),
-                       release_to_verified_s=release_s, after=after)
+                       release_to_verified_s=verified_s, release_to_full_solve_s=time.perf_counter() - t_release,
+                       after=after)

@@ -25,6 +25,7 @@
   const P = O.problem;
   const REPORT = window.OMNIPLAN_REPORT || null;
   const PLAN_DEBOUNCE_MS = 300;        // form edits -> one full plan after this quiet time
+  const FINAL_LIVE_WAIT_MS = 400;      // a released drag's full solve waits at most this for its last live re-plan
 
   // ============================================================================ state
 
@@ -47,6 +48,8 @@
     camera: {x0: -3, y0: 2, scale: 100},   // world point at the SVG's top-left [m]; pixels per metre
     editSeq: 0,               // incremented on every change of the problem
     drawnSeq: -1,             // the editSeq of the plan drawn now
+    finalLiveSeq: -1,         // the editSeq of a released drag: one last live re-plan of where it ended
+    finalLiveTimer: null,     // the full solve's fallback timer while that last live re-plan is awaited
     planId: 0,                // incremented each time a plan is drawn
     plan: {inFlight: false, pending: false, timer: null, requestedSeq: -1},
     live: {socket: null, open: false, inFlight: null, sentSeq: -1, nextId: 1, timer: null, failures: 0},
@@ -59,6 +62,7 @@
     problemData: () => state.problemData,
     view: () => state.view,
     setTime: (t) => setTime(t),
+    drawnIsCurrent: () => state.drawnSeq === state.editSeq,   // the plan on screen is of the problem now
     problemYaml: () => files.fetchProblemYaml(),
     liveReplies: [],
     ready: false,
@@ -78,7 +82,7 @@
       panel.refreshFormValues();
       liveRequest();
     },
-    itemReleased: () => requestFullPlan(),
+    itemReleased: () => releaseDrag(),
   });
   const plots = O.plots.create(state, {setTime});
   const panel = O.panel.create(state, {changed: (opts) => problemChanged(opts), edit});
@@ -87,7 +91,7 @@
     saved: (text) => { testApi.lastSavedYaml = text; },
   });
   const live = O.api.liveChannel(state.live, {
-    wanted: () => (state.drag ? state.editSeq : null),      // only while dragging
+    wanted: () => (state.drag || state.finalLiveSeq === state.editSeq ? state.editSeq : null),  // dragging, released
     body: () => O.api.planBody(state),
     onReply: onLiveReply,
     onBusy: () => status.renderBusy(),
@@ -191,14 +195,33 @@
     live.send();
   }
 
-  /** A live reply (to the message in flight, sent): drawn unless a full plan was asked for since. */
+  /** A released drag: the live re-plan of the final position first (tens of milliseconds: a verified
+   *  plan of where the item was let go, on screen at once), then the full solve, asked for when that
+   *  reply comes (or after FINAL_LIVE_WAIT_MS), so that the solver thread does it second. */
+  function releaseDrag() {
+    const lv = state.live;
+    const answered = lv.sentSeq === state.editSeq && lv.inFlight === null;   // its re-plan is in already
+    if (!lv.open || answered) { requestFullPlan(); return; }
+    state.finalLiveSeq = state.editSeq;
+    clearTimeout(state.finalLiveTimer);
+    state.finalLiveTimer = setTimeout(() => requestFullPlan(), FINAL_LIVE_WAIT_MS);
+    live.send();
+  }
+
+  /** A live reply (to the message in flight, sent): drawn unless a newer plan is drawn or a full plan
+   *  was asked for a later edit (the full solve of the released position replaces it when it comes). */
   function onLiveReply(msg, sent) {
     const st = msg.status || {};
+    if (sent.seq === state.finalLiveSeq && state.finalLiveTimer !== null) {   // the released position's
+      clearTimeout(state.finalLiveTimer);
+      state.finalLiveTimer = null;
+      setTimeout(() => requestFullPlan(), 0);        // after this reply is drawn
+    }
     testApi.liveReplies.push({t_ms: performance.now(), id: msg.id, ok: !!msg.ok, verified: !!(msg.ok && st.verified),
                               solve_time_s: msg.ok && isNum(st.solve_time_s) ? st.solve_time_s : null});
     if (!msg.ok) {
       status.showMessage(msg.reason || "the live re-plan failed", "info");
-    } else if (msg.view && sent.seq > state.drawnSeq && sent.seq > state.plan.requestedSeq) {
+    } else if (msg.view && sent.seq > state.drawnSeq && sent.seq >= state.plan.requestedSeq) {
       const base = O.status.baselineOf(msg.view);
       state.view = msg.view;
       state.drawnSeq = sent.seq;
