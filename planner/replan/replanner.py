@@ -15,11 +15,14 @@ fails is tried once more from the cubic guess of the new boundary conditions (``
 Every plan is re-simulated (:class:`~planner.replan.check.MeshCheck`) unless ``check=False``, and
 a bad state is a status with a reason, never an exception. The first solve starts from the cubic
 guess, or from a given plan (``first_plan=solve(problem)``, or later :meth:`Replanner.seed`)
-interpolated onto the mesh (:func:`~planner.replan.seeding.guess_from_plan`).
+interpolated onto the mesh (:func:`~planner.replan.seeding.guess_from_plan`). A start inside
+circles is planned out of them on a second NLP whose places relax those circles' rows
+(:mod:`planner.replan.escape`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -29,6 +32,7 @@ import numpy as np
 from planner.check.field import check_field
 from planner.check.verdict import verify
 from planner.errors import InfeasibleProblem
+from planner.ocp.field_limits import ObstacleSlot
 from planner.ocp.transcription import Collocation
 from planner.problem.frozen import Problem, require_boundaries
 from planner.problem.layout import CircleObstacle
@@ -41,6 +45,19 @@ from planner.replan.deadline import (
     shifted_schedule,
     stop_sweep,
     stopping_plan,
+)
+from planner.replan.escape import (
+    EscapeBoundary,
+    EscapeSlot,
+    check_escape,
+    check_later_points,
+    escape_notes,
+    escape_samples,
+    overlapped_circles,
+    plan_escape,
+    reference_limits,
+    renamed,
+    without_circles,
 )
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
@@ -105,8 +122,65 @@ class _Checked:
     interval_scale: dict | None = None
 
 
+@dataclasses.dataclass(frozen=True)
+class _Solvers:
+    """One compiled NLP of the re-planner with its warm and cold solvers and its deadline clock."""
+
+    nlp: object
+    warm: object
+    cold: object
+    clock: object
+
+
+class _LazyCold:
+    """The cold solver of an NLP (:func:`~planner.replan.solvers.build_cold_solver`), built when first
+    called (the escape's: only its fallbacks use one)."""
+
+    def __init__(self, nlp, options, solver: str):
+        self._args, self._solver = (nlp, options, solver), None
+
+    def _built(self):
+        if self._solver is None:
+            self._solver = build_cold_solver(*self._args)
+        return self._solver
+
+    def __call__(self, **kwargs):
+        return self._built()(**kwargs)
+
+    def stats(self) -> dict:
+        return self._built().stats()
+
+
 #: The re-planner's default mesh is Hermite-Simpson from this many intervals on (degree-3 Radau below).
 HS_FROM_INTERVALS = 60
+#: An escaping plan's duration is taken to be at most this many times the kept plan's when the
+#: reference escape's acceleration is set for held voltages (:func:`~planner.replan.escape.held_share`).
+ESCAPE_STRETCH = 1.5
+
+
+class ReplanJob(Job):
+    """A :class:`Job` of the re-planner: with ``escape_slots`` its obstacle places are
+    :class:`~planner.replan.escape.EscapeSlot` s, and its attribute ``escape``
+    (:class:`~planner.replan.escape.Escape`, ``None`` when the start is clear) fills their escape
+    parameters through :meth:`boundary`."""
+
+    escape = None
+
+    def __init__(self, planner, problem, obstacle_slots: int = 0, per_solve_waypoints: bool = False,
+                 escape_slots: bool = False):
+        super().__init__(planner, problem, obstacle_slots=obstacle_slots, per_solve_waypoints=per_solve_waypoints)
+        if escape_slots:
+            self.constraints = tuple(EscapeSlot.of(c) if type(c) is ObstacleSlot else c for c in self.constraints)
+        self.places = {j: k for k, j in enumerate(j for j, o in enumerate(self.layout.obstacles)
+                                                  if any(o is c for c in self.slotted))}  # obstacles[j] -> place
+
+    def boundary(self, margins, interval_scale: dict | None = None):
+        b = super().boundary(margins, interval_scale)
+        if self.escape is None:
+            return b
+        places = tuple((self.places[c.index], self.escape.slot_parameters(i))
+                       for i, c in enumerate(self.escape.circles))
+        return EscapeBoundary(**{f.name: getattr(b, f.name) for f in dataclasses.fields(b)}, escape_slots=places)
 
 
 class Replanner:
@@ -181,6 +255,16 @@ class Replanner:
         problem's start, goal and field. Measured on ``field_benchmark`` (docs/replanning.md): ramped,
         100 intervals, 5.83 s from ``solve(p)`` (5.80 s) against 6.25 s from the cubic; held, the
         ramped plan's way is not the held optimum's (7.78 s against the cubic's 7.42 s).
+    escape : bool
+        With places (``max_obstacles`` >= 1), a start whose footprint overlaps circles (static or
+        moving, at ``t = 0``; the update's or the problem's own) is planned out of them (default):
+        each circle's rows keep the plan as far from its centre as a reference escape at the
+        acceleration the robot surely has (:mod:`planner.replan.escape`) until that reference is out,
+        the check measures the overlap against that allowance, and the result says so (``escape``,
+        ``reason``). Such updates are solved on a second compiled NLP (:attr:`escape_nlp`, built here:
+        about 1-2 s more), the others on the plain one as before. False: such a start is
+        ``INFEASIBLE`` naming the circle. Either way a start inside a polygon or outside the keep-in
+        region is ``INFEASIBLE``, and so is a goal inside a circle.
 
     Attributes
     ----------
@@ -188,6 +272,12 @@ class Replanner:
         The first solve's duration [s].
     first_seeded : bool
         The first solve started from ``first_plan`` and converged.
+    nlp : NLP
+        The compiled NLP of the updates.
+    escape_nlp : NLP or None
+        The same NLP with places whose rows a start inside their circle relaxes
+        (:class:`~planner.replan.escape.EscapeSlot`; 8 more parameters each), for the updates that
+        escape; ``None`` with ``escape`` off or no places.
 
     Raises
     ------
@@ -205,7 +295,7 @@ class Replanner:
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
                  backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
-                 control: str = "hold", first_plan=None):
+                 control: str = "hold", first_plan=None, escape: bool = True):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if control not in ("hold", "ramp"):
@@ -215,6 +305,7 @@ class Replanner:
             first_plan = checked_first_plan(first_plan, problem.field_layout.segment_count,
                                             problem.robot.wheel_count)
         self.control = control
+        self.escape = bool(escape)
         self.ramp = control == "ramp"
         if not self.ramp:
             problem = held_problem(problem)
@@ -243,13 +334,23 @@ class Replanner:
         self._fixed = tuple(o for o in layout.obstacles if not (max_obstacles and isinstance(o, CircleObstacle)))
         self.obstacles = circle_obstacles((o for o in layout.obstacles if o not in self._fixed), max_obstacles)
         self.waypoints = layout.waypoints
-        job = self._job(problem)
+        job = self._job(problem, None)          # the plain places: the NLP's rows
         self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
         self.tol = float(tol)
         self._clock = WallClockStop(self.nlp.shapes) if solver.startswith("ipopt") else None
         self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol, callback=self._clock)
         self._cold = build_cold_solver(self.nlp, self.options, solver)
+        self._plain = _Solvers(self.nlp, self._warm, self._cold, self._clock)
+        self.escape_nlp, self._escaping = None, None
+        if self.escape and self.max_obstacles:   # the same NLP with places that a start inside relaxes
+            places = ReplanJob(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True,
+                               escape_slots=True)
+            self.escape_nlp = self.planner.nlp(self.method, places.constraints)
+            clock = WallClockStop(self.escape_nlp.shapes) if solver.startswith("ipopt") else None
+            self._escaping = _Solvers(self.escape_nlp, build_solver(self.escape_nlp, self.options, solver,
+                                                                    tol=self.tol, callback=clock),
+                                      _LazyCold(self.escape_nlp, self.options, solver), clock)
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
@@ -263,12 +364,17 @@ class Replanner:
         self._point = self._followed = None
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         t0 = time.perf_counter()
-        first = None if first_plan is None else self._seeded_solve(job, first_plan)
-        self.first_seeded = first is not None and converged(first[1])
-        iterations = 0 if first is None else int(first[1].get("iter_count", 0))
-        if not self.first_seeded:
-            first = self._cold_solve(job)
-            iterations += int(first[1].get("iter_count", 0))
+        job = self._job(problem)                # with its start's escape, if it is inside its own circles
+        with self._on(job):
+            first = None if first_plan is None else self._seeded_solve(job, first_plan)
+            self.first_seeded = first is not None and converged(first[1])
+            iterations = 0 if first is None else int(first[1].get("iter_count", 0))
+            if not self.first_seeded:
+                first = self._cold_solve(job)
+                iterations += int(first[1].get("iter_count", 0))
+                if not converged(first[1]) and job.escape is not None:   # the problem's start inside its circles
+                    first = self._escape_solve(job, max(job.cubic().duration_s, 0.05))
+                    iterations += int(first[1].get("iter_count", 0))
         if not converged(first[1]):
             raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
                                     f"{first[1].get('return_status')}")
@@ -307,6 +413,51 @@ class Replanner:
 
     def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:
         return self.nlp.bounds(job.boundary(self.margins, interval_scale), (1e-3, 50 * T_s + 10))
+
+    @contextlib.contextmanager
+    def _on(self, job: Job):
+        """Solve ``job`` on the escape's NLP (:attr:`escape_nlp`, its solvers and clock) when its start
+        is inside circles, else on the plain one (the same variables and rows: the kept point serves both)."""
+        use = self._escaping if getattr(job, "escape", None) is not None and self._escaping is not None \
+            else self._plain
+        saved = (self.nlp, self._warm, self._cold, self._clock)
+        self.nlp, self._warm, self._cold, self._clock = use.nlp, use.warm, use.cold, use.clock
+        try:
+            yield
+        finally:
+            self.nlp, self._warm, self._cold, self._clock = saved
+
+    def _escape_fallback(self, job: Job, T_s: float):
+        """The cold solves of an escape whose warm solve failed: from the escape's guess
+        (:meth:`_escape_solve`), kept when its duration is within :data:`ESCAPE_STRETCH` of ``T_s``
+        (the kept plan's); else also from the cubic (:meth:`_cold_solve`), the shorter of the two
+        that converge. ``(sol, stats)``, the iterations summed."""
+        sol, stats = self._escape_solve(job, T_s)
+        its = int(stats.get("iter_count", 0))
+        if converged(stats) and float(self.nlp.unpack(sol["x"])["T"]) <= ESCAPE_STRETCH * T_s:
+            return sol, stats
+        sol2, stats2 = self._cold_solve(job)
+        its += int(stats2.get("iter_count", 0))
+        if converged(stats2) and (not converged(stats) or float(sol2["f"]) < float(sol["f"])):
+            sol, stats = sol2, stats2
+        return sol, {**stats, "iter_count": its}
+
+    def _escape_solve(self, job: Job, T_s: float):
+        """IPOPT (the cold solver) from the escape's guess (:func:`~planner.replan.escape.escape_samples`:
+        the NLP's reference until it is out, then a cubic to the goal in the rest of ``T_s``):
+        ``(sol, stats)``."""
+        e = job.escape
+        t_out = 1.2 * max(e.nlp_exit_s)
+        samples = escape_samples(e, job.problem, t_out, max(T_s - t_out, 0.3 * T_s))
+        T = float(samples.t[-1])
+        b = self._bounds(job, T)
+        X, U = self.nlp.model.guess_from_motion(samples)
+
+        def interp(Y):
+            return lambda tt: np.column_stack([np.interp(tt, samples.t, Y[:, i]) for i in range(Y.shape[1])])
+
+        sol = self._cold(x0=self.nlp.guess(T, interp(X), interp(U)), **b)
+        return sol, self._cold.stats()
 
     def _cold_solve(self, job: Job):
         """IPOPT from the cubic guess of ``job``'s boundary conditions: ``(sol, stats)``. Among moving
@@ -363,10 +514,48 @@ class Replanner:
 
         return self.nlp.guess(T_new, state_at, control_on)
 
-    def _job(self, problem: Problem) -> Job:
-        """The :class:`Job` of ``problem`` on the re-planner's NLP structure (obstacle slots, waypoints
-        given per solve)."""
-        return Job(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True)
+    def _job(self, problem: Problem, escape=False) -> ReplanJob:
+        """The :class:`ReplanJob` of ``problem`` on the re-planner's NLP structure (obstacle slots,
+        waypoints given per solve), with its start's ``escape`` (``False``: found here,
+        :meth:`_escape_of`)."""
+        if escape is False:
+            escape = self._escape_of(problem, self._overlapped(problem))
+        job = ReplanJob(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True,
+                        escape_slots=escape is not None)
+        job.escape = escape
+        return job
+
+    def _overlapped(self, problem: Problem) -> tuple:
+        """The circles in the obstacle places the start's footprint overlaps at ``t = 0`` (``()`` with
+        ``escape`` off or no places: the fixed obstacles' rows are constant)."""
+        if not (self.escape and self.max_obstacles) or problem.start is None:
+            return ()          # with places, every circle is in one
+        return overlapped_circles(problem.field_layout, problem.start.pose[:2], problem.robot.footprint_radius_m)
+
+    def _escape_of(self, problem: Problem, circles: tuple):
+        """The :class:`~planner.replan.escape.Escape` of ``problem``'s start from ``circles`` (None
+        without any).
+
+        Raises
+        ------
+        InfeasibleProblem
+            No way out (:func:`~planner.replan.escape.plan_escape`).
+        """
+        if not circles:
+            return None
+        held = None if self.ramp else self._interval_estimate_s(problem)
+        a, v = reference_limits(problem.robot, self.planner.cset, self.margins, problem.start, held)
+        return plan_escape(problem, circles, a, v, self.options.obstacle_margin_m)
+
+    def _interval_estimate_s(self, problem: Problem) -> float:
+        """An interval length [s] the escaping plan's will hardly exceed: :data:`ESCAPE_STRETCH` times
+        the kept plan's duration (or twice the duration's lower bound, before the first solve) over the
+        intervals (the shortest phase's, with waypoints)."""
+        if self._point is not None:
+            T = ESCAPE_STRETCH * float(self.nlp.unpack(self._point[0])["T"])
+        else:
+            T = 2.0 * duration_lower_bound_s(problem, self.planner.cset, speed_bound_m_s(problem.robot))
+        return max(T, 0.1) / min(self.method.phase_counts)
 
     def update(self, start=None, goal=None, shift_s: float | None = None, obstacles=None,
                deadline_ms: float | None = None, waypoints=None) -> ReplanResult:
@@ -432,23 +621,40 @@ class Replanner:
                                 solve_time_s=time.perf_counter() - t0)
         q = self._current(s, g)
         try:
-            check_boundaries(q, self.planner.cset)
+            inside = self._overlapped(q)         # circles the start is inside: planned out of (escape)
+            try:
+                check_boundaries(without_circles(q, inside) if inside else q, self.planner.cset)
+            except InfeasibleProblem as exc:    # named as in the whole field
+                raise renamed(exc, inside, len(q.field_layout.obstacles)) if inside else exc from None
+            if inside:
+                check_later_points(q, inside)
+            escape = self._escape_of(q, inside)
         except InfeasibleProblem as exc:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason=str(exc), solve_time_s=time.perf_counter() - t0)
-        job = self._job(q)
+        job = self._job(q, escape)
         if job.no_motion():
             self._followed = None
             return ReplanResult(status=ReplanStatus.OK, duration_s=0.0, verified=self.check,
                                 reason="" if self.check else "check off", solve_time_s=time.perf_counter() - t0)
         bound = duration_lower_bound_s(q, self.planner.cset, self._v_max)
-        res = self._solve(job, t0, shift_s if self._kept_last else None, shift_s, t_end)
+        with self._on(job):
+            res = self._solve(job, t0, shift_s if self._kept_last else None, shift_s, t_end)
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
         if t_end is not None:
             self.budget.observe("overshoot", max(0.0, time.perf_counter() - t_end))
         self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
                           else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
-        return res
+        return self._noted(res, job)
+
+    @staticmethod
+    def _noted(res: ReplanResult, job: Job) -> ReplanResult:
+        """``res`` with what it did about the circles its start was inside (``escape``, and in ``reason``)."""
+        if getattr(job, "escape", None) is None:
+            return res
+        notes = escape_notes(job.escape, res.t_s, res.states)
+        text = "; ".join(n.describe() for n in notes)
+        return dataclasses.replace(res, escape=notes, reason=f"{res.reason}; {text}" if res.reason else text)
 
     def _current(self, start, goal) -> Problem:
         """The problem from ``start`` to ``goal`` (:class:`BoundaryState`) among the circles and waypoints now."""
@@ -485,20 +691,22 @@ class Replanner:
         q = self._current(self.problem.start, self.problem.goal)
         job = self._job(q)
         t1 = time.perf_counter()
-        sol, stats = self._seeded_solve(job, plan)
-        timings = {"bounds": t1 - t0, "solve": time.perf_counter() - t1, "check": 0.0}
-        iterations = int(stats.get("iter_count", 0))
-        if not converged(stats):
-            return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=f"solver: {stats.get('return_status')}",
-                                iterations=iterations, solve_time_s=time.perf_counter() - t0, timings_s=timings)
-        self._keep(sol)
-        res = self._result(job, sol, t0, timings, iterations, False)
+        with self._on(job):
+            sol, stats = self._seeded_solve(job, plan)
+            timings = {"bounds": t1 - t0, "solve": time.perf_counter() - t1, "check": 0.0}
+            iterations = int(stats.get("iter_count", 0))
+            if not converged(stats):
+                return self._noted(ReplanResult(status=ReplanStatus.NOT_CONVERGED,
+                                                reason=f"solver: {stats.get('return_status')}", iterations=iterations,
+                                                solve_time_s=time.perf_counter() - t0, timings_s=timings), job)
+            self._keep(sol)
+            res = self._result(job, sol, t0, timings, iterations, False)
         res = dataclasses.replace(res, duration_lower_bound_s=duration_lower_bound_s(q, self.planner.cset,
                                                                                      self._v_max))
         self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
                           else None)
         self._kept_last = True
-        return res
+        return self._noted(res, job)
 
     def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None) -> ReplanResult:
         """One update's solve from the kept point (advanced by ``warm_shift_s`` [s]); ``shift_s``: how
@@ -521,7 +729,8 @@ class Replanner:
         if self._clock is not None and self._clock.calls > 1:
             self.budget.observe("iteration", self._clock.iteration_s)
         if not converged(stats) and self.fallback and t_end is None:
-            sol, stats = self._cold_solve(job)
+            sol, stats = (self._cold_solve(job) if job.escape is None
+                          else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"])))
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
         t2 = time.perf_counter()
         timings = {"bounds": t1 - t0, "solve": t2 - t1, "check": 0.0}
@@ -634,7 +843,13 @@ class Replanner:
         phase_times = np.asarray(times, float)[self.method.phase_starts]
         ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
                      self.options.tolerances, self.checker.description, job.problem.field, phase_times)
-        ver = check_field(ver, sim, job.problem, phase_times, self.options.tolerances)
+        escape = getattr(job, "escape", None)
+        if escape is None:
+            ver = check_field(ver, sim, job.problem, phase_times, self.options.tolerances)
+        else:   # the circles the start was inside by the escape's rule, the rest as always
+            ver = check_field(ver, sim, without_circles(job.problem, escape.circles), phase_times,
+                              self.options.tolerances)
+            ver = check_escape(ver, sim, escape, self.options.tolerances)
         return sim, ver
 
     def _backed_off(self, job: Job, sol, sim, ver, times):

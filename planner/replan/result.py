@@ -35,7 +35,8 @@ class ReplanResult:
     ----------
     status : ReplanStatus
     reason : str
-        Why it is not OK (or a note: "check off"); "" when OK and verified.
+        Why it is not OK (or a note: "check off", the start's escape from circles it is inside);
+        "" when OK and verified and the start was clear.
     duration_s : float
         Duration ``T`` [s] (``nan`` without a solution).
     verified : bool
@@ -75,6 +76,12 @@ class ReplanResult:
         When each waypoint is reached [s] (the mesh times where the segments meet), as
         :attr:`PlanResult.waypoint_times_s <planner.result.PlanResult.waypoint_times_s>`; ``()``
         without waypoints or without a solved plan.
+    escape : tuple of EscapeNote
+        One :class:`~planner.replan.escape.EscapeNote` per circle the start's footprint was inside
+        (``Replanner(escape=True)``, the default): how deep, when the re-simulated footprint is out of
+        it and when the reference escape is; ``()`` when the start was clear. ``reason`` then says it
+        too (``"escaping obstacles[0]: the start is 0.052 m inside, out at t = 0.180 s ..."``), also
+        when the plan is OK and verified.
     """
 
     status: ReplanStatus
@@ -96,6 +103,7 @@ class ReplanResult:
     node_voltages_V: np.ndarray | None = None
     slew_V_s: np.ndarray | None = None
     waypoint_times_s: tuple = ()
+    escape: tuple = ()
 
     @property
     def controls(self):

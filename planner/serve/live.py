@@ -62,7 +62,9 @@ class LivePlanner:
     spare_circles : int
         Places for this many circles beyond the problem's own (obstacles added while dragging).
 
-    Not thread-safe: the application calls it from its one solver thread.
+    The re-planner has no escape NLP (``escape=False``): a start dragged into a circle is the full
+    solve's verdict on release, as ``omniplan solve`` would give it. Not thread-safe: the application
+    calls it from its one solver thread.
     """
 
     def __init__(self, intervals: int = 100, control: str = "ramp", traction_margin: float = 0.05,
@@ -95,7 +97,7 @@ class LivePlanner:
             return False
         self._live = None
         rp = Replanner(problem, intervals=self.intervals, control=self.control, max_obstacles=places,
-                       traction_margin=self.traction_margin, first_plan=result)
+                       traction_margin=self.traction_margin, first_plan=result, escape=False)
         self._live = _Live(key=key, replanner=rp)
         return True
 
