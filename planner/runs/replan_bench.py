@@ -27,8 +27,8 @@ Five scenarios, seeded:
     update, take a new direction and speed. Each update passes their positions and velocities
     (a constant-velocity prediction) as ``obstacles``; the re-planner has
     :data:`OPPONENTS_MAX` places. A crossing ends when less than 0.3 s of motion remain or an
-    update fails (an opponent on the start: INFEASIBLE), and the next one starts from the side
-    it reached.
+    update fails (since the re-planner's escape, an opponent on the start is planned out of, not a
+    failure), and the next one starts from the side it reached.
 
 Every ``reference_every``-th update (and the first) is compared with a cold multi-start
 :meth:`Planner.solve <planner.solve.compiled.Planner.solve>` of the same boundary conditions on the same
