@@ -3,8 +3,9 @@ dragging, the time from the mouse release to a verified plan of the released pos
 last live re-plan's, or the full solve's if it comes first), and to the full solve's.
 
 For each problem a server (``omniplan serve``'s application, in this process) opens it, the page plans it,
-the drags' re-planner is built, then a handle is dragged 40 px right and 25 px down in 30 mouse moves 50 ms
-apart (about 1.5 s plus the page's own time) and released: the first waypoint's, else the goal's. The
+the drags' re-planner is built, then a handle is dragged 40 px right and 25 px down in 90 mouse moves 16 ms
+apart (a mouse's pointer events at about 60 Hz; with the page's own time, about 16 moves per second) and
+released at once: the first waypoint's, else the goal's. The
 problems: the shipped field problems and ``--random N`` random fields nobody tuned for (a 6 m x 4 m
 keep-in, two waypoints, three to five circles, one of three shipped robots), written to a temporary folder.
 

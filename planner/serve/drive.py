@@ -83,11 +83,11 @@ class DragFigures:
                 "duration_s": float(self.after.get("durationS") or "nan")}
 
 
-def drag_handle(page, selector: str, dx_px: float, dy_px: float, steps: int = 30, step_ms: float = 50.0,
+def drag_handle(page, selector: str, dx_px: float, dy_px: float, steps: int = 90, step_ms: float = 16.0,
                 settle_ms: float = 0.0, timeout_s: float = 90.0) -> DragFigures:
     """Drag the handle ``selector`` by ``(dx_px, dy_px)`` screen pixels in ``steps`` mouse moves ``step_ms``
-    apart, hold still ``settle_ms`` [ms] (0: let go at once, as a hand does), release, and wait for the
-    full solve's plan."""
+    apart (default: a mouse's pointer events at about 60 Hz, less the browser's own time), hold still
+    ``settle_ms`` [ms] (0: let go at once, as a hand does), release, and wait for the full solve's plan."""
     box = page.locator(selector).bounding_box()
     x0, y0 = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     page.mouse.move(x0, y0)

@@ -54,7 +54,7 @@ def test_drag_a_waypoint_replans_plays_and_saves(server, page, tmp_path):
     handle = '.handle[data-kind="waypoint"][data-index="1"]'
     before = page.evaluate("() => window.omniplan.problemData().waypoints[1]")
     wait_idle_server(page)       # the drags' re-planner follows the first verified plan
-    figures = drag_handle(page, handle, 40, 25)      # 40 px right, 25 px down, in 30 moves 50 ms apart
+    figures = drag_handle(page, handle, 40, 25)      # 40 px right, 25 px down, in 90 moves 16 ms apart
     after = figures.after
     moved = page.evaluate("() => window.omniplan.problemData().waypoints[1]")
     assert moved["x"] > before["x"] + 0.05 and moved["y"] < before["y"] - 0.03      # y up on screen
