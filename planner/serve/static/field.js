@@ -309,6 +309,13 @@
         svgEl("path", {d: `M${sx - 7},${sy}H${sx + 7}M${sx},${sy - 7}V${sy + 7}`, class: "aim deco"}, g);
         svgEl("text", {x: sx + 9, y: sy + 14, class: "label"}, g).textContent = `aim (segment ${seg.index})`;
       }
+      if (pd.field && pd.field.x && pd.field.y) {     // the legacy field rectangle's two corners
+        [0, 1].forEach((i) => {
+          const [sx, sy] = toScreen(pd.field.x[i], pd.field.y[i]);
+          svgEl("rect", {x: sx - 5, y: sy - 5, width: 10, height: 10, "data-kind": "field-corner", "data-index": i,
+                         class: "handle" + (isSelected("field-corner", i) ? " selected" : "")}, g);
+        });
+      }
       if (pd.keep_in && pd.keep_in.polygon) {
         pd.keep_in.polygon.forEach(([x, y], i) => {
           const [sx, sy] = toScreen(x, y);

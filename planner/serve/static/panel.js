@@ -37,6 +37,7 @@
              ["acceleration.x", "acceleration x", "m/s²", "vec"], ["acceleration.y", "acceleration y", "m/s²", "vec"],
              ["until_s", "moves until", "s", "num"]],
     "keepin-vertex": [["0", "x", "m", "req"], ["1", "y", "m", "req"]],
+    "field-corner": [["x", "x", "m", "req"], ["y", "y", "m", "req"]],
   };
 
   /** The form field list of the selected item (circle and polygon obstacles differ). */
@@ -49,6 +50,7 @@
     if (kind === "waypoint") return `waypoints[${index}]`;
     if (kind === "obstacle") return `obstacles[${index}] (${item.circle ? "circle" : "polygon"})`;
     if (kind === "keepin-vertex") return `keep_in.polygon[${index}]`;
+    if (kind === "field-corner") return `field: the ${index === 0 ? "lower left (x[0], y[0])" : "upper right (x[1], y[1])"} corner`;
     return kind;
   }
 

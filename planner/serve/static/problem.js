@@ -43,8 +43,18 @@
       case "waypoint": return (pd.waypoints || [])[index] || null;
       case "obstacle": return (pd.obstacles || [])[index] || null;
       case "keepin-vertex": return pd.keep_in && pd.keep_in.polygon ? pd.keep_in.polygon[index] || null : null;
+      case "field-corner": return pd.field ? fieldCorner(pd.field, index) : null;
       default: return null;
     }
+  }
+
+  /** Corner `index` of the legacy `field: {x: [min, max], y: [min, max]}` rectangle (0: the minima,
+   *  1: the maxima) as a point {x, y} whose writes go to the rectangle. */
+  function fieldCorner(field, index) {
+    return {
+      get x() { return field.x[index]; }, set x(v) { field.x[index] = v; },
+      get y() { return field.y[index]; }, set y(v) { field.y[index] = v; },
+    };
   }
 
   /** A copy of what a drag of the item moves, taken when the drag starts. */
