@@ -238,7 +238,9 @@ class Replanner:
     resume_stopped : bool
         Under a deadline, the next update's warm start is where a stopped solve stopped (default),
         not the last converged point: measured on ``goal_moves`` at 50 ms, 126 of 150 updates
-        returned the optimum against 25 (:mod:`planner.replan.deadline`).
+        returned the optimum against 25 (:mod:`planner.replan.deadline`). An update without a
+        deadline starts from the last converged point either way (from a stopped iterate a new
+        task took up to thousands of iterations).
     control : str
         ``"hold"`` (default: the voltages held per interval) or ``"ramp"`` (the main planner's default:
         each voltage ramps linearly across an interval, continuous in time; the plan's
@@ -361,7 +363,7 @@ class Replanner:
         self._stop_check = (MeshCheck(problem.robot, STOP_INTERVALS, ppi, backend=check_backend, jit=True)
                             if self.ramp else self.checker.with_intervals(STOP_INTERVALS))
         self._v_max = speed_bound_m_s(problem.robot)
-        self._point = self._followed = None
+        self._point = self._converged = self._followed = None
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         t0 = time.perf_counter()
         job = self._job(problem)                # with its start's escape, if it is inside its own circles
@@ -403,12 +405,16 @@ class Replanner:
                              robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
 
     # ----------------------------------------------------------------- solving
-    def _keep(self, sol) -> None:
+    def _keep(self, sol, stopped: bool = False) -> None:
+        """Keep ``sol``'s primal-dual point as the next warm start; a converged one also as
+        :attr:`_converged` (``stopped``: an iterate a deadline stopped, resumed only under a deadline)."""
         self._point = tuple(np.asarray(sol[k], float).ravel() for k in ("x", "lam_x", "lam_g"))
+        if not stopped:
+            self._converged = self._point
 
     def reset(self) -> None:
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
-        self._point = self._first_point
+        self._point = self._converged = self._first_point
         self._followed, self._kept_last = None, True
 
     def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:
@@ -711,9 +717,9 @@ class Replanner:
     def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None) -> ReplanResult:
         """One update's solve from the kept point (advanced by ``warm_shift_s`` [s]); ``shift_s``: how
         far the start is along the previous plan returned (the shifted fallback's), ``t_end``: the deadline."""
-        x, lam_x, lam_g = self._point
+        x, lam_x, lam_g = self._point if t_end is not None else self._converged
         b = self._bounds(job, float(self.nlp.unpack(x)["T"]))
-        if warm_shift_s:
+        if warm_shift_s and x is self._point[0]:    # (shifted() advances the kept point)
             x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
         if self._clock is not None:
@@ -739,7 +745,7 @@ class Replanner:
             if t_end is not None:
                 if stats.get("return_status") == "User_Requested_Stop":
                     if self.resume_stopped:
-                        self._keep(sol)       # the next update goes on from where this one stopped
+                        self._keep(sol, stopped=True)   # the next update under a deadline goes on from here
                     reason = f"the optimum was not reached by the deadline ({iterations} iterations)"
                 return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
             return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,

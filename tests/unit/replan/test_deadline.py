@@ -127,6 +127,23 @@ def test_a_stopped_solve_is_not_made_again_with_mumps(rp):
     assert rp._warm.stats()["return_status"] == "User_Requested_Stop"
 
 
+def test_an_update_without_a_deadline_starts_from_the_last_converged_point(rp):
+    """A stopped iterate is resumed only under a deadline: without one, the update is the one the
+    last converged point gives (same iterations, same plan), whatever was stopped in between."""
+    first_goal, new_goal = {"x": 1.5, "y": 1.8}, {"x": -0.8, "y": 2.2}
+    rp.reset()
+    rp.update(goal=first_goal)
+    plain = rp.update(goal=new_goal)
+    rp.reset()
+    rp.update(goal=first_goal)
+    stopped = rp.update(goal={"x": 0.5, "y": 2.5}, deadline_ms=1e-6)
+    assert stopped.source != "optimum" and rp._warm.stats()["return_status"] == "User_Requested_Stop"
+    after = rp.update(goal=new_goal)
+    assert after.source == "optimum" and after.status is ReplanStatus.OK
+    assert after.iterations == plain.iterations
+    assert after.duration_s == pytest.approx(plain.duration_s, rel=1e-9)
+
+
 def test_the_budget_forgets_slowly():
     b = DeadlineBudget(iteration_s=0.002, check_s=0.004, stop_s=0.003)
     assert b.reserve_s() == pytest.approx(0.002 + 2 * 0.004 + 0.003 + 1e-3)
