@@ -24,7 +24,7 @@ Each run's footprint is measured against the circles' true motion
 (:func:`planner.sim.opponents.footprint_contact`): collisions (times a footprint starts to overlap a
 circle) and the smallest clearance.
 
-Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--json]`` (one line per crossing, on
+Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D] [--json]`` (one line per crossing, on
 stderr with ``--json``).
 """
 
@@ -67,19 +67,20 @@ def crossing(rng: np.random.Generator, index: int) -> tuple[dict, RandomOpponent
 
 
 def _contact(result, truth, R) -> dict:
-    return footprint_contact(result.t_s, result.pose[:, :2], truth, R)
+    return footprint_contact(result.t_s, result.pose[:, :2], truth, R, arrival_s=result.reference_duration_s)
 
 
-def run_one(path: Path, truth, intervals: int) -> dict:
+def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None) -> dict:
     """The three drives of one crossing."""
     problem = load_problem(path)
     R = problem.robot.footprint_radius_m
     out = {"name": problem.name, "circles": len(truth.at(0.0))}
     t0 = time.perf_counter()
     try:
-        run = simulate_replanning(problem, 50.0, intervals=intervals, truth=truth)
+        run = simulate_replanning(problem, 50.0, intervals=intervals, truth=truth, deadline_ms=deadline_ms)
         s = run.summary()
         out["replan"] = {**run.contact, "arrival_s": run.planned_arrival_s, "p50_ms": s["p50_ms"],
+                         "source_counts": s["source_counts"], "outcomes": s["outcomes"],
                          "p99_ms": s["p99_ms"], "max_ms": s["max_ms"], "verified_fraction": s["verified_fraction"],
                          "final_position_error_m": run.result.final_position_error_m,
                          "saturation_time_s": run.result.saturation_time_s,
@@ -111,6 +112,8 @@ def summarise(rows: list) -> dict:
         out[kind] = {"ran": len(ok), "errors": len(rows) - len(ok),
                      "crossings_with_collision": sum(r["collisions"] > 0 for r in ok),
                      "collisions": sum(r["collisions"] for r in ok),
+                     "crossings_with_collision_before_arrival": sum(
+                         r["collisions"] - r["collisions_after_arrival"] > 0 for r in ok),
                      "min_clearance_m": float(min(r["min_clearance_m"] for r in ok)),
                      "arrival_median_s": float(np.median([r["arrival_s"] for r in ok])),
                      "saturation_time_median_s": float(np.median([r["saturation_time_s"] for r in ok])),
@@ -120,12 +123,15 @@ def summarise(rows: list) -> dict:
             out[kind].update(solve_p50_ms_median=float(np.median([r["p50_ms"] for r in ok])),
                              solve_p99_ms_max=float(max(r["p99_ms"] for r in ok)),
                              solve_max_ms=float(max(r["max_ms"] for r in ok)),
-                             verified_fraction_min=float(min(r["verified_fraction"] for r in ok)))
+                             verified_fraction_min=float(min(r["verified_fraction"] for r in ok)),
+                             source_counts={k: sum(r["source_counts"][k] for r in ok)
+                                            for k in ("optimum", "shifted", "stop")})
     return out
 
 
 def _line(r: dict) -> str:
-    return (f"{r['collisions']} collisions, clearance {1e3 * r['min_clearance_m']:.0f} mm, "
+    return (f"{r['collisions']} collisions ({r['collisions_after_arrival']} after arrival), "
+            f"clearance {1e3 * r['min_clearance_m']:.0f} mm, "
             f"arrival {r['arrival_s']:.2f} s, slip {r['slip_time_s']:.2f} s ({r['wall_s']:.0f} s wall)")
 
 
@@ -134,6 +140,8 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--intervals", type=int, default=30, help="the re-planner's mesh (default 30, degree-3 Radau)")
+    ap.add_argument("--deadline-ms", type=float, default=None,
+                    help="each re-plan's deadline [ms] (default: none; each re-plan runs to convergence)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -143,14 +151,16 @@ def main() -> None:
             data, truth = crossing(rng, k)
             path = Path(tmp) / f"opponents_{k}.yaml"
             path.write_text(yaml.safe_dump(data))
-            rows.append(run_one(path, truth, args.intervals))
+            rows.append(run_one(path, truth, args.intervals, args.deadline_ms))
             r = rows[-1]
             print(f"{r['name']}: {r['circles']} circles; " + "; ".join(
                 f"{kind} " + (r[kind]["error"][:60] if "error" in r[kind] else _line(r[kind]))
                 for kind in ("replan", "once", "kinematic")), flush=True, file=sys.stderr if args.json else sys.stdout)
     report = {"machine": f"{platform.node()} ({platform.processor() or platform.machine()})",
               "command": f"python benchmarks/opponents.py --count {args.count} --seed {args.seed} "
-                         f"--intervals {args.intervals}", "wall_s": time.perf_counter() - t0,
+                         f"--intervals {args.intervals}"
+                         + ("" if args.deadline_ms is None else f" --deadline-ms {args.deadline_ms:g}"),
+              "wall_s": time.perf_counter() - t0,
               "summary": summarise(rows), "crossings": rows}
     if args.json:
         print(json.dumps(report, indent=1))

@@ -12,7 +12,8 @@ from planner.sim.problems import PLAN_KINDS, replanned, simulate_problem
 def register_cli(subparsers) -> None:
     """Add ``simulate`` to an ``argparse`` subparsers object (``func=`` the handler).
 
-    ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--replan-hz HZ [--replan-intervals N]]
+    ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--replan-hz HZ [--replan-intervals N]
+    [--replan-deadline-ms D]]
     [--json] [--plot DIR]``
     """
     p = subparsers.add_parser("simulate", help="execute a problem's motion or tracking reference closed loop "
@@ -28,6 +29,9 @@ def register_cli(subparsers) -> None:
                    help="mesh intervals of the re-planner (default 30)")
     p.add_argument("--replan-control", choices=["hold", "ramp"], default="hold",
                    help="the re-planner's voltages: held per interval (default) or ramped")
+    p.add_argument("--replan-deadline-ms", type=float, default=None, metavar="D",
+                   help="each re-plan returns within D ms (the optimum, else the previous plan shifted, "
+                        "else a stop, which is not followed; default: no deadline)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--plot", metavar="DIR", help="write commanded-vs-actual PNGs into DIR")
     p.set_defaults(func=cli_simulate)
@@ -46,7 +50,7 @@ def cli_simulate(args) -> int:
         text = result.describe()
     else:
         run = replanned(problem, args.plan, hz, getattr(args, "replan_intervals", 30),
-                        getattr(args, "replan_control", "hold"))
+                        getattr(args, "replan_control", "hold"), getattr(args, "replan_deadline_ms", None))
         result = run.result
         rep = {"problem": problem.name, "plan": "optimal", **result.summary(), "replan": run.summary()}
         text = run.describe()

@@ -29,8 +29,6 @@ import time
 
 import numpy as np
 
-from planner.check.field import check_field
-from planner.check.verdict import verify
 from planner.errors import InfeasibleProblem
 from planner.ocp.field_limits import ObstacleSlot
 from planner.ocp.transcription import Collocation
@@ -39,34 +37,28 @@ from planner.problem.layout import CircleObstacle
 from planner.replan.check import MeshCheck
 from planner.replan.deadline import (
     STOP_INTERVALS,
-    DeadlineBudget,
     WallClockStop,
-    limits_kept,
-    shifted_schedule,
     stop_sweep,
-    stopping_plan,
 )
 from planner.replan.escape import (
     EscapeBoundary,
     EscapeSlot,
-    check_escape,
     check_later_points,
     escape_notes,
-    escape_samples,
     overlapped_circles,
     plan_escape,
     reference_limits,
     renamed,
     without_circles,
 )
+from planner.replan.fallback import FallbackMixin
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
-from planner.replan.seeding import checked_first_plan, guess_from_plan, plan_segment_durations_s
+from planner.replan.seeding import checked_first_plan, plan_segment_durations_s
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
+from planner.replan.starts import ESCAPE_STRETCH, StartsMixin
+from planner.replan.verdicts import VerdictsMixin
 from planner.replan.waypoints import replan_waypoints
-from planner.robot.model import HEADING, TWIST, to_world
-from planner.solve.attempt import guess_from_motion, guess_from_result
-from planner.solve.backoff import tightened_scales
 from planner.solve.compiled import Job, Planner
 from planner.solve.options import SolverOptions
 from planner.solve.preflight import check_boundaries, duration_lower_bound_s, speed_bound_m_s
@@ -110,18 +102,6 @@ def held_planner(problem: Problem, options: SolverOptions | None = None, extra_l
     return planner
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True)
-class _Checked:
-    """What the back-off reads of one checked solve (:func:`planner.solve.backoff.tightened_scales`)."""
-
-    nlp: object
-    intervals: int
-    sim: object
-    check: object
-    phase_times_s: np.ndarray
-    interval_scale: dict | None = None
-
-
 @dataclasses.dataclass(frozen=True)
 class _Solvers:
     """One compiled NLP of the re-planner with its warm and cold solvers and its deadline clock."""
@@ -153,11 +133,6 @@ class _LazyCold:
 
 #: The re-planner's default mesh is Hermite-Simpson from this many intervals on (degree-3 Radau below).
 HS_FROM_INTERVALS = 60
-#: An escaping plan's duration is taken to be at most this many times the kept plan's when the
-#: reference escape's acceleration is set for held voltages (:func:`~planner.replan.escape.held_share`).
-ESCAPE_STRETCH = 1.5
-
-
 class ReplanJob(Job):
     """A :class:`Job` of the re-planner: with ``escape_slots`` its obstacle places are
     :class:`~planner.replan.escape.EscapeSlot` s, and its attribute ``escape``
@@ -183,7 +158,7 @@ class ReplanJob(Job):
         return EscapeBoundary(**{f.name: getattr(b, f.name) for f in dataclasses.fields(b)}, escape_slots=places)
 
 
-class Replanner:
+class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
     """Re-plans one robot's motion with new start and goal states on one compiled NLP.
 
     Parameters
@@ -336,23 +311,9 @@ class Replanner:
         self._fixed = tuple(o for o in layout.obstacles if not (max_obstacles and isinstance(o, CircleObstacle)))
         self.obstacles = circle_obstacles((o for o in layout.obstacles if o not in self._fixed), max_obstacles)
         self.waypoints = layout.waypoints
-        job = self._job(problem, None)          # the plain places: the NLP's rows
-        self.nlp = self.planner.nlp(self.method, job.constraints)
         self.solver_name = solver
         self.tol = float(tol)
-        self._clock = WallClockStop(self.nlp.shapes) if solver.startswith("ipopt") else None
-        self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol, callback=self._clock)
-        self._cold = build_cold_solver(self.nlp, self.options, solver)
-        self._plain = _Solvers(self.nlp, self._warm, self._cold, self._clock)
-        self.escape_nlp, self._escaping = None, None
-        if self.escape and self.max_obstacles:   # the same NLP with places that a start inside relaxes
-            places = ReplanJob(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True,
-                               escape_slots=True)
-            self.escape_nlp = self.planner.nlp(self.method, places.constraints)
-            clock = WallClockStop(self.escape_nlp.shapes) if solver.startswith("ipopt") else None
-            self._escaping = _Solvers(self.escape_nlp, build_solver(self.escape_nlp, self.options, solver,
-                                                                    tol=self.tol, callback=clock),
-                                      _LazyCold(self.escape_nlp, self.options, solver), clock)
+        self._build_solvers(problem, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
@@ -365,6 +326,37 @@ class Replanner:
         self._v_max = speed_bound_m_s(problem.robot)
         self._point = self._converged = self._followed = None
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
+        self._first_solve(problem, first_plan)
+
+    def _build_solvers(self, problem: Problem, solver: str) -> None:
+        """Compile the NLP of the updates with its warm and cold solvers and its deadline clock, and
+        (with escape and places) the escape's NLP, whose cold solver is built when first used."""
+        job = self._job(problem, None)          # the plain places: the NLP's rows
+        self.nlp = self.planner.nlp(self.method, job.constraints)
+        self._clock = WallClockStop(self.nlp.shapes) if solver.startswith("ipopt") else None
+        self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol, callback=self._clock)
+        self._cold = build_cold_solver(self.nlp, self.options, solver, callback=self._clock)
+        self._plain = _Solvers(self.nlp, self._warm, self._cold, self._clock)
+        self.escape_nlp, self._escaping = None, None
+        if self.escape and self.max_obstacles:   # the same NLP with places that a start inside relaxes
+            places = ReplanJob(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True,
+                               escape_slots=True)
+            self.escape_nlp = self.planner.nlp(self.method, places.constraints)
+            clock = WallClockStop(self.escape_nlp.shapes) if solver.startswith("ipopt") else None
+            self._escaping = _Solvers(self.escape_nlp, build_solver(self.escape_nlp, self.options, solver,
+                                                                    tol=self.tol, callback=clock),
+                                      _LazyCold(self.escape_nlp, self.options, solver), clock)
+
+    def _first_solve(self, problem: Problem, first_plan) -> None:
+        """The first (cold) solve: from ``first_plan`` if given and it converges, else from the cubic
+        (else, for a start inside the problem's own circles, from the escape's guess); keeps its point
+        and measures the deadline's budget.
+
+        Raises
+        ------
+        InfeasibleProblem
+            None of them converged.
+        """
         t0 = time.perf_counter()
         job = self._job(problem)                # with its start's escape, if it is inside its own circles
         with self._on(job):
@@ -385,24 +377,6 @@ class Replanner:
         self._first_point = self._point
         self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
         self.budget = self._measured_budget(job, first[0], iteration_s)
-
-    def _measured_budget(self, job: Job, sol, iteration_s: float) -> DeadlineBudget:
-        """A :class:`DeadlineBudget` from one check of the first plan and one stop from its middle."""
-        v = self.nlp.unpack(sol["x"])
-        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        t0 = time.perf_counter()
-        sim, _ = self._checked(job, times, v["U"], self._start_voltages(v))
-        t1 = time.perf_counter()
-        self._stopping(job, sim.states[len(sim.states) // 2])
-        return DeadlineBudget(iteration_s=iteration_s, check_s=t1 - t0, stop_s=time.perf_counter() - t1)
-
-    def _stopping(self, job: Job, x0):
-        """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins."""
-        robot, m = self.problem.robot, self.problem.settings.margins
-        # the least wheel's static limit (the stop's rows are one number; its check measures each wheel's)
-        traction = float(robot.traction_limits_N.min()) * (1.0 - m.friction) if self.planner.cset.traction else None
-        return stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
-                             robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
 
     # ----------------------------------------------------------------- solving
     def _keep(self, sol, stopped: bool = False) -> None:
@@ -432,93 +406,6 @@ class Replanner:
             yield
         finally:
             self.nlp, self._warm, self._cold, self._clock = saved
-
-    def _escape_fallback(self, job: Job, T_s: float):
-        """The cold solves of an escape whose warm solve failed: from the escape's guess
-        (:meth:`_escape_solve`), kept when its duration is within :data:`ESCAPE_STRETCH` of ``T_s``
-        (the kept plan's); else also from the cubic (:meth:`_cold_solve`), the shorter of the two
-        that converge. ``(sol, stats)``, the iterations summed."""
-        sol, stats = self._escape_solve(job, T_s)
-        its = int(stats.get("iter_count", 0))
-        if converged(stats) and float(self.nlp.unpack(sol["x"])["T"]) <= ESCAPE_STRETCH * T_s:
-            return sol, stats
-        sol2, stats2 = self._cold_solve(job)
-        its += int(stats2.get("iter_count", 0))
-        if converged(stats2) and (not converged(stats) or float(sol2["f"]) < float(sol["f"])):
-            sol, stats = sol2, stats2
-        return sol, {**stats, "iter_count": its}
-
-    def _escape_solve(self, job: Job, T_s: float):
-        """IPOPT (the cold solver) from the escape's guess (:func:`~planner.replan.escape.escape_samples`:
-        the NLP's reference until it is out, then a cubic to the goal in the rest of ``T_s``):
-        ``(sol, stats)``."""
-        e = job.escape
-        t_out = 1.2 * max(e.nlp_exit_s)
-        samples = escape_samples(e, job.problem, t_out, max(T_s - t_out, 0.3 * T_s))
-        T = float(samples.t[-1])
-        b = self._bounds(job, T)
-        X, U = self.nlp.model.guess_from_motion(samples)
-
-        def interp(Y):
-            return lambda tt: np.column_stack([np.interp(tt, samples.t, Y[:, i]) for i in range(Y.shape[1])])
-
-        sol = self._cold(x0=self.nlp.guess(T, interp(X), interp(U)), **b)
-        return sol, self._cold.stats()
-
-    def _cold_solve(self, job: Job):
-        """IPOPT from the cubic guess of ``job``'s boundary conditions: ``(sol, stats)``. Among moving
-        circles, when that fails, from the main planner's plan among them frozen where they meet
-        (:func:`planner.solve.moving.frozen_plans`: the cubic runs through them, and IPOPT fails
-        from it on most random crossings measured)."""
-        T = max(job.cubic().duration_s, 0.05)
-        b = self._bounds(job, T)
-        x0 = guess_from_motion(self.nlp, job.cubic(), T, 0.0, b["p"])
-        sol = self._cold(x0=x0, **b)
-        stats = self._cold.stats()
-        if not converged(stats) and job.layout.moving_obstacles:
-            from planner.solve.moving import frozen_plans
-
-            best = None   # the shortest of the plans from each slack time's frozen plan
-            for plan in frozen_plans(job, self.method, 3):
-                b = self._bounds(job, plan.duration_s)
-                cand = self._cold(x0=guess_from_result(self.nlp, plan, b["p"]), **b)
-                cand_stats = self._cold.stats()
-                if converged(cand_stats) and (best is None or float(cand["f"]) < float(best[0]["f"])):
-                    best = (cand, cand_stats)
-            if best is not None:
-                sol, stats = best
-        return sol, stats
-
-    def _seeded_solve(self, job: Job, plan):
-        """IPOPT (the cold solver's options) from ``plan`` interpolated onto the mesh, each segment of
-        the plan on its phase (:func:`~planner.replan.seeding.guess_from_plan`): ``(sol, stats)``."""
-        T = float(plan.duration_s)
-        counts = np.asarray(self.method.phase_counts)
-        alpha = None
-        if len(counts) > 1:    # each phase's intervals share the plan's duration of that segment
-            alpha = np.repeat(plan_segment_durations_s(plan) / counts, counts) / T
-        b = self._bounds(job, T)
-        sol = self._cold(x0=guess_from_plan(self.nlp, plan, alpha), **b)
-        return sol, self._cold.stats()
-
-    def shifted(self, dt_s: float) -> np.ndarray:
-        """The kept primal point advanced by ``dt_s`` [s]: the remaining motion on the same mesh."""
-        v = self.nlp.unpack(self._point[0])
-        T = v["T"]
-        T_new = max(T - dt_s, 0.5 * T)
-        tk, tc = self.nlp.node_times(T)
-        t_all = np.concatenate([tk, tc])
-        order = np.argsort(t_all, kind="stable")
-        ts, Xs = t_all[order], np.vstack([v["X"], v["Xc"]])[order]
-        U, times = v["U"], np.concatenate([[0.0], np.cumsum(v["H"])])
-
-        def state_at(t):
-            return np.column_stack([np.interp(t + dt_s, ts, Xs[:, i]) for i in range(Xs.shape[1])])
-
-        def control_on(t):
-            return U[np.clip(np.searchsorted(times, t + dt_s, side="right") - 1, 0, len(U) - 1)]
-
-        return self.nlp.guess(T_new, state_at, control_on)
 
     def _job(self, problem: Problem, escape=False) -> ReplanJob:
         """The :class:`ReplanJob` of ``problem`` on the re-planner's NLP structure (obstacle slots,
@@ -714,6 +601,19 @@ class Replanner:
         self._kept_last = True
         return self._noted(res, job)
 
+    @contextlib.contextmanager
+    def _clocked(self, stop_at_s: float):
+        """IPOPT's solves (warm and cold) stop at the first iteration that ends after ``stop_at_s``
+        (``time.perf_counter()`` [s]) inside the block (:class:`~planner.replan.deadline.WallClockStop`)."""
+        if self._clock is None:
+            yield
+            return
+        self._clock.reset(stop_at_s)
+        try:
+            yield
+        finally:
+            self._clock.stop_at_s = math.inf
+
     def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None) -> ReplanResult:
         """One update's solve from the kept point (advanced by ``warm_shift_s`` [s]); ``shift_s``: how
         far the start is along the previous plan returned (the shifted fallback's), ``t_end``: the deadline."""
@@ -722,14 +622,12 @@ class Replanner:
         if warm_shift_s and x is self._point[0]:    # (shifted() advances the kept point)
             x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
-        if self._clock is not None:
+        stop_at = math.inf
+        if self._clock is not None and t_end is not None:
             shifted = self._followed is not None and bool(shift_s) and not job.problem.field_layout.waypoints
-            self._clock.reset(math.inf if t_end is None else t_end - self.budget.reserve_s(shifted))
-        try:
+            stop_at = t_end - self.budget.reserve_s(shifted)
+        with self._clocked(stop_at):
             sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
-        finally:
-            if self._clock is not None:
-                self._clock.stop_at_s = math.inf
         stats = self._warm.stats()
         iterations, fell_back = int(stats.get("iter_count", 0)), False
         if self._clock is not None and self._clock.calls > 1:
@@ -737,6 +635,11 @@ class Replanner:
         if not converged(stats) and self.fallback and t_end is None:
             sol, stats = (self._cold_solve(job) if job.escape is None
                           else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"])))
+            iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
+        elif (not converged(stats) and self.fallback and job.escape is None
+              and stats.get("return_status") != "User_Requested_Stop" and time.perf_counter() < stop_at):
+            with self._clocked(stop_at):    # time left under the deadline: the cubic's cold solve, on the same clock
+                sol, stats = self._cold_solve(job, frozen=False)
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
         t2 = time.perf_counter()
         timings = {"bounds": t1 - t0, "solve": t2 - t1, "check": 0.0}
@@ -757,139 +660,13 @@ class Replanner:
             return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}")
         return res
 
-    def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
-                           why: str) -> ReplanResult:
-        """The shifted previous plan if it verifies, else the fastest stop (``update(deadline_ms=)``)."""
-        t1 = time.perf_counter()
-        x0 = job.x_start(self.nlp.model)
-        common = {"iterations": iterations, "timings_s": timings}
-        sched = None
-        if self._followed is not None and shift_s and not job.problem.field_layout.waypoints:
-            sched = shifted_schedule(*self._followed, float(shift_s), self.method.intervals)
-        if sched is not None:
-            sim, ver = self._checked(job, *sched)
-            self.budget.observe("check", time.perf_counter() - t1)
-            if ver.verified:
-                timings["check"] = time.perf_counter() - t1
-                timings["total"] = time.perf_counter() - t0
-                return ReplanResult(status=ReplanStatus.OK, reason=why, duration_s=float(sched[0][-1]),
-                                    verified=True, solve_time_s=timings["total"], times_s=sched[0],
-                                    voltages_V=sched[1], t_s=sim.t_s, states=sim.states,
-                                    accelerations=sim.accelerations, check=ver, source="shifted", **common)
-            why = f"{why}; the shifted plan: {'; '.join(ver.reasons)}"
-        t2 = time.perf_counter()
-        stop = self._stopping(job, x0)
-        self.budget.observe("stop", time.perf_counter() - t2)
-        timings["check"] = time.perf_counter() - t1
-        timings["total"] = time.perf_counter() - t0
-        if stop is None:
-            return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; no stop keeps the limits from here",
-                                solve_time_s=timings["total"], **common)
-        times, U, sim, ver = stop
-        kept = limits_kept(ver, self.options.tolerances.ratio)
-        return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; a stop (reaches no goal)",
-                            duration_s=float(times[-1]), verified=kept, solve_time_s=timings["total"],
-                            times_s=times, voltages_V=U, t_s=sim.t_s, states=sim.states,
-                            accelerations=sim.accelerations, check=ver, source="stop", **common)
 
-    def _start_voltages(self, v: dict):
-        """A ramped plan's voltages at its start [V] (N,) (a state of the ramp model), else None."""
-        return np.asarray(v["X"], float)[0, 6:] if self.ramp else None
 
-    def _plan_controls(self, v: dict) -> dict:
-        """The result's control fields: held voltages, or a ramp's node voltages and slew rates."""
-        if not self.ramp:
-            return {"voltages_V": v["U"]}
-        nodes = np.asarray(v["X"], float)[:, 6:]                # (K+1, N) [V]
-        return {"voltages_V": nodes[:-1], "node_voltages_V": nodes, "slew_V_s": np.asarray(v["U"], float)}
 
-    def _result(self, job: Job, sol, t0: float, timings: dict, iterations: int, fell_back: bool,
-                t_end: float | None = None) -> ReplanResult:
-        v = self.nlp.unpack(sol["x"])
-        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, **self._plan_controls(v),
-                  "fallback": fell_back, "source": "optimum", "waypoint_times_s": self._waypoint_times(times)}
-        if not self.check:
-            t, X, acc = self._mesh_states(v)
-            timings["total"] = time.perf_counter() - t0
-            return ReplanResult(status=ReplanStatus.OK, reason="check off", verified=False, t_s=t, states=X,
-                                accelerations=acc, solve_time_s=timings["total"], timings_s=timings, **common)
-        t1 = time.perf_counter()
-        sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
-        self.budget.observe("check", time.perf_counter() - t1)
-        room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
-        if not ver.verified and self.backoff and room:
-            backed = self._backed_off(job, sol, sim, ver, times)
-            if backed is not None:
-                sol, v, times, sim, ver = backed
-                common.update(duration_s=v["T"], times_s=times, waypoint_times_s=self._waypoint_times(times),
-                              **self._plan_controls(v))
-                self._keep(sol)
-        timings["check"] = time.perf_counter() - t1
-        timings["total"] = time.perf_counter() - t0
-        status = ReplanStatus.OK if ver.verified else ReplanStatus.UNVERIFIED
-        return ReplanResult(status=status, reason="; ".join(ver.reasons), verified=ver.verified, t_s=sim.t_s,
-                            states=sim.states, accelerations=sim.accelerations, check=ver,
-                            solve_time_s=timings["total"], timings_s=timings, **common)
 
-    def _waypoint_times(self, times) -> tuple:
-        """When a plan of switching times ``times`` [s] reaches each waypoint (its phases' starts) [s]."""
-        return tuple(float(t) for t in np.asarray(times, float)[self.method.phase_starts[1:-1]])
 
-    def _checked(self, job: Job, times, controls, start_voltages_V=None):
-        """The dense re-simulation of the plan's controls (held voltages, or a ramp's slew rates from its
-        start voltages) and its verdict over the job's constraint list."""
-        x0 = job.x_start(self.nlp.model)[:6]
-        if self.ramp and start_voltages_V is not None:
-            sim = self.checker.run(np.concatenate([x0, start_voltages_V]), times, controls)
-        else:
-            sim = (self.checker if not self.ramp else self._stop_check.with_intervals(len(controls))).run(
-                x0, times, controls)
-        g = job.problem.goal
-        phase_times = np.asarray(times, float)[self.method.phase_starts]
-        ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
-                     self.options.tolerances, self.checker.description, job.problem.field, phase_times)
-        escape = getattr(job, "escape", None)
-        if escape is None:
-            ver = check_field(ver, sim, job.problem, phase_times, self.options.tolerances)
-        else:   # the circles the start was inside by the escape's rule, the rest as always
-            ver = check_field(ver, sim, without_circles(job.problem, escape.circles), phase_times,
-                              self.options.tolerances)
-            ver = check_escape(ver, sim, escape, self.options.tolerances)
-        return sim, ver
 
-    def _backed_off(self, job: Job, sol, sim, ver, times):
-        """One warm re-solve with the limits the check found exceeded tightened where they were;
-        ``(sol, values, times, sim, verdict)`` when it converges and verifies, else None."""
-        probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
-                         phase_times_s=np.asarray(times, float)[self.method.phase_starts])
-        scale = tightened_scales(job, probe)
-        if scale is None:
-            return None
-        b = self._bounds(job, float(times[-1]), scale)
-        sol2 = self._warm(x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], **b)
-        if not converged(self._warm.stats()):
-            return None
-        v = self.nlp.unpack(sol2["x"])
-        times2 = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        sim2, ver2 = self._checked(job, times2, v["U"], self._start_voltages(v))
-        return (sol2, v, times2, sim2, ver2) if ver2.verified else None
 
-    def _mesh_states(self, v: dict):
-        """Mesh and collocation states of a solution, sorted in time, and their world accelerations."""
-        tk, tc = self.nlp.node_times(v["T"], v["H"] / v["H"].sum())
-        t_all = np.concatenate([tk, tc])
-        order = np.argsort(t_all, kind="stable")
-        X = np.vstack([v["X"], v["Xc"]])[order]
-        t = t_all[order]
-        times = np.concatenate([[0.0], np.cumsum(v["H"])])
-        U = v["U"][np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(v["U"]) - 1)]
-        robot = self.problem.robot
-        if self.ramp:                      # the voltages are states: the ramp's value at each point
-            X, U = X[:, :6], X[:, 6:]
-        xdot = robot.f(X, U)
-        acc = to_world(X[:, HEADING], robot.body_acceleration(X[:, TWIST], xdot[:, TWIST]))
-        return t, X, acc
 
 
 __all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "circle_obstacles",

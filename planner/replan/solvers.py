@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from planner.linsolve.kkt import converged
+from planner.linsolve.kkt import LDL_MAX_ITER_KEY, converged
 from planner.solve.options import SolverOptions
 
 #: The variants :func:`build_solver` knows.
@@ -66,6 +66,13 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound
 #: 1.0010 at 1e-6; 100 % verified either way (README).
 WARM_TOL = 1e-4
 
+#: IPOPT's iteration limit of a warm update (the cold solves keep ``SolverOptions.max_iter``): a warm
+#: start that needs more is no warm start, and the update goes on to the cold fallback. Without it a
+#: new crossing warm-started from a plan across the field ran 300 iterations with the LDLᵀ, then up
+#: to 1,500 more with MUMPS, before its cold solve (``opponents`` under a deadline: updates of 15 to
+#: 110 s).
+WARM_MAX_ITER = 200
+
 
 def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None, tol: float = WARM_TOL) -> dict:
     """The ``nlpsol`` options of IPOPT, for a warm restart (IPOPT's ``tol``: ``tol``) or a cold solve
@@ -73,16 +80,21 @@ def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None
     base = options.ipopt()
     ip = {**base["ipopt"], **(WARM_IPOPT if warm else {})}
     if warm:
-        ip = {**ip, "tol": float(tol), "acceptable_tol": max(float(tol), ip.get("acceptable_tol", 0.0))}
+        ip = {**ip, "tol": float(tol), "acceptable_tol": max(float(tol), ip.get("acceptable_tol", 0.0)),
+              "max_iter": min(int(ip.get("max_iter", WARM_MAX_ITER)), WARM_MAX_ITER)}
+        if LDL_MAX_ITER_KEY in base:
+            base = {**base, LDL_MAX_ITER_KEY: min(int(base[LDL_MAX_ITER_KEY]), WARM_MAX_ITER)}
     return {**base, "expand": options.expand if expand is None else expand, "ipopt": ip}
 
 
-def build_cold_solver(nlp, options: SolverOptions, variant: str) -> ca.Function:
+def build_cold_solver(nlp, options: SolverOptions, variant: str, callback: ca.Callback | None = None) -> ca.Function:
     """The cold IPOPT solver (first solve, fallbacks) that goes with ``variant``: not expanded for
-    ``ipopt-assembled``, else as ``options`` say."""
+    ``ipopt-assembled``, else as ``options`` say; ``callback``: IPOPT's ``iteration_callback`` (a
+    deadline's :class:`~planner.replan.deadline.WallClockStop`; the IPOPT variants only)."""
+    stop = {} if callback is None or not variant.startswith("ipopt") else {"iteration_callback": callback}
     if variant == "ipopt-assembled":
-        return nlp.solver(ipopt_options(options, warm=False, expand=False), assembled=True)
-    return nlp.solver(ipopt_options(options, warm=False))
+        return nlp.solver({**ipopt_options(options, warm=False, expand=False), **stop}, assembled=True)
+    return nlp.solver({**ipopt_options(options, warm=False), **stop})
 
 
 def _problem(nlp, options: SolverOptions) -> dict:
@@ -139,4 +151,4 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt", tol: float
     raise ValueError(f"solver must be one of {VARIANTS}, got {variant!r}")
 
 
-__all__ = ["VARIANTS", "WARM_IPOPT", "WARM_TOL", "build_solver", "converged", "ipopt_options"]
+__all__ = ["VARIANTS", "WARM_IPOPT", "WARM_MAX_ITER", "WARM_TOL", "build_solver", "converged", "ipopt_options"]

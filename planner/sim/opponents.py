@@ -155,7 +155,7 @@ class RandomOpponents:
         return self.xy[i] + self.v[i] * frac
 
 
-def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float) -> dict:
+def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: float = float("inf")) -> dict:
     """The footprint's clearance from the truth's circles along a run.
 
     Parameters
@@ -165,24 +165,28 @@ def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float) -> dict:
         The robot's positions [m].
     truth : PredictedMotion or RandomOpponents
     footprint_radius_m : float
+    arrival_s : float
+        When the robot reached its goal [s]: the collisions that begin later are also counted apart.
 
     Returns
     -------
     dict
         ``min_clearance_m`` (``inf`` without circles; negative: overlap), ``collisions`` (the
         times, over all circles, that the footprint starts to overlap one, an overlap at ``t = 0``
-        counted), ``overlap_s`` (time spent overlapping any circle) [s].
+        counted), ``collisions_after_arrival`` (those of them that begin after ``arrival_s``),
+        ``overlap_s`` (time spent overlapping any circle) [s].
     """
     t = np.asarray(t_s, float)
     c = truth.centers(t)
     if c.shape[1] == 0:
-        return {"min_clearance_m": float("inf"), "collisions": 0, "overlap_s": 0.0}
+        return {"min_clearance_m": float("inf"), "collisions": 0, "collisions_after_arrival": 0, "overlap_s": 0.0}
     gap = np.hypot(*(np.asarray(xy_m, float)[:, None, :] - c).transpose(2, 0, 1)) - truth.radii_m[None] \
         - float(footprint_radius_m)
     inside = gap < 0.0
-    starts = inside[0].sum() + np.sum(inside[1:] & ~inside[:-1])
+    began = np.vstack([inside[:1], inside[1:] & ~inside[:-1]])     # (n, K): an overlap begins at t[i]
     dt = np.diff(t, append=t[-1])
-    return {"min_clearance_m": float(gap.min()), "collisions": int(starts),
+    return {"min_clearance_m": float(gap.min()), "collisions": int(began.sum()),
+            "collisions_after_arrival": int(began[t > float(arrival_s)].sum()),
             "overlap_s": float(np.sum(dt * inside.any(axis=1)))}
 
 

@@ -96,15 +96,18 @@ class ReplanHook:
     truth : PredictedMotion or RandomOpponents, optional
         Moving circles: each re-plan is told where they are and how they move at its time
         (``truth.at(t)``, ``update(obstacles=...)``).
+    deadline_ms : float, optional
+        Each re-plan's deadline [ms] (``update(deadline_ms=)``); None: none.
     """
 
     def __init__(self, robot, replanner, period: int, dt_s: float, first_duration_s: float, *,
                  feedforward: float = 0.0, accept=ACCEPTED, speed_allowed: float = 1.0,
-                 max_delay_s: float = math.inf, truth=None):
+                 max_delay_s: float = math.inf, truth=None, deadline_ms: float | None = None):
         self.robot, self.replanner = robot, replanner
         self.period, self.dt, self.ff, self.accept = int(period), float(dt_s), float(feedforward), tuple(accept)
         self.speed_allowed, self.max_delay_s = float(speed_allowed), float(max_delay_s)
         self.truth = truth
+        self.deadline = {} if deadline_ms is None else {"deadline_ms": float(deadline_ms)}
         self.arrival_s = float(first_duration_s)   # end of the followed plan [s]
         self.accepted_s = 0.0                      # start of the followed plan [s]
         self.converged_s = 0.0                     # start of the re-planner's kept solution [s]
@@ -129,7 +132,8 @@ class ReplanHook:
         """Re-plan from the measured state; an accepted plan rewrites the rows ``k:`` in place."""
         t = k * self.dt
         seen = {} if self.truth is None else {"obstacles": list(self.truth.at(t))}
-        res = self.replanner.update(start=self.measured_state(pose, wheel_speeds), shift_s=t - self.converged_s, **seen)
+        res = self.replanner.update(start=self.measured_state(pose, wheel_speeds), shift_s=t - self.converged_s,
+                                    **seen, **self.deadline)
         solved = (res.status in ACCEPTED and math.isfinite(res.duration_s) and res.duration_s > 0
                   and bool(np.all(np.isfinite(res.states))))   # an unverified plan whose check diverged is none
         if solved:   # the re-planner keeps every converged solution as its next warm start
@@ -181,7 +185,14 @@ class ReplannedRun:
         End of the followed plan [s] (its start time plus its duration).
     contact : dict or None
         With moving circles, :func:`~planner.sim.opponents.footprint_contact` of the run against
-        their true motion (``min_clearance_m``, ``collisions``, ``overlap_s``); None without.
+        their true motion (``min_clearance_m``, ``collisions``, ``overlap_s``, and
+        ``collisions_after_arrival``: those that began after the planned arrival, the robot at rest
+        on its goal, where it no longer re-plans); None without.
+    sources : tuple of str
+        ``ReplanResult.source`` of each re-plan (``"optimum"``, ``"shifted"``, ``"stop"``, or ``""``
+        without a plan).
+    deadline_ms : float or None
+        Each re-plan's deadline [ms] (None: none).
     """
 
     result: SimulationResult
@@ -197,6 +208,8 @@ class ReplannedRun:
     last_accept_s: float
     planned_arrival_s: float
     contact: dict | None = None
+    sources: tuple = ()
+    deadline_ms: float | None = None
 
     @property
     def updates(self) -> int:
@@ -224,10 +237,10 @@ class ReplannedRun:
                 "statuses": self.status_counts, "outcomes": {o: self.outcomes.count(o) for o in OUTCOMES},
                 "verified_fraction": self.verified_fraction, "projected_starts": self.projected_starts,
                 "first_duration_s": self.first_duration_s, "last_accept_s": self.last_accept_s,
-                "planned_arrival_s": self.planned_arrival_s,
-                **({} if self.contact is None else {"min_clearance_m": self.contact["min_clearance_m"],
-                                                    "collisions": self.contact["collisions"],
-                                                    "overlap_s": self.contact["overlap_s"]})}
+                "planned_arrival_s": self.planned_arrival_s, "deadline_ms": self.deadline_ms,
+                "source_counts": {k: self.sources.count(k) for k in ("optimum", "shifted", "stop")},
+                **({} if self.contact is None else {k: self.contact[k] for k in (
+                    "min_clearance_m", "collisions", "collisions_after_arrival", "overlap_s")})}
 
     def describe(self) -> str:
         """A few human-readable lines (after :meth:`SimulationResult.describe`)."""
@@ -248,7 +261,8 @@ class ReplannedRun:
             f"planned arrival {self.planned_arrival_s:.3f} s",
         ] + ([] if self.contact is None else [
             f"  moving circles: smallest clearance {1e3 * self.contact['min_clearance_m']:.1f} mm, "
-            f"{self.contact['collisions']} collisions ({self.contact['overlap_s']:.3f} s overlapping)"]))
+            f"{self.contact['collisions']} collisions ({self.contact['collisions_after_arrival']} after the "
+            f"arrival; {self.contact['overlap_s']:.3f} s overlapping)"]))
 
 
 def field_truth(problem):
@@ -260,8 +274,8 @@ def field_truth(problem):
 
 def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
-                        control: str = "hold",
-                        max_delay_s: float | None = None, max_overrun_s: float = 1.0, truth=None) -> ReplannedRun:
+                        control: str = "hold", max_delay_s: float | None = None, max_overrun_s: float = 1.0,
+                        truth=None, deadline_ms: float | None = None) -> ReplannedRun:
     """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
 
     See the module docstring for the semantics.
@@ -298,6 +312,12 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
         where they are, a new plan may arrive later than the followed one (``max_delay_s`` default
         ``inf``: a detour is longer), and the run's footprint is measured against their true motion
         (:attr:`ReplannedRun.contact`).
+    deadline_ms : float, optional
+        Each re-plan returns within this many milliseconds [ms] (``Replanner.update(deadline_ms=)``:
+        the optimum if converged and verified in time, else the previous plan shifted, else a stop).
+        A stop is not followed (its status, STOPPING, is not in ``accept``): the robot goes on with
+        the plan it follows. Default None: each re-plan runs to convergence (and falls back to cold
+        solves, which can take seconds; the simulation counts none of their time).
 
     Returns
     -------
@@ -306,12 +326,16 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     Raises
     ------
     SimulationError
-        A bad re-plan rate (before anything is solved), a first plan that failed, or a diverging run.
+        A bad re-plan rate or deadline (before anything is solved), a first plan that failed, or a
+        diverging run.
     InfeasibleProblem, ValueError
         From the :class:`~planner.replan.replanner.Replanner` (no start or goal, first solve failed).
     """
     settings = SimulationSettings() if settings is None else settings
     period = replan_period(settings, replan_hz)
+    if deadline_ms is not None and (isinstance(deadline_ms, bool) or not isinstance(deadline_ms, (int, float))
+                                    or not (math.isfinite(deadline_ms) and deadline_ms > 0)):
+        raise SimulationError(f"the re-plan deadline must be a finite number > 0 ms, got {deadline_ms!r}")
     gains = ControllerGains.for_problem(problem) if gains is None else gains
     truth = field_truth(problem) if truth is None else truth
     if replanner is None:
@@ -326,7 +350,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     hook = ReplanHook(robot, replanner, period, settings.dt_s, T1, feedforward=gains.voltage_feedforward,
                       accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
                       max_delay_s=(period * settings.dt_s if truth is None else math.inf) if max_delay_s is None
-                      else max_delay_s, truth=truth)
+                      else max_delay_s, truth=truth, deadline_ms=deadline_ms)
     hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
     n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
     result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
@@ -342,8 +366,10 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                         verified=tuple(bool(r.verified) for _, r, _ in log),
                         outcomes=tuple(o for _, _, o in log), projected_starts=hook.projected,
                         last_accept_s=hook.accepted_s, planned_arrival_s=hook.arrival_s,
+                        sources=tuple(r.source for _, r, _ in log), deadline_ms=deadline_ms,
                         contact=None if truth is None else footprint_contact(
-                            result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m))
+                            result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
+                            arrival_s=hook.arrival_s))
 
 
 __all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "field_truth", "replan_period",

@@ -81,3 +81,42 @@ def test_the_closed_loop_re_plans_around_the_moving_circles():
     summary = run.summary()
     assert summary["collisions"] == 0 and summary["min_clearance_m"] == run.contact["min_clearance_m"]
     assert summary["updates"] > 50
+
+
+def test_a_collision_that_begins_after_the_arrival_is_counted_apart():
+    R, r, y = 0.09, 0.1, 0.05
+    truth = PredictedMotion([CircleObstacle(center=(0.0, y), radius_m=r)])
+    t = np.linspace(0.0, 2.0, 20001)
+    xy = np.column_stack([t - 1.0, np.zeros_like(t)])
+    begins_s = 1.0 - math.sqrt((r + R) ** 2 - y ** 2)     # the footprint's edge reaches the circle
+    assert footprint_contact(t, xy, truth, R, arrival_s=begins_s - 1e-3)["collisions_after_arrival"] == 1
+    before = footprint_contact(t, xy, truth, R, arrival_s=begins_s + 1e-3)
+    assert before["collisions"] == 1 and before["collisions_after_arrival"] == 0
+
+
+@pytest.mark.parametrize("bad", [0.0, -5.0, math.nan, math.inf, True])
+def test_a_bad_re_plan_deadline_is_refused_before_anything_is_solved(bad):
+    from planner.sim.settings import SimulationError
+
+    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
+    with pytest.raises(SimulationError, match="deadline"):
+        simulate_replanning(problem, replan_hz=50, replanner=object(), deadline_ms=bad)
+
+
+@pytest.mark.slow
+def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified():
+    """A deadline far away gives the same run as none up to the first re-plan that is not OK: under a
+    deadline an unverified optimum is never returned (a stop is, which the loop does not follow)."""
+    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
+    plain = simulate_replanning(problem, replan_hz=50)
+    timed = simulate_replanning(problem, replan_hz=50, deadline_ms=1e7)
+    k = next((i for i, st in enumerate(plain.statuses) if st != "ok"), len(plain.statuses))
+    assert timed.statuses[:k] == plain.statuses[:k] and timed.sources[:k] == ("optimum",) * k
+    t_k = plain.update_times_s[k] if k < len(plain.statuses) else plain.result.t_s[-1]
+    same = plain.result.t_s <= t_k
+    assert np.allclose(timed.result.pose[:same.sum()], plain.result.pose[same], atol=1e-9)
+    if k < len(plain.statuses):
+        assert timed.sources[k] in ("shifted", "stop") and timed.outcomes[k] != "accepted" or timed.sources[k] == "shifted"
+    s = timed.summary()
+    assert s["deadline_ms"] == 1e7 and plain.summary()["deadline_ms"] is None
+    assert sum(s["source_counts"].values()) == s["updates"]

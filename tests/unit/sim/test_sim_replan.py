@@ -169,8 +169,8 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
 
     calls = []
 
-    def fake(problem, replan_hz, intervals, control="hold"):
-        calls.append((problem.name, replan_hz, intervals, control))
+    def fake(problem, replan_hz, intervals, control="hold", deadline_ms=None):
+        calls.append((problem.name, replan_hz, intervals, control) + (() if deadline_ms is None else (deadline_ms,)))
         return replanned
 
     monkeypatch.setattr(sim_replan, "simulate_replanning", fake)
@@ -183,7 +183,7 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
         assert isinstance(rep[key], float)
     rp = rep["replan"]
     for key in ("rate_hz", "intervals", "updates", "p50_ms", "p99_ms", "max_ms", "statuses",
-                "verified_fraction", "planned_arrival_s"):
+                "verified_fraction", "planned_arrival_s", "deadline_ms", "source_counts"):
         assert key in rp
     assert rp["rate_hz"] == 50.0 and rp["intervals"] == INTERVALS and rp["updates"] == replanned.updates
     assert rp["statuses"] == replanned.status_counts and rp["planned_arrival_s"] == replanned.planned_arrival_s
@@ -193,6 +193,8 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
     assert calls[-1] == ("table3", 50.0, 30, "hold")                      # the default mesh and voltages
     assert _cli(["simulate", path, "--replan-hz", "50", "--replan-control", "ramp"]) == 0
     assert calls[-1] == ("table3", 50.0, 30, "ramp")
+    assert _cli(["simulate", path, "--replan-hz", "50", "--replan-deadline-ms", "20"]) == 0
+    assert calls[-1] == ("table3", 50.0, 30, "hold", 20.0)
 
 
 def test_cli_refuses_what_it_cannot_replan():

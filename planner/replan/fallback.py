@@ -1,0 +1,74 @@
+"""A re-planner's answers under a deadline when the optimum is not there in time: the shifted
+previous plan or the fastest stop, and the budget measured at construction (:class:`FallbackMixin`,
+a part of :class:`~planner.replan.replanner.Replanner`; the pieces are in :mod:`planner.replan.deadline`)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from planner.replan.deadline import DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
+from planner.replan.result import ReplanResult, ReplanStatus
+from planner.solve.compiled import Job
+
+
+class FallbackMixin:
+    """The deadline's fallbacks of a :class:`~planner.replan.replanner.Replanner` (its ``_stop`` sweep,
+    ``_stop_check``, ``budget`` and the plan it returned last, ``_followed``)."""
+
+    def _measured_budget(self, job: Job, sol, iteration_s: float) -> DeadlineBudget:
+        """A :class:`DeadlineBudget` from one check of the first plan and one stop from its middle."""
+        v = self.nlp.unpack(sol["x"])
+        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        t0 = time.perf_counter()
+        sim, _ = self._checked(job, times, v["U"], self._start_voltages(v))
+        t1 = time.perf_counter()
+        self._stopping(job, sim.states[len(sim.states) // 2])
+        return DeadlineBudget(iteration_s=iteration_s, check_s=t1 - t0, stop_s=time.perf_counter() - t1)
+
+    def _stopping(self, job: Job, x0):
+        """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins."""
+        robot, m = self.problem.robot, self.problem.settings.margins
+        # the least wheel's static limit (the stop's rows are one number; its check measures each wheel's)
+        traction = float(robot.traction_limits_N.min()) * (1.0 - m.friction) if self.planner.cset.traction else None
+        return stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
+                             robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
+
+    def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
+                           why: str) -> ReplanResult:
+        """The shifted previous plan if it verifies, else the fastest stop (``update(deadline_ms=)``)."""
+        t1 = time.perf_counter()
+        x0 = job.x_start(self.nlp.model)
+        common = {"iterations": iterations, "timings_s": timings}
+        sched = None
+        if self._followed is not None and shift_s and not job.problem.field_layout.waypoints:
+            sched = shifted_schedule(*self._followed, float(shift_s), self.method.intervals)
+        if sched is not None:
+            sim, ver = self._checked(job, *sched)
+            self.budget.observe("check", time.perf_counter() - t1)
+            if ver.verified:
+                timings["check"] = time.perf_counter() - t1
+                timings["total"] = time.perf_counter() - t0
+                return ReplanResult(status=ReplanStatus.OK, reason=why, duration_s=float(sched[0][-1]),
+                                    verified=True, solve_time_s=timings["total"], times_s=sched[0],
+                                    voltages_V=sched[1], t_s=sim.t_s, states=sim.states,
+                                    accelerations=sim.accelerations, check=ver, source="shifted", **common)
+            why = f"{why}; the shifted plan: {'; '.join(ver.reasons)}"
+        t2 = time.perf_counter()
+        stop = self._stopping(job, x0)
+        self.budget.observe("stop", time.perf_counter() - t2)
+        timings["check"] = time.perf_counter() - t1
+        timings["total"] = time.perf_counter() - t0
+        if stop is None:
+            return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; no stop keeps the limits from here",
+                                solve_time_s=timings["total"], **common)
+        times, U, sim, ver = stop
+        kept = limits_kept(ver, self.options.tolerances.ratio)
+        return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; a stop (reaches no goal)",
+                            duration_s=float(times[-1]), verified=kept, solve_time_s=timings["total"],
+                            times_s=times, voltages_V=U, t_s=sim.t_s, states=sim.states,
+                            accelerations=sim.accelerations, check=ver, source="stop", **common)
+
+
+__all__ = ["FallbackMixin"]

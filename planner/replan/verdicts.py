@@ -1,0 +1,138 @@
+"""From a re-planner's solution to its result: the dense re-simulation, the verdict over the job's
+limits and field, one back-off re-solve, and the result's fields (:class:`VerdictsMixin`, a part of
+:class:`~planner.replan.replanner.Replanner`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from planner.check.field import check_field
+from planner.check.verdict import verify
+from planner.replan.escape import check_escape, without_circles
+from planner.replan.result import ReplanResult, ReplanStatus
+from planner.replan.solvers import converged
+from planner.robot.model import HEADING, TWIST, to_world
+from planner.solve.backoff import tightened_scales
+from planner.solve.compiled import Job
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Checked:
+    """What the back-off reads of one checked solve (:func:`planner.solve.backoff.tightened_scales`)."""
+
+    nlp: object
+    intervals: int
+    sim: object
+    check: object
+    phase_times_s: np.ndarray
+    interval_scale: dict | None = None
+
+
+class VerdictsMixin:
+    """The check, the back-off and the result of a :class:`~planner.replan.replanner.Replanner`'s
+    solution (its ``nlp``, ``method``, ``checker``, ``budget`` and ``_warm``)."""
+
+    def _start_voltages(self, v: dict):
+        """A ramped plan's voltages at its start [V] (N,) (a state of the ramp model), else None."""
+        return np.asarray(v["X"], float)[0, 6:] if self.ramp else None
+
+    def _plan_controls(self, v: dict) -> dict:
+        """The result's control fields: held voltages, or a ramp's node voltages and slew rates."""
+        if not self.ramp:
+            return {"voltages_V": v["U"]}
+        nodes = np.asarray(v["X"], float)[:, 6:]                # (K+1, N) [V]
+        return {"voltages_V": nodes[:-1], "node_voltages_V": nodes, "slew_V_s": np.asarray(v["U"], float)}
+
+    def _result(self, job: Job, sol, t0: float, timings: dict, iterations: int, fell_back: bool,
+                t_end: float | None = None) -> ReplanResult:
+        v = self.nlp.unpack(sol["x"])
+        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, **self._plan_controls(v),
+                  "fallback": fell_back, "source": "optimum", "waypoint_times_s": self._waypoint_times(times)}
+        if not self.check:
+            t, X, acc = self._mesh_states(v)
+            timings["total"] = time.perf_counter() - t0
+            return ReplanResult(status=ReplanStatus.OK, reason="check off", verified=False, t_s=t, states=X,
+                                accelerations=acc, solve_time_s=timings["total"], timings_s=timings, **common)
+        t1 = time.perf_counter()
+        sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
+        self.budget.observe("check", time.perf_counter() - t1)
+        room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
+        if not ver.verified and self.backoff and room:
+            backed = self._backed_off(job, sol, sim, ver, times)
+            if backed is not None:
+                sol, v, times, sim, ver = backed
+                common.update(duration_s=v["T"], times_s=times, waypoint_times_s=self._waypoint_times(times),
+                              **self._plan_controls(v))
+                self._keep(sol)
+        timings["check"] = time.perf_counter() - t1
+        timings["total"] = time.perf_counter() - t0
+        status = ReplanStatus.OK if ver.verified else ReplanStatus.UNVERIFIED
+        return ReplanResult(status=status, reason="; ".join(ver.reasons), verified=ver.verified, t_s=sim.t_s,
+                            states=sim.states, accelerations=sim.accelerations, check=ver,
+                            solve_time_s=timings["total"], timings_s=timings, **common)
+
+    def _waypoint_times(self, times) -> tuple:
+        """When a plan of switching times ``times`` [s] reaches each waypoint (its phases' starts) [s]."""
+        return tuple(float(t) for t in np.asarray(times, float)[self.method.phase_starts[1:-1]])
+
+    def _checked(self, job: Job, times, controls, start_voltages_V=None):
+        """The dense re-simulation of the plan's controls (held voltages, or a ramp's slew rates from its
+        start voltages) and its verdict over the job's constraint list."""
+        x0 = job.x_start(self.nlp.model)[:6]
+        if self.ramp and start_voltages_V is not None:
+            sim = self.checker.run(np.concatenate([x0, start_voltages_V]), times, controls)
+        else:
+            sim = (self.checker if not self.ramp else self._stop_check.with_intervals(len(controls))).run(
+                x0, times, controls)
+        g = job.problem.goal
+        phase_times = np.asarray(times, float)[self.method.phase_starts]
+        ver = verify(self.problem.robot, sim, g.pose, g.velocity, g.phi_free, job.constraints,
+                     self.options.tolerances, self.checker.description, job.problem.field, phase_times)
+        escape = getattr(job, "escape", None)
+        if escape is None:
+            ver = check_field(ver, sim, job.problem, phase_times, self.options.tolerances)
+        else:   # the circles the start was inside by the escape's rule, the rest as always
+            ver = check_field(ver, sim, without_circles(job.problem, escape.circles), phase_times,
+                              self.options.tolerances)
+            ver = check_escape(ver, sim, escape, self.options.tolerances)
+        return sim, ver
+
+    def _backed_off(self, job: Job, sol, sim, ver, times):
+        """One warm re-solve with the limits the check found exceeded tightened where they were;
+        ``(sol, values, times, sim, verdict)`` when it converges and verifies, else None."""
+        probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
+                         phase_times_s=np.asarray(times, float)[self.method.phase_starts])
+        scale = tightened_scales(job, probe)
+        if scale is None:
+            return None
+        b = self._bounds(job, float(times[-1]), scale)
+        sol2 = self._warm(x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], **b)
+        if not converged(self._warm.stats()):
+            return None
+        v = self.nlp.unpack(sol2["x"])
+        times2 = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        sim2, ver2 = self._checked(job, times2, v["U"], self._start_voltages(v))
+        return (sol2, v, times2, sim2, ver2) if ver2.verified else None
+
+    def _mesh_states(self, v: dict):
+        """Mesh and collocation states of a solution, sorted in time, and their world accelerations."""
+        tk, tc = self.nlp.node_times(v["T"], v["H"] / v["H"].sum())
+        t_all = np.concatenate([tk, tc])
+        order = np.argsort(t_all, kind="stable")
+        X = np.vstack([v["X"], v["Xc"]])[order]
+        t = t_all[order]
+        times = np.concatenate([[0.0], np.cumsum(v["H"])])
+        U = v["U"][np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(v["U"]) - 1)]
+        robot = self.problem.robot
+        if self.ramp:                      # the voltages are states: the ramp's value at each point
+            X, U = X[:, :6], X[:, 6:]
+        xdot = robot.f(X, U)
+        acc = to_world(X[:, HEADING], robot.body_acceleration(X[:, TWIST], xdot[:, TWIST]))
+        return t, X, acc
+
+
+__all__ = ["VerdictsMixin"]
