@@ -24,7 +24,8 @@ Each run's footprint is measured against the circles' true motion
 (:func:`planner.sim.opponents.footprint_contact`): collisions (times a footprint starts to overlap a
 circle) and the smallest clearance.
 
-Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D] [--json]`` (one line per crossing, on
+Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D]
+[--obstacle-margin-m M] [--json]`` (one line per crossing, on
 stderr with ``--json``).
 """
 
@@ -70,14 +71,16 @@ def _contact(result, truth, R) -> dict:
     return footprint_contact(result.t_s, result.pose[:, :2], truth, R, arrival_s=result.reference_duration_s)
 
 
-def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None) -> dict:
+def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None,
+            obstacle_margin_m: float | None = None) -> dict:
     """The three drives of one crossing."""
     problem = load_problem(path)
     R = problem.robot.footprint_radius_m
     out = {"name": problem.name, "circles": len(truth.at(0.0))}
     t0 = time.perf_counter()
     try:
-        run = simulate_replanning(problem, 50.0, intervals=intervals, truth=truth, deadline_ms=deadline_ms)
+        run = simulate_replanning(problem, 50.0, intervals=intervals, truth=truth, deadline_ms=deadline_ms,
+                                  obstacle_margin_m=obstacle_margin_m)
         s = run.summary()
         out["replan"] = {**run.contact, "arrival_s": run.planned_arrival_s, "p50_ms": s["p50_ms"],
                          "source_counts": s["source_counts"], "outcomes": s["outcomes"],
@@ -142,6 +145,8 @@ def main() -> None:
     ap.add_argument("--intervals", type=int, default=30, help="the re-planner's mesh (default 30, degree-3 Radau)")
     ap.add_argument("--deadline-ms", type=float, default=None,
                     help="each re-plan's deadline [ms] (default: none; each re-plan runs to convergence)")
+    ap.add_argument("--obstacle-margin-m", type=float, default=None,
+                    help="the re-planner's distance from each obstacle [m] (default: SolverOptions', 3 mm)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -151,7 +156,7 @@ def main() -> None:
             data, truth = crossing(rng, k)
             path = Path(tmp) / f"opponents_{k}.yaml"
             path.write_text(yaml.safe_dump(data))
-            rows.append(run_one(path, truth, args.intervals, args.deadline_ms))
+            rows.append(run_one(path, truth, args.intervals, args.deadline_ms, args.obstacle_margin_m))
             r = rows[-1]
             print(f"{r['name']}: {r['circles']} circles; " + "; ".join(
                 f"{kind} " + (r[kind]["error"][:60] if "error" in r[kind] else _line(r[kind]))
@@ -159,7 +164,9 @@ def main() -> None:
     report = {"machine": f"{platform.node()} ({platform.processor() or platform.machine()})",
               "command": f"python benchmarks/opponents.py --count {args.count} --seed {args.seed} "
                          f"--intervals {args.intervals}"
-                         + ("" if args.deadline_ms is None else f" --deadline-ms {args.deadline_ms:g}"),
+                         + ("" if args.deadline_ms is None else f" --deadline-ms {args.deadline_ms:g}")
+                         + ("" if args.obstacle_margin_m is None
+                            else f" --obstacle-margin-m {args.obstacle_margin_m:g}"),
               "wall_s": time.perf_counter() - t0,
               "summary": summarise(rows), "crossings": rows}
     if args.json:

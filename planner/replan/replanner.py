@@ -359,6 +359,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         """
         t0 = time.perf_counter()
         job = self._job(problem)                # with its start's escape, if it is inside its own circles
+        if self._clock is not None:
+            self._clock.reset()
         with self._on(job):
             first = None if first_plan is None else self._seeded_solve(job, first_plan)
             self.first_seeded = first is not None and converged(first[1])
@@ -373,6 +375,12 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
                                     f"{first[1].get('return_status')}")
         iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
+        clock = self._clock
+        if clock is not None and job.escape is None and math.isfinite(clock.iteration_s):
+            # IPOPT's own iterations of the first solve (the callback's clock), without the call's set-up:
+            # the whole solve over its iterations overstated one iteration ~10x, and the deadline's
+            # reserve took ~120 updates to forget it
+            iteration_s = clock.iteration_s
         self._keep(first[0])
         self._first_point = self._point
         self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])

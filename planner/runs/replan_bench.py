@@ -77,7 +77,8 @@ OPPONENT_TURN_CHANCE, OPPONENTS_MAX = 0.05, 6
 PRESETS = {"default": {},
            "ramp40": {"intervals": 40, "scheme": "hermite_simpson", "control": "ramp", "traction_margin": 0.05}}
 
-#: Statuses whose plan the scenarios' robot follows (the next start is on it): a stop under a deadline too.
+#: Statuses whose plan the scenarios' robot follows (the next start is on it): a stop under a deadline too,
+#: after which the task goes on (a stop reaches no goal).
 FOLLOWED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED, ReplanStatus.STOPPING)
 
 def _state_dict(b) -> dict:
@@ -94,6 +95,16 @@ def _inside_cone(problem, state: dict) -> dict:
         return state
     v *= allowed / ratio
     return {**state, "vx": float(v[0]), "vy": float(v[1]), "omega": float(v[2])}
+
+
+def _stop(plan) -> bool:
+    """Whether ``plan`` is a deadline's stop (it reaches no goal: the task goes on after it)."""
+    return plan.source == "stop"
+
+
+def _finished(plan) -> bool:
+    """Whether the robot following ``plan`` is as good as at its goal (a stop never is)."""
+    return not _stop(plan) and plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S
 
 
 def _measured_start(problem, rng, plan) -> dict:
@@ -150,7 +161,7 @@ class _Mpc:
 
     def next(self, plan):
         ok = plan is not None and plan.status in FOLLOWED
-        if not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S:
+        if not ok or _finished(plan):
             return None, None, None, plan is not None
         return _measured_start(self.problem, self.rng, plan), None, MPC_DT_S, False
 
@@ -164,10 +175,9 @@ class _MovingStart:
         self.goal, self.updates = None, 0
 
     def next(self, plan):
-        ok = plan is not None and plan.status in FOLLOWED and plan.duration_s > 0
+        ok = plan is not None and plan.status in FOLLOWED and (plan.duration_s > 0 or _stop(plan))
         self.updates += 1
-        if (self.goal is None or self.updates % MOVING_GOAL_EVERY == 0
-                or (ok and plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S)):
+        if self.goal is None or self.updates % MOVING_GOAL_EVERY == 0 or (ok and _finished(plan)):
             self.goal = self.jumps.draw()
         if not ok:
             return None, self.goal, None, plan is not None
@@ -216,8 +226,8 @@ class _Opponents:
 
     def next(self, plan):
         self._move()
-        ok = plan is not None and plan.status in FOLLOWED and plan.duration_s > 0
-        self.new_crossing = self.goal is None or not ok or plan.duration_s - MPC_DT_S < MPC_MIN_REMAINING_S
+        ok = plan is not None and plan.status in FOLLOWED and (plan.duration_s > 0 or _stop(plan))
+        self.new_crossing = self.goal is None or not ok or _finished(plan)
         if self.new_crossing:
             self.start, self.goal = self._crossing()
             return self.start, self.goal, None, False

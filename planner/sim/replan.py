@@ -34,7 +34,7 @@ import math
 import numpy as np
 
 from planner.problem.layout import CircleObstacle
-from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus
+from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, replanner_options
 from planner.robot.model import to_world
 from planner.sim.gains import ControllerGains
 from planner.sim.loop import _run, prepare_run, run_length
@@ -42,6 +42,7 @@ from planner.sim.opponents import PredictedMotion, footprint_contact
 from planner.sim.reference import feedforward_voltages, reference_duration_s, reference_on_grid
 from planner.sim.result import SimulationResult, robot_limits
 from planner.sim.settings import SimulationError, SimulationSettings
+from planner.solve.options import SolverOptions
 
 #: Statuses whose plan may replace the reference.
 ACCEPTED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
@@ -275,7 +276,8 @@ def field_truth(problem):
 def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
                         control: str = "hold", max_delay_s: float | None = None, max_overrun_s: float = 1.0,
-                        truth=None, deadline_ms: float | None = None) -> ReplannedRun:
+                        truth=None, deadline_ms: float | None = None,
+                        obstacle_margin_m: float | None = None) -> ReplannedRun:
     """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
 
     See the module docstring for the semantics.
@@ -318,6 +320,11 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
         A stop is not followed (its status, STOPPING, is not in ``accept``): the robot goes on with
         the plan it follows. Default None: each re-plan runs to convergence (and falls back to cold
         solves, which can take seconds; the simulation counts none of their time).
+    obstacle_margin_m : float, optional
+        The distance [m] the re-planner built here keeps between the footprint and each obstacle
+        (:attr:`SolverOptions.obstacle_margin_m <planner.solve.options.SolverOptions.obstacle_margin_m>`,
+        default 3 mm): room for the feedback's tracking error and the circles' turns, which its plans
+        do not know.
 
     Returns
     -------
@@ -340,6 +347,8 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     truth = field_truth(problem) if truth is None else truth
     if replanner is None:
         slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0))}
+        if obstacle_margin_m is not None:
+            slots["options"] = replanner_options(SolverOptions(obstacle_margin_m=float(obstacle_margin_m)))
         replanner = Replanner(problem, intervals=intervals, control=control, **slots)
     first = replanner.update(**({} if truth is None else {"obstacles": list(truth.at(0.0))}))
     if first.status not in ACCEPTED or not first.duration_s > 0:

@@ -12,8 +12,11 @@ class _Plan:
 
     status = ReplanStatus.OK
 
-    def __init__(self, p0, v, duration_s):
+    def __init__(self, p0, v, duration_s, source="optimum"):
         self.p0, self.v, self.duration_s = np.asarray(p0, float), np.asarray(v, float), duration_s
+        self.source = source
+        if source == "stop":
+            self.status = ReplanStatus.STOPPING
 
     def sample(self, t):
         class S:
@@ -76,6 +79,13 @@ def test_opponents_move_straight_bounce_inside_the_field_and_are_passed_as_circl
     plan = _Plan((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), duration_s=2.0)
     start, goal2, dt, _ = gen.next(plan)                          # a plan under way: its state 20 ms on
     assert dt == rb.MPC_DT_S and goal2 == gen.goal and abs(start["x"] - 1.02) < 5 * rb.MPC_NOISE[0]
+    for duration_s in (0.25, 0.0):                                # a deadline's stop, braking or at rest:
+        stop = _Plan((1.0, 0.0, 0.0), (0.0, 0.0, 0.0), duration_s=duration_s, source="stop")
+        start, goal3, dt, _ = gen.next(stop)                      # the crossing goes on to the same goal
+        assert not gen.new_crossing and goal3 == goal2 and dt == rb.MPC_DT_S
+        assert abs(start["x"] - 1.0) < 5 * rb.MPC_NOISE[0]
+    gen.next(_Plan((3.4, 0.0, 0.0), (0.1, 0.0, 0.0), duration_s=0.25))   # a plan about to arrive ends it
+    assert gen.new_crossing
 
 
 @pytest.mark.slow

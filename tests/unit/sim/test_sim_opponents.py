@@ -120,3 +120,24 @@ def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified():
     s = timed.summary()
     assert s["deadline_ms"] == 1e7 and plain.summary()["deadline_ms"] is None
     assert sum(s["source_counts"].values()) == s["updates"]
+
+
+@pytest.mark.slow
+def test_an_obstacle_margin_keeps_the_closed_loop_that_far_from_the_moving_circles():
+    """The re-planner's obstacle margin is the room the run keeps: with 5 cm the footprint stays
+    further from the circles (measured against their motion re-computed here) than with the default 3 mm."""
+    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
+    circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
+    R = problem.robot.footprint_radius_m
+
+    def clearance(run):
+        t, xy = run.result.t_s, run.result.pose[:, :2]
+        gaps = [np.hypot(*(xy - (np.asarray(c.center) + np.outer(
+            t if c.until_s is None else np.minimum(t, c.until_s), c.velocity_m_s))).T) - c.radius_m - R
+            for c in circles]
+        return float(np.min(gaps))
+
+    plain = simulate_replanning(problem, replan_hz=50)
+    wide = simulate_replanning(problem, replan_hz=50, obstacle_margin_m=0.05)
+    assert clearance(wide) == pytest.approx(wide.contact["min_clearance_m"], abs=1e-9)
+    assert clearance(wide) > 0.04 and clearance(wide) > clearance(plain) + 0.02
