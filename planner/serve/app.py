@@ -131,6 +131,104 @@ class _Worker:
         return await self.submit(fn, *args)
 
 
+async def _body_of(request: Request):
+    """The request's JSON body; a :class:`RequestError` (a 400) when it is not JSON."""
+    try:
+        return json.loads(await request.body())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RequestError(f"the request body is not JSON: {exc}") from None
+
+
+def _guarded(handler):
+    """``handler`` whose exceptions become the CLI's JSON error objects (400/422/500), never the server's."""
+    async def endpoint(request: Request):
+        try:
+            return await handler(request)
+        except Exception as exc:  # a bad request, a bad file, an infeasible problem, a bug: never the server
+            payload, status = error_body(exc)
+            if status == 500:
+                traceback.print_exc()
+            return _json(payload, status)
+    return endpoint
+
+
+class _Handlers:
+    """The endpoints of one application: the plan service, the drags' re-planner and the solver thread."""
+
+    def __init__(self, service: PlanService, live: LivePlanner, worker: _Worker):
+        self.service, self.live, self.worker = service, live, worker
+
+    async def index(self, request: Request):
+        return FileResponse(STATIC / "index.html", media_type="text/html")
+
+    async def files(self, request: Request):
+        return _json(self.service.files())
+
+    async def file(self, request: Request):
+        return _json(self.service.file(request.query_params.get("path", "")))
+
+    async def parse(self, request: Request):
+        return _json(self.service.parse(PlanRequest.from_json(await _body_of(request))))
+
+    def _plan_and_prepare(self, req: PlanRequest, view: bool):
+        t0 = time.perf_counter()
+        out, code = self.service.plan(req, view=view)
+        out = {**out, "request_s": time.perf_counter() - t0} if view else out
+        return out, code
+
+    def _prepare_live(self, req: PlanRequest):
+        s = self.service.solved(req)
+        try:
+            self.live.prepare(req, s.problem, s.report.result)
+        except Exception:  # a re-planner that cannot be built: the drags wait for releases
+            traceback.print_exc()
+
+    async def plan(self, request: Request):
+        req = PlanRequest.from_json(await _body_of(request))
+        view = request.query_params.get("view", "").lower() in ("1", "true", "yes")
+        out, code = await self.worker.run(self._plan_and_prepare, req, view)
+        if view:   # the page's plan: build the drags' re-planner next, in the solver thread
+            self.worker.submit(self._prepare_live, req)
+        return _json(out, headers={"X-Omniplan-Exit-Code": str(code)})
+
+    async def to_yaml(self, request: Request):
+        body = await _body_of(request)
+        if not isinstance(body, dict) or not isinstance(body.get("problem_data"), dict):
+            raise RequestError("expected {\"problem_data\": {...}} (the problem as plain data)")
+        name = body.get("problem_name", "problem.yaml")
+        return _json({"yaml": problem_yaml(body["problem_data"], str(name))})
+
+    async def export(self, request: Request):
+        req = PlanRequest.from_json(await _body_of(request))
+        name, media, content = await self.worker.run(self.service.export, req,
+                                                     request.query_params.get("format", ""))
+        return Response(content, media_type=media, headers={"Content-Disposition": f'attachment; filename="{name}"'})
+
+    async def health(self, request: Request):
+        return _json({"version": __version__, "live_ready": self.live.ready, "jobs": self.worker.jobs})
+
+    async def live_socket(self, ws: WebSocket):
+        await ws.accept()
+        try:
+            while True:
+                message = await ws.receive_text()
+                await ws.send_text(json.dumps(jsonable(await self.worker.run(_live_reply, self.live, message))))
+        except WebSocketDisconnect:
+            return
+
+    def routes(self) -> list:
+        """The application's routes (module docstring)."""
+        post = ["POST"]
+        return [Route("/", self.index), Route("/api/health", _guarded(self.health)),
+                Route("/api/files", _guarded(self.files)), Route("/api/file", _guarded(self.file)),
+                Route("/api/parse", _guarded(self.parse), methods=post),
+                Route("/api/plan", _guarded(self.plan), methods=post),
+                Route("/api/yaml", _guarded(self.to_yaml), methods=post),
+                Route("/api/export", _guarded(self.export), methods=post),
+                WebSocketRoute("/api/live", self.live_socket),
+                Mount("/static", StaticFiles(directory=STATIC), name="static")]
+
+
 def create_app(service: PlanService, live: LivePlanner | None = None, loopback_only: bool = True,
                max_body_bytes: int = MAX_BODY_BYTES) -> Starlette:
     """The application.
@@ -148,87 +246,6 @@ def create_app(service: PlanService, live: LivePlanner | None = None, loopback_o
     """
     live = LivePlanner() if live is None else live
     worker = _Worker()
-
-    async def body_of(request: Request):
-        try:
-            return json.loads(await request.body())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise RequestError(f"the request body is not JSON: {exc}") from None
-
-    def guarded(handler):
-        async def endpoint(request: Request):
-            try:
-                return await handler(request)
-            except Exception as exc:  # a bad request, a bad file, an infeasible problem, a bug: never the server
-                payload, status = error_body(exc)
-                if status == 500:
-                    traceback.print_exc()
-                return _json(payload, status)
-        return endpoint
-
-    async def index(request: Request):
-        return FileResponse(STATIC / "index.html", media_type="text/html")
-
-    async def files(request: Request):
-        return _json(service.files())
-
-    async def file(request: Request):
-        return _json(service.file(request.query_params.get("path", "")))
-
-    async def parse(request: Request):
-        return _json(service.parse(PlanRequest.from_json(await body_of(request))))
-
-    def plan_and_prepare(req: PlanRequest, view: bool):
-        t0 = time.perf_counter()
-        out, code = service.plan(req, view=view)
-        out = {**out, "request_s": time.perf_counter() - t0} if view else out
-        return out, code
-
-    def prepare_live(req: PlanRequest):
-        s = service.solved(req)
-        try:
-            live.prepare(req, s.problem, s.report.result)
-        except Exception:  # a re-planner that cannot be built: the drags wait for releases
-            traceback.print_exc()
-
-    async def plan(request: Request):
-        req = PlanRequest.from_json(await body_of(request))
-        view = request.query_params.get("view", "").lower() in ("1", "true", "yes")
-        out, code = await worker.run(plan_and_prepare, req, view)
-        if view:   # the page's plan: build the drags' re-planner next, in the solver thread
-            worker.submit(prepare_live, req)
-        return _json(out, headers={"X-Omniplan-Exit-Code": str(code)})
-
-    async def to_yaml(request: Request):
-        body = await body_of(request)
-        if not isinstance(body, dict) or not isinstance(body.get("problem_data"), dict):
-            raise RequestError("expected {\"problem_data\": {...}} (the problem as plain data)")
-        name = body.get("problem_name", "problem.yaml")
-        return _json({"yaml": problem_yaml(body["problem_data"], str(name))})
-
-    async def export(request: Request):
-        req = PlanRequest.from_json(await body_of(request))
-        name, media, content = await worker.run(service.export, req, request.query_params.get("format", ""))
-        return Response(content, media_type=media, headers={"Content-Disposition": f'attachment; filename="{name}"'})
-
-    async def health(request: Request):
-        return _json({"version": __version__, "live_ready": live.ready, "jobs": worker.jobs})
-
-    async def live_socket(ws: WebSocket):
-        await ws.accept()
-        try:
-            while True:
-                message = await ws.receive_text()
-                await ws.send_text(json.dumps(jsonable(await worker.run(_live_reply, live, message))))
-        except WebSocketDisconnect:
-            return
-
-    post = ["POST"]
-    routes = [Route("/", index), Route("/api/health", guarded(health)), Route("/api/files", guarded(files)),
-              Route("/api/file", guarded(file)), Route("/api/parse", guarded(parse), methods=post),
-              Route("/api/plan", guarded(plan), methods=post), Route("/api/yaml", guarded(to_yaml), methods=post),
-              Route("/api/export", guarded(export), methods=post), WebSocketRoute("/api/live", live_socket),
-              Mount("/static", StaticFiles(directory=STATIC), name="static")]
     middleware = [Middleware(TrustedHostMiddleware, allowed_hosts=list(LOOPBACK_HOSTS))] if loopback_only else []
 
     @contextlib.asynccontextmanager
@@ -236,7 +253,7 @@ def create_app(service: PlanService, live: LivePlanner | None = None, loopback_o
         yield
         worker.pool.shutdown(wait=False, cancel_futures=True)
 
-    app = Starlette(routes=routes, middleware=middleware, lifespan=lifespan)
+    app = Starlette(routes=_Handlers(service, live, worker).routes(), middleware=middleware, lifespan=lifespan)
     app.state.service, app.state.live = service, live
     return _BodyLimit(app, max_body_bytes)
 
