@@ -55,3 +55,19 @@ def test_run_interleaved_steps_every_setup_on_the_same_draws():
     with pytest.raises(ValueError, match="scenario"):
         run_interleaved(p, setups, count=1, scenario="nope")
     assert "goal_jumps" in SCENARIOS
+
+
+def test_a_warm_update_is_capped_and_the_cold_solves_are_not():
+    """The warm solver stops at WARM_MAX_ITER (its LDLᵀ cap too, so MUMPS's retry keeps it); the cold
+    solver keeps the options' limits."""
+    from planner.linsolve.kkt import LDL_MAX_ITER_KEY
+    from planner.replan.solvers import WARM_MAX_ITER, ipopt_options
+    from planner.solve.options import SolverOptions
+
+    opts = SolverOptions()
+    warm, cold = ipopt_options(opts, warm=True), ipopt_options(opts, warm=False)
+    assert warm["ipopt"]["max_iter"] == WARM_MAX_ITER < opts.max_iter == cold["ipopt"]["max_iter"]
+    assert warm.get(LDL_MAX_ITER_KEY, WARM_MAX_ITER) <= WARM_MAX_ITER
+    assert cold.get(LDL_MAX_ITER_KEY) == opts.ldl_max_iter
+    few = SolverOptions(max_iter=50)
+    assert ipopt_options(few, warm=True)["ipopt"]["max_iter"] == 50       # a lower limit of the caller's stays

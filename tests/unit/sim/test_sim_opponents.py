@@ -116,7 +116,8 @@ def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified():
     same = plain.result.t_s <= t_k
     assert np.allclose(timed.result.pose[:same.sum()], plain.result.pose[same], atol=1e-9)
     if k < len(plain.statuses):
-        assert timed.sources[k] in ("shifted", "stop") and timed.outcomes[k] != "accepted" or timed.sources[k] == "shifted"
+        assert timed.sources[k] in ("shifted", "stop")              # a fallback, never the unverified optimum
+        assert timed.sources[k] == "shifted" or timed.outcomes[k] == "failed"   # a stop is not followed
     s = timed.summary()
     assert s["deadline_ms"] == 1e7 and plain.summary()["deadline_ms"] is None
     assert sum(s["source_counts"].values()) == s["updates"]
