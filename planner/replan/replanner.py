@@ -669,13 +669,5 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         return res
 
 
-
-
-
-
-
-
-
-
 __all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "circle_obstacles",
            "held_planner", "held_problem", "replanner_options"]
