@@ -62,10 +62,16 @@ def test_a_straight_pass_through_a_circle_is_one_collision_of_known_length():
     assert c2["collisions"] == 0 and c2["overlap_s"] == 0.0
 
 
-@pytest.mark.slow
-def test_the_closed_loop_re_plans_around_the_moving_circles():
+@pytest.fixture(scope="module")
+def crossing():
+    """``field_moving_crossing`` and its closed loop re-planned at 50 Hz (no deadline, default margin)."""
     problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
-    run = simulate_replanning(problem, replan_hz=50)
+    return problem, simulate_replanning(problem, replan_hz=50)
+
+
+@pytest.mark.slow
+def test_the_closed_loop_re_plans_around_the_moving_circles(crossing):
+    problem, run = crossing
     circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
     R = problem.robot.footprint_radius_m
     t, xy = run.result.t_s, run.result.pose[:, :2]
@@ -104,11 +110,10 @@ def test_a_bad_re_plan_deadline_is_refused_before_anything_is_solved(bad):
 
 
 @pytest.mark.slow
-def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified():
+def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified(crossing):
     """A deadline far away gives the same run as none up to the first re-plan that is not OK: under a
     deadline an unverified optimum is never returned (a stop is, which the loop does not follow)."""
-    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
-    plain = simulate_replanning(problem, replan_hz=50)
+    problem, plain = crossing
     timed = simulate_replanning(problem, replan_hz=50, deadline_ms=1e7)
     k = next((i for i, st in enumerate(plain.statuses) if st != "ok"), len(plain.statuses))
     assert timed.statuses[:k] == plain.statuses[:k] and timed.sources[:k] == ("optimum",) * k
@@ -124,10 +129,10 @@ def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified():
 
 
 @pytest.mark.slow
-def test_an_obstacle_margin_keeps_the_closed_loop_that_far_from_the_moving_circles():
+def test_an_obstacle_margin_keeps_the_closed_loop_that_far_from_the_moving_circles(crossing):
     """The re-planner's obstacle margin is the room the run keeps: with 5 cm the footprint stays
     further from the circles (measured against their motion re-computed here) than with the default 3 mm."""
-    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
+    problem, plain = crossing
     circles = [o for o in problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
     R = problem.robot.footprint_radius_m
 
@@ -138,7 +143,6 @@ def test_an_obstacle_margin_keeps_the_closed_loop_that_far_from_the_moving_circl
             for c in circles]
         return float(np.min(gaps))
 
-    plain = simulate_replanning(problem, replan_hz=50)
     wide = simulate_replanning(problem, replan_hz=50, obstacle_margin_m=0.05)
     assert clearance(wide) == pytest.approx(wide.contact["min_clearance_m"], abs=1e-9)
     assert clearance(wide) > 0.04 and clearance(wide) > clearance(plain) + 0.02
