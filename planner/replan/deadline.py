@@ -66,6 +66,20 @@ class DeadlineBudget:
         return self.iteration_s + (2.0 if shifted else 1.0) * self.check_s + self.stop_s + 1e-3 + self.overshoot_s
 
 
+def checked_deadline_ms(deadline_ms) -> float:
+    """``deadline_ms`` as a float [ms].
+
+    Raises
+    ------
+    ValueError
+        Not a finite number > 0 (a bool is none).
+    """
+    if isinstance(deadline_ms, bool) or not (isinstance(deadline_ms, (int, float))
+                                             and math.isfinite(deadline_ms) and deadline_ms > 0):
+        raise ValueError(f"deadline_ms must be a finite number > 0, got {deadline_ms!r}")
+    return float(deadline_ms)
+
+
 def limits_kept(check, tol: float) -> bool:
     """Whether every limit the plan was planned under is within ``tol`` (a ratio) on its check."""
     return all(e.ratio <= tol for e in check.limits.values() if e.checked)

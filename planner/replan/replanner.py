@@ -38,6 +38,7 @@ from planner.replan.check import MeshCheck
 from planner.replan.deadline import (
     STOP_INTERVALS,
     WallClockStop,
+    checked_deadline_ms,
     stop_sweep,
 )
 from planner.replan.escape import (
@@ -377,9 +378,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
         clock = self._clock
         if clock is not None and job.escape is None and math.isfinite(clock.iteration_s):
-            # IPOPT's own iterations of the first solve (the callback's clock), without the call's set-up:
-            # the whole solve over its iterations overstated one iteration ~10x, and the deadline's
-            # reserve took ~120 updates to forget it
+            # from IPOPT's first to its last iteration callback, without the calls' set-up (measured: the
+            # 30-interval closed loop's first reserve 19 -> 11 ms); with several cold solves it still
+            # spans the time between them
             iteration_s = clock.iteration_s
         self._keep(first[0])
         self._first_point = self._point
@@ -504,12 +505,10 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         t0 = time.perf_counter()
         t_end = None
         if deadline_ms is not None:
-            if isinstance(deadline_ms, bool) or not (isinstance(deadline_ms, (int, float))
-                                                     and math.isfinite(deadline_ms) and deadline_ms > 0):
-                raise ValueError(f"deadline_ms must be a number > 0, got {deadline_ms!r}")
+            deadline_ms = checked_deadline_ms(deadline_ms)
             if self._clock is None:
                 raise ValueError(f"deadline_ms needs an IPOPT solver variant, not {self.solver_name!r}")
-            t_end = t0 + 1e-3 * float(deadline_ms)
+            t_end = t0 + 1e-3 * deadline_ms
         s = boundary_state(start, self.problem.start, "start")
         g = boundary_state(goal, self.problem.goal, "goal")
         if obstacles is not None:

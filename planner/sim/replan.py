@@ -34,6 +34,7 @@ import math
 import numpy as np
 
 from planner.problem.layout import CircleObstacle
+from planner.replan.deadline import checked_deadline_ms
 from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, replanner_options
 from planner.robot.model import to_world
 from planner.sim.gains import ControllerGains
@@ -340,9 +341,11 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     """
     settings = SimulationSettings() if settings is None else settings
     period = replan_period(settings, replan_hz)
-    if deadline_ms is not None and (isinstance(deadline_ms, bool) or not isinstance(deadline_ms, (int, float))
-                                    or not (math.isfinite(deadline_ms) and deadline_ms > 0)):
-        raise SimulationError(f"the re-plan deadline must be a finite number > 0 ms, got {deadline_ms!r}")
+    if deadline_ms is not None:
+        try:
+            deadline_ms = checked_deadline_ms(deadline_ms)
+        except ValueError as exc:
+            raise SimulationError(f"the re-plan deadline: {exc}") from None
     gains = ControllerGains.for_problem(problem) if gains is None else gains
     truth = field_truth(problem) if truth is None else truth
     if replanner is None:
