@@ -66,12 +66,12 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-5, "warm_start_bound
 #: 1.0010 at 1e-6; 100 % verified either way (README).
 WARM_TOL = 1e-4
 
-#: IPOPT's iteration limit of a warm update (the cold solves keep ``SolverOptions.max_iter``): a warm
-#: start that needs more is no warm start, and the update goes on to the cold fallback. Without it a
-#: new crossing warm-started from a plan across the field ran 300 iterations with the LDLᵀ, then up
-#: to 1,500 more with MUMPS, before its cold solve (``opponents`` under a deadline: updates of 15 to
-#: 110 s).
-WARM_MAX_ITER = 200
+#: IPOPT's iteration limit of a warm update (the cold solves keep ``SolverOptions.max_iter``, 1500): a
+#: warm start that needs more goes on to the cold fallback. 200 was tried and is too low: among moving
+#: opponents (``replan-bench --scenario opponents``, 100 updates, the same hour) two warm solves that
+#: converge in 200-1000 iterations fell back to cold solves that fail among the circles (p99 4.5 s,
+#: max 39 s against 0.14 s and 4.4 s); with 1000 the run is the uncapped one's (p99 142.5 / 139.6 ms).
+WARM_MAX_ITER = 1000
 
 
 def ipopt_options(options: SolverOptions, warm: bool, expand: bool | None = None, tol: float = WARM_TOL) -> dict:
