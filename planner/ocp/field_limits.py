@@ -147,6 +147,12 @@ class ObstacleSlot(_StateRows):
     def label(self) -> str:
         return f"obstacle_slot[{self.index}]"
 
+    @property
+    def scale_key(self) -> str:
+        """Each slot's back-off factors are its own (``obstacle_slot[i]``): an empty slot's rows are
+        the constant 1, which a factor > 1 on its bound would make infeasible."""
+        return self.label
+
     def expression(self, model, x, u, t=0.0, theta=None):
         c0, v, a, until, r, used = theta[0:2], theta[2:4], theta[4:6], theta[6], theta[7], theta[8]
         d = x[POSITION] - _predicted(c0, v, a, until, t)

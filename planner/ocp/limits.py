@@ -199,6 +199,12 @@ class Constraint:
         segment (phase) it applies on when it applies on one (``segment_speed[1]``)."""
         return self.name if self.phase is None else f"{self.name}[{self.phase}]"
 
+    @property
+    def scale_key(self) -> str:
+        """The key of this limit's per-interval back-off factors in :attr:`Boundary.interval_scale`
+        (its name: every constraint of a kind shares them; an obstacle slot has its own)."""
+        return self.name
+
     def ratios(self, robot, sim, phase_times_s=None):
         """The use of this limit at each point of a re-simulation, as a fraction of the limit.
 

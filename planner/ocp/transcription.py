@@ -445,7 +445,7 @@ class NLP:
             lo, hi = b.constraint.bounds(boundary, b.per_evaluation)
             reps = (b.rows.stop - b.rows.start) // b.per_evaluation
             lo, hi = np.tile(lo, reps), np.tile(hi, reps)
-            scale = scales.get(b.constraint.name)
+            scale = scales.get(b.constraint.scale_key)
             if scale is not None and b.intervals is not None:
                 first, stop = b.intervals
                 f = np.repeat(np.asarray(scale, float)[first:stop], len(lo) // (stop - first))

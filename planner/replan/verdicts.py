@@ -15,7 +15,7 @@ from planner.replan.escape import check_escape, without_circles
 from planner.replan.result import ReplanResult, ReplanStatus
 from planner.replan.solvers import converged
 from planner.robot.model import HEADING, TWIST, to_world
-from planner.solve.backoff import tightened_scales
+from planner.solve.backoff import tightened_scales, tightened_slots
 from planner.solve.compiled import Job
 
 
@@ -107,6 +107,9 @@ class VerdictsMixin:
         probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
                          phase_times_s=np.asarray(times, float)[self.method.phase_starts])
         scale = tightened_scales(job, probe)
+        clear = tightened_slots(job, probe)           # the circles clipped between the points
+        if clear:
+            scale = {**(scale or {}), **clear}
         if scale is None:
             return None
         b = self._bounds(job, float(times[-1]), scale)

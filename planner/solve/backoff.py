@@ -17,7 +17,7 @@ import numpy as np
 from planner.ocp.transcription import Collocation
 from planner.problem.layout import CircleObstacle, PolygonObstacle
 
-__all__ = ["back_off", "tightened_clearance", "tightened_margins", "tightened_scales"]
+__all__ = ["back_off", "tightened_clearance", "tightened_margins", "tightened_scales", "tightened_slots"]
 
 
 def _bulged(job, att) -> bool:
@@ -188,6 +188,44 @@ def tightened_clearance(job, att) -> dict:
         f = np.where(ck < 0, (1.0 + (m - ck) / rho) ** 2, 1.0)
         _with_neighbours(f, np.maximum)
         out[name] = np.array(old.get(name, np.ones(N)), float) * f
+    return out
+
+
+def tightened_slots(job, att) -> dict:
+    """Per-interval factors (>= 1) on each obstacle slot's rows (the re-planner's circles given per
+    solve, :class:`~planner.ocp.field_limits.ObstacleSlot`) where the footprint clips its circle
+    between the constraint points; ``{}`` when it nowhere does.
+
+    As :func:`tightened_clearance`, one circle at a time: where the check finds the footprint's
+    clearance from slot ``k``'s circle (where it stands at each grid point's time) ``c < 0`` inside
+    an interval, that interval's and its neighbours' rows ``d^2 / rho^2 >= 1`` get the lower bound
+    ``(1 + (m - c) / rho)^2``, ``rho`` the circle's radius plus the footprint and the margin ``m``.
+    Keys ``obstacle_slot[k]`` (:attr:`~planner.ocp.limits.Constraint.scale_key`); the circles a
+    start escapes from (``job.escape``) are measured by their own rule and left alone. Multiplies
+    the attempt's own factors.
+    """
+    circles = tuple(getattr(job, "slotted", ()))
+    if not circles:
+        return {}
+    escaping = getattr(job, "escape", None)
+    skip = {c.index for c in escaping.circles} if escaping is not None else set()
+    layout_index = [j for j, o in enumerate(job.layout.obstacles) if isinstance(o, CircleObstacle)]
+    N, R, m = att.intervals, job.robot.footprint_radius_m, job.options.obstacle_margin_m
+    t = np.asarray(att.sim.t_s, float)
+    xy = np.asarray(att.sim.states, float)[:, :2]
+    old = att.interval_scale or {}
+    out = {}
+    for k, ob in enumerate(circles):
+        if layout_index[k] in skip:
+            continue
+        c = (np.hypot(*(xy - ob.center_at(t)).T) - ob.radius_m - R).reshape(N, -1).min(axis=1)   # (N,)
+        if not (c < 0).any():
+            continue
+        rho = ob.radius_m + R + m
+        f = np.where(c < 0, (1.0 + (m - c) / rho) ** 2, 1.0)
+        _with_neighbours(f, np.maximum)
+        key = f"obstacle_slot[{k}]"
+        out[key] = np.array(old.get(key, np.ones(N)), float) * f
     return out
 
 

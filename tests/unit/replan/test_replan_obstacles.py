@@ -133,3 +133,57 @@ def test_waypoints_and_segment_limits_are_re_planned_on_one_phase_per_segment(na
     cold = held_planner(q).solve(q, method=rp.method, refine=False)
     assert cold.verified
     assert plan.duration_s <= 1.01 * cold.duration_s
+
+
+def test_tightened_slots_pushes_out_the_clipped_slot_alone():
+    """Four intervals of three check points; a circle moving at 1 m/s along x, in slot 1, is clipped by
+    1 mm in interval 2: that interval and its neighbours get ``(1 + (m - c) / rho)^2`` on slot 1's
+    rows (times the attempt's own factors), slot 0's far circle none; a circle the start escapes
+    from is left to the escape's rule; no clip, no factors."""
+    from types import SimpleNamespace
+
+    from planner.problem.layout import CircleObstacle, FieldLayout
+    from planner.solve.backoff import tightened_slots
+
+    R, m, r = 0.09, 0.003, 0.2
+    far = CircleObstacle(center=(0.0, 5.0), radius_m=r)
+    moving = CircleObstacle(center=(-0.7, 0.0), radius_m=r, velocity_m_s=(1.0, 0.0))
+    t = np.arange(12) * 0.1
+    xy = np.column_stack([t - 0.7, np.full(12, 1.0)])              # 1 m beside the circle's way
+    xy[7] = (t[7] - 0.7, r + R - 1e-3)                             # clipped at t = 0.7 s (interval 2)
+    job = SimpleNamespace(slotted=(far, moving), layout=FieldLayout(obstacles=(far, moving)),
+                          robot=SimpleNamespace(footprint_radius_m=R), options=SimpleNamespace(obstacle_margin_m=m))
+    att = SimpleNamespace(intervals=4, interval_scale={"obstacle_slot[1]": np.array([1.0, 1.0, 1.0, 2.0])},
+                          sim=SimpleNamespace(t_s=t, states=np.column_stack([xy, np.zeros((12, 4))])))
+    out = tightened_slots(job, att)
+    f = (1.0 + (m + 1e-3) / (r + R + m)) ** 2
+    assert set(out) == {"obstacle_slot[1]"}
+    np.testing.assert_allclose(out["obstacle_slot[1]"], [1.0, f, f, 2.0 * f], rtol=1e-12)
+    job.escape = SimpleNamespace(circles=(SimpleNamespace(index=1),))
+    assert tightened_slots(job, att) == {}
+    job.escape = None
+    att.sim.states[7, 1] += 2e-3
+    assert tightened_slots(job, att) == {}
+
+
+def test_a_plan_that_clips_a_moving_circle_between_points_is_backed_off_to_clearance(table3):
+    """On 20 intervals a circle crossing the way at 2 m/s is clipped between the constraint points
+    (the check, and the gap recomputed here, find the overlap); with the back-off the same update
+    from the same warm start keeps the clearance, as recomputed here."""
+    R = table3.robot.footprint_radius_m
+    plain = Replanner(table3, intervals=20, max_obstacles=1, backoff=False)
+    backed = Replanner(table3, intervals=20, max_obstacles=1)
+    free = plain.update(obstacles=[])
+    t_m = 0.7 * free.duration_s
+    mid = free.sample(t_m).pose[0, :2]
+    c0, v = (float(mid[0]), float(mid[1]) - 2.0 * t_m), (0.0, 2.0)
+    ob = [{"circle": {"x": c0[0], "y": c0[1], "radius": 0.1}, "velocity": {"x": v[0], "y": v[1]}}]
+    plain.reset()
+    clipped = plain.update(obstacles=ob)
+    assert clipped.status is ReplanStatus.UNVERIFIED and "overlaps an obstacle" in clipped.reason
+    assert _gap(clipped, c0, v, 0.1, R).min() < -5e-3
+    backed.reset()
+    kept = backed.update(obstacles=ob)
+    assert kept.status is ReplanStatus.OK, kept.reason
+    assert _gap(kept, c0, v, 0.1, R).min() >= -1e-3
+    assert kept.check.min_clearance_m == pytest.approx(_gap(kept, c0, v, 0.1, R).min(), abs=1e-9)
