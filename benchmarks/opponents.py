@@ -22,7 +22,9 @@ closed-loop simulator (the paper's PI controller, voltage saturation and wheel s
 
 Each run's footprint is measured against the circles' true motion
 (:func:`planner.sim.opponents.footprint_contact`): collisions (times a footprint starts to overlap a
-circle) and the smallest clearance.
+circle), the smallest clearance, and the collisions no motion could have avoided (from the robot's
+state when the circle last turned, every motion with ``|a| <= mu g`` meets it:
+:func:`planner.sim.opponents.unavoidable_collision`, a sufficient condition).
 
 Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D]
 [--obstacle-margin-m M] [--json]`` (one line per crossing, on
@@ -67,15 +69,15 @@ def crossing(rng: np.random.Generator, index: int) -> tuple[dict, RandomOpponent
     return problem, truth
 
 
-def _contact(result, truth, R) -> dict:
-    return footprint_contact(result.t_s, result.pose[:, :2], truth, R, arrival_s=result.reference_duration_s)
+def _contact(result, truth, robot) -> dict:
+    return footprint_contact(result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
+                             arrival_s=result.reference_duration_s, accel_max_m_s2=robot.friction * robot.gravity_m_s2)
 
 
 def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None,
             obstacle_margin_m: float | None = None) -> dict:
     """The three drives of one crossing."""
     problem = load_problem(path)
-    R = problem.robot.footprint_radius_m
     out = {"name": problem.name, "circles": len(truth.at(0.0))}
     t0 = time.perf_counter()
     try:
@@ -95,7 +97,7 @@ def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None,
         t0 = time.perf_counter()
         try:
             res = simulate_problem(problem, plan)
-            out[kind] = {**_contact(res, truth, R), "arrival_s": res.reference_duration_s,
+            out[kind] = {**_contact(res, truth, problem.robot), "arrival_s": res.reference_duration_s,
                          "saturation_time_s": res.saturation_time_s, "slip_time_s": float(np.max(res.slip_time_s)),
                          "max_traction_ratio": res.max_traction_ratio, "wall_s": time.perf_counter() - t0}
         except Exception as exc:   # noqa: BLE001
@@ -117,6 +119,9 @@ def summarise(rows: list) -> dict:
                      "collisions": sum(r["collisions"] for r in ok),
                      "crossings_with_collision_before_arrival": sum(
                          r["collisions"] - r["collisions_after_arrival"] > 0 for r in ok),
+                     "unavoidable_collisions": sum(r["unavoidable_collisions"] for r in ok),
+                     "crossings_with_avoidable_collision": sum(
+                         r["collisions"] - r["unavoidable_collisions"] > 0 for r in ok),
                      "min_clearance_m": float(min(r["min_clearance_m"] for r in ok)),
                      "arrival_median_s": float(np.median([r["arrival_s"] for r in ok])),
                      "saturation_time_median_s": float(np.median([r["saturation_time_s"] for r in ok])),
@@ -133,7 +138,8 @@ def summarise(rows: list) -> dict:
 
 
 def _line(r: dict) -> str:
-    return (f"{r['collisions']} collisions ({r['collisions_after_arrival']} after arrival), "
+    return (f"{r['collisions']} collisions ({r['collisions_after_arrival']} after arrival, "
+            f"{r['unavoidable_collisions']} unavoidable), "
             f"clearance {1e3 * r['min_clearance_m']:.0f} mm, "
             f"arrival {r['arrival_s']:.2f} s, slip {r['slip_time_s']:.2f} s ({r['wall_s']:.0f} s wall)")
 

@@ -533,7 +533,8 @@ def check_escape(check, sim, escape: Escape, tol):
     c_min = check.min_clearance_m
     for i, c in enumerate(escape.circles):
         e = _overlap(escape, i, t, sim.states)
-        out = np.maximum.accumulate(e <= 0.0)
+        # out for good from the first point out; a circle the start is clear of (a dodge) from its exit_s on
+        out = np.maximum.accumulate(e <= 0.0) if c.depth_m > 0 else t > escape.exit_s[i]
         allow = np.where(out, 0.0, escape.allowance_m(i, t))
         excess = e - allow
         k = int(np.argmax(excess))

@@ -50,6 +50,10 @@ class PredictedMotion:
             return np.zeros((len(t), 0, 2))
         return np.stack([c.center_at(t) for c in self.circles], axis=1)
 
+    def changes_s(self, k: int) -> np.ndarray:
+        """When circle ``k``'s motion departs from what was predicted at ``t = 0`` [s]: never (empty)."""
+        return np.zeros(0)
+
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class OpponentField:
@@ -147,6 +151,12 @@ class RandomOpponents:
         return tuple(CircleObstacle(center=tuple(p), radius_m=self.field.radius_m, velocity_m_s=tuple(v))
                      for p, v in zip(self.xy[i], self.v[i], strict=True))
 
+    def changes_s(self, k: int) -> np.ndarray:
+        """When circle ``k`` turned, bounced or stopped [s] (the steps whose velocity differs from the
+        step before), sorted."""
+        moved = np.any(self.v[1:, k] != self.v[:-1, k], axis=1)
+        return self.t_s[1:][moved]
+
     def centers(self, t_s) -> np.ndarray:
         """Centres [m] at the times ``t_s`` (linear between steps), shape (n, K, 2)."""
         t = np.atleast_1d(np.asarray(t_s, float))
@@ -155,7 +165,8 @@ class RandomOpponents:
         return self.xy[i] + self.v[i] * frac
 
 
-def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: float = float("inf")) -> dict:
+def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: float = float("inf"),
+                      accel_max_m_s2: float | None = None) -> dict:
     """The footprint's clearance from the truth's circles along a run.
 
     Parameters
@@ -167,6 +178,10 @@ def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: fl
     footprint_radius_m : float
     arrival_s : float
         When the robot reached its goal [s]: the collisions that begin later are also counted apart.
+    accel_max_m_s2 : float, optional
+        A bound on the robot's translational acceleration in any direction [m/s^2] (``mu g`` bounds
+        every robot: the ground's forces sum to at most ``mu`` times its weight). With it, the
+        collisions that no motion could have avoided are counted apart (:func:`unavoidable_collision`).
 
     Returns
     -------
@@ -174,20 +189,64 @@ def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: fl
         ``min_clearance_m`` (``inf`` without circles; negative: overlap), ``collisions`` (the
         times, over all circles, that the footprint starts to overlap one, an overlap at ``t = 0``
         counted), ``collisions_after_arrival`` (those of them that begin after ``arrival_s``),
-        ``overlap_s`` (time spent overlapping any circle) [s].
+        ``overlap_s`` (time spent overlapping any circle) [s]; with ``accel_max_m_s2``,
+        ``unavoidable_collisions`` (those of them that no motion could have avoided).
     """
     t = np.asarray(t_s, float)
+    xy = np.asarray(xy_m, float)
     c = truth.centers(t)
     if c.shape[1] == 0:
-        return {"min_clearance_m": float("inf"), "collisions": 0, "collisions_after_arrival": 0, "overlap_s": 0.0}
-    gap = np.hypot(*(np.asarray(xy_m, float)[:, None, :] - c).transpose(2, 0, 1)) - truth.radii_m[None] \
-        - float(footprint_radius_m)
+        out = {"min_clearance_m": float("inf"), "collisions": 0, "collisions_after_arrival": 0, "overlap_s": 0.0}
+        return out if accel_max_m_s2 is None else {**out, "unavoidable_collisions": 0}
+    gap = np.hypot(*(xy[:, None, :] - c).transpose(2, 0, 1)) - truth.radii_m[None] - float(footprint_radius_m)
     inside = gap < 0.0
     began = np.vstack([inside[:1], inside[1:] & ~inside[:-1]])     # (n, K): an overlap begins at t[i]
     dt = np.diff(t, append=t[-1])
-    return {"min_clearance_m": float(gap.min()), "collisions": int(began.sum()),
-            "collisions_after_arrival": int(began[t > float(arrival_s)].sum()),
-            "overlap_s": float(np.sum(dt * inside.any(axis=1)))}
+    out = {"min_clearance_m": float(gap.min()), "collisions": int(began.sum()),
+           "collisions_after_arrival": int(began[t > float(arrival_s)].sum()),
+           "overlap_s": float(np.sum(dt * inside.any(axis=1)))}
+    if accel_max_m_s2 is not None:
+        v = np.gradient(xy, t, axis=0) if len(t) > 1 else np.zeros_like(xy)
+        out["unavoidable_collisions"] = sum(
+            unavoidable_collision(t, xy, v, truth, k, float(t[i]), float(footprint_radius_m), float(accel_max_m_s2))
+            for i, k in zip(*np.nonzero(began), strict=True))
+    return out
 
 
-__all__ = ["OpponentField", "PredictedMotion", "RandomOpponents", "footprint_contact"]
+def unavoidable_collision(t_s, xy_m, v_m_s, truth, k: int, onset_s: float, footprint_radius_m: float,
+                          accel_max_m_s2: float) -> bool:
+    """Whether no motion could have avoided circle ``k``'s collision that begins at ``onset_s`` [s].
+
+    From the robot's position ``p0`` and velocity ``v0`` when the circle's motion last changed before
+    the onset (``t0``, :meth:`RandomOpponents.changes_s`; 0 if never: a motion known from the start),
+    every motion with ``|a| <= accel_max_m_s2`` is at ``t0 + tau`` within ``a tau^2 / 2`` of
+    ``p0 + v0 tau``. If at some time before the circle's next change (or the run's end) that whole
+    disc is inside the circle inflated by the footprint, ``|c - p0 - v0 tau| + a tau^2 / 2 <= r + R``,
+    every motion meets the circle then: the collision was unavoidable. A sufficient condition (the
+    disc over-states what the robot can reach), so what it flags surely was.
+
+    Parameters
+    ----------
+    t_s : ndarray, shape (n,)
+    xy_m, v_m_s : ndarray, shape (n, 2)
+        The robot's positions [m] and world velocities [m/s] at ``t_s``.
+    truth : PredictedMotion or RandomOpponents
+    k : int
+    onset_s, footprint_radius_m, accel_max_m_s2 : float
+        [s], [m], [m/s^2].
+    """
+    changes = np.asarray(truth.changes_s(k), float)
+    before, after = changes[changes <= onset_s], changes[changes > onset_s]
+    t0 = float(before[-1]) if len(before) else 0.0
+    t1 = float(after[0]) if len(after) else float(t_s[-1])
+    tau = t_s[(t_s > t0) & (t_s <= t1)] - t0
+    if not len(tau):
+        return False
+    p0 = np.array([np.interp(t0, t_s, xy_m[:, j]) for j in range(2)])
+    v0 = np.array([np.interp(t0, t_s, v_m_s[:, j]) for j in range(2)])
+    centre = truth.centers(t0 + tau)[:, k]
+    reach = np.hypot(*(centre - p0 - v0 * tau[:, None]).T) + 0.5 * accel_max_m_s2 * tau * tau
+    return bool(np.any(reach <= truth.radii_m[k] + footprint_radius_m))
+
+
+__all__ = ["OpponentField", "PredictedMotion", "RandomOpponents", "footprint_contact", "unavoidable_collision"]

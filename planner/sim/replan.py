@@ -189,7 +189,9 @@ class ReplannedRun:
         With moving circles, :func:`~planner.sim.opponents.footprint_contact` of the run against
         their true motion (``min_clearance_m``, ``collisions``, ``overlap_s``, and
         ``collisions_after_arrival``: those that began after the planned arrival, the robot at rest
-        on its goal, where it no longer re-plans); None without.
+        on its goal, where it no longer re-plans; ``unavoidable_collisions``: those no motion with
+        ``|a| <= mu g`` could have avoided from the robot's state when the circle's motion last
+        changed, :func:`~planner.sim.opponents.unavoidable_collision`); None without.
     sources : tuple of str
         ``ReplanResult.source`` of each re-plan (``"optimum"``, ``"shifted"``, ``"stop"``, or ``""``
         without a plan).
@@ -242,7 +244,8 @@ class ReplannedRun:
                 "planned_arrival_s": self.planned_arrival_s, "deadline_ms": self.deadline_ms,
                 "source_counts": {k: self.sources.count(k) for k in ("optimum", "shifted", "stop")},
                 **({} if self.contact is None else {k: self.contact[k] for k in (
-                    "min_clearance_m", "collisions", "collisions_after_arrival", "overlap_s")})}
+                    "min_clearance_m", "collisions", "collisions_after_arrival", "unavoidable_collisions",
+                    "overlap_s")})}
 
     def describe(self) -> str:
         """A few human-readable lines (after :meth:`SimulationResult.describe`)."""
@@ -264,7 +267,8 @@ class ReplannedRun:
         ] + ([] if self.contact is None else [
             f"  moving circles: smallest clearance {1e3 * self.contact['min_clearance_m']:.1f} mm, "
             f"{self.contact['collisions']} collisions ({self.contact['collisions_after_arrival']} after the "
-            f"arrival; {self.contact['overlap_s']:.3f} s overlapping)"]))
+            f"arrival, {self.contact['unavoidable_collisions']} unavoidable; {self.contact['overlap_s']:.3f} s "
+            "overlapping)"]))
 
 
 def field_truth(problem):
@@ -381,7 +385,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                         sources=tuple(r.source for _, r, _ in log), deadline_ms=deadline_ms,
                         contact=None if truth is None else footprint_contact(
                             result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
-                            arrival_s=hook.arrival_s))
+                            arrival_s=hook.arrival_s, accel_max_m_s2=robot.friction * robot.gravity_m_s2))
 
 
 __all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "field_truth", "replan_period",

@@ -62,6 +62,46 @@ def test_a_straight_pass_through_a_circle_is_one_collision_of_known_length():
     assert c2["collisions"] == 0 and c2["overlap_s"] == 0.0
 
 
+def test_a_head_on_circle_is_unavoidable_below_the_closed_form_acceleration():
+    """A robot at rest at the origin, a circle 1 m away closing at 2 m/s, ``rho = r + R = 0.18 m``.
+    Every motion with ``|a| <= A`` is inside the circle at ``tau`` when ``|1 - 2 tau| + A tau^2 / 2 <= rho``;
+    the largest ``A`` for which some ``tau`` does is at ``tau = 0.5 s`` (the centre on the start):
+    ``A* = 2 rho / 0.25 = 1.44 m/s^2``. Just below it the collision is unavoidable, just above not."""
+    from planner.sim.opponents import unavoidable_collision
+
+    R, r = 0.09, 0.09
+    truth = PredictedMotion([CircleObstacle(center=(1.0, 0.0), radius_m=r, velocity_m_s=(-2.0, 0.0))])
+    t = np.linspace(0.0, 1.0, 1001)
+    xy = np.zeros((len(t), 2))
+    c = footprint_contact(t, xy, truth, R, accel_max_m_s2=1.43)
+    assert c["collisions"] == 1 and c["unavoidable_collisions"] == 1
+    assert footprint_contact(t, xy, truth, R, accel_max_m_s2=1.45)["unavoidable_collisions"] == 0
+    onset = 0.82 / 2.0                                   # 1 - 2 t = rho
+    assert unavoidable_collision(t, xy, np.zeros_like(xy), truth, 0, onset, R, 1.43)
+    assert "unavoidable_collisions" not in footprint_contact(t, xy, truth, R)
+
+
+def test_an_unavoidable_collision_counts_from_the_circles_last_turn():
+    """Random circles and a robot standing where one passes. With a bound of 1e-3 m/s^2 every
+    overlap is unavoidable (the circle covers the robot within its leg after its last turn: the
+    legs are found from the turns), with 1e3 m/s^2 none; the turns are the steps whose velocity
+    differs from the step before, as recomputed here."""
+    f = OpponentField(turn_rate_hz=2.0)
+    opp = RandomOpponents(1, seed=3, duration_s=6.0, field=f)
+    t = np.arange(0.0, 6.0, 1e-3)
+    centre = opp.centers(t)[:, 0]
+    p = centre[np.argmin(np.hypot(*centre.T))]          # stand where the circle passes
+    xy = np.tile(p, (len(t), 1))
+    c = footprint_contact(t, xy, opp, 0.09, accel_max_m_s2=1e-3)
+    assert c["collisions"] >= 1
+    assert c["unavoidable_collisions"] == c["collisions"]      # the circle runs over a robot that cannot move
+    assert footprint_contact(t, xy, opp, 0.09, accel_max_m_s2=1e3)["unavoidable_collisions"] == 0
+    changes = opp.changes_s(0)
+    assert len(changes) > 0 and np.all(np.diff(changes) > 0)
+    k = np.flatnonzero(~np.all(opp.v[1:, 0] == opp.v[:-1, 0], axis=1))
+    np.testing.assert_allclose(changes, opp.t_s[k + 1])
+
+
 @pytest.fixture(scope="module")
 def crossing():
     """``field_moving_crossing`` and its closed loop re-planned at 50 Hz (no deadline, default margin)."""
