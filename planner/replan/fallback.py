@@ -8,6 +8,8 @@ import time
 
 import numpy as np
 
+from planner.check.field import check_field
+from planner.problem.layout import FieldLayout
 from planner.replan.deadline import DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
 from planner.replan.result import ReplanResult, ReplanStatus
 from planner.solve.compiled import Job
@@ -28,12 +30,23 @@ class FallbackMixin:
         return DeadlineBudget(iteration_s=iteration_s, check_s=t1 - t0, stop_s=time.perf_counter() - t1)
 
     def _stopping(self, job: Job, x0):
-        """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins."""
+        """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins, its
+        verdict with the footprint's clearance from the obstacles and the keep-in edge (a moving
+        circle where it stands at each re-simulated time; the stop reaches no waypoint, so none is
+        checked)."""
         robot, m = self.problem.robot, self.problem.settings.margins
         # the least wheel's static limit (the stop's rows are one number; its check measures each wheel's)
         traction = float(robot.traction_limits_N.min()) * (1.0 - m.friction) if self.planner.cset.traction else None
-        return stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
-                             robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
+        out = stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
+                            robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
+        layout = job.problem.field_layout
+        if out is None or not (layout.obstacles or layout.keep_in):
+            return out
+        times, U, sim, ver = out
+        area = FieldLayout(obstacles=layout.obstacles, keep_in=layout.keep_in)
+        ver = check_field(ver, sim, job.problem.replace(field_layout=area), np.array([0.0, times[-1]]),
+                          self.options.tolerances)
+        return times, U, sim, ver
 
     def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
                            why: str) -> ReplanResult:
@@ -64,7 +77,11 @@ class FallbackMixin:
             return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; no stop keeps the limits from here",
                                 solve_time_s=timings["total"], **common)
         times, U, sim, ver = stop
-        kept = limits_kept(ver, self.options.tolerances.ratio)
+        tol = self.options.tolerances
+        clear = not ver.min_clearance_m < -tol.clearance_m
+        kept = limits_kept(ver, tol.ratio) and clear
+        if not clear:
+            why = f"{why}; the stop meets an obstacle: {ver.reasons[-1]}"
         return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; a stop (reaches no goal)",
                             duration_s=float(times[-1]), verified=kept, solve_time_s=timings["total"],
                             times_s=times, voltages_V=U, t_s=sim.t_s, states=sim.states,

@@ -183,3 +183,28 @@ def test_a_stop_on_a_segment_only_slows_down(tmp_path):
     v = to_world(res.states[:, 2], res.states[:, 3:])
     speed, omega = np.hypot(v[:, 0], v[:, 1]), np.abs(v[:, 2])
     assert speed.max() <= speed[0] + 1e-6 and omega.max() <= omega[0] + 1e-6
+
+
+def test_a_stop_into_a_circle_says_so_and_is_not_verified(table3):
+    """The fastest stop from mid-plan ends at a point P (no circles); with a circle of 0.1 m on P the
+    same stop is returned, not verified, its reason naming the overlap, and its clearance is the one
+    recomputed here from its states; with the circle 1 m aside it is verified and clear."""
+    rp = Replanner(table3, intervals=60, max_obstacles=1)
+    first = rp.update(obstacles=[])
+    dt = 0.5 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    goal = {"x": -1.0, "y": 0.5}                            # the shifted plan does not reach it
+    free = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6)
+    assert free.source == "stop" and free.verified, free.reason
+    end = free.states[-1, :2]
+    R = table3.robot.footprint_radius_m
+    for offset, hit in ((0.0, True), (1.0, False)):
+        c = end + np.array([0.0, offset])
+        res = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6, obstacles=[
+            {"circle": {"x": float(c[0]), "y": float(c[1]), "radius": 0.1}}])
+        assert res.source == "stop" and res.status is ReplanStatus.STOPPING
+        gap = np.hypot(*(res.states[:, :2] - c).T) - 0.1 - R
+        assert res.check.min_clearance_m == pytest.approx(gap.min(), abs=1e-9)
+        assert res.verified is not hit and ("the stop meets an obstacle" in res.reason) is hit, res.reason
+        assert bool(gap.min() < -0.1) is hit
