@@ -23,8 +23,8 @@ closed-loop simulator (the paper's PI controller, voltage saturation and wheel s
 Each run's footprint is measured against the circles' true motion
 (:func:`planner.sim.opponents.footprint_contact`): collisions (times a footprint starts to overlap a
 circle), the smallest clearance, and the collisions no motion could have avoided (from the robot's
-state when the circle last turned, every motion with ``|a| <= mu g`` meets it:
-:func:`planner.sim.opponents.unavoidable_collision`, a sufficient condition).
+state when the circle last turned, every motion within the acceleration no wheel forces can exceed
+meets it: :func:`planner.sim.opponents.unavoidable_collision`, a sufficient condition).
 
 Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D]
 [--obstacle-margin-m M] [--json]`` (one line per crossing, on
@@ -45,7 +45,7 @@ import numpy as np
 import yaml
 
 from planner import load_problem
-from planner.sim.opponents import RandomOpponents, footprint_contact
+from planner.sim.opponents import RandomOpponents, acceleration_bound_m_s2, footprint_contact
 from planner.sim.problems import simulate_problem
 from planner.sim.replan import simulate_replanning
 
@@ -71,7 +71,7 @@ def crossing(rng: np.random.Generator, index: int) -> tuple[dict, RandomOpponent
 
 def _contact(result, truth, robot) -> dict:
     return footprint_contact(result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
-                             arrival_s=result.reference_duration_s, accel_max_m_s2=robot.friction * robot.gravity_m_s2)
+                             arrival_s=result.reference_duration_s, accel_max_m_s2=acceleration_bound_m_s2(robot))
 
 
 def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None,

@@ -179,9 +179,9 @@ def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: fl
     arrival_s : float
         When the robot reached its goal [s]: the collisions that begin later are also counted apart.
     accel_max_m_s2 : float, optional
-        A bound on the robot's translational acceleration in any direction [m/s^2] (``mu g`` bounds
-        every robot: the ground's forces sum to at most ``mu`` times its weight). With it, the
-        collisions that no motion could have avoided are counted apart (:func:`unavoidable_collision`).
+        A bound on the robot's world acceleration in any direction [m/s^2]
+        (:func:`acceleration_bound_m_s2`). With it, the collisions that no motion could have avoided
+        are counted apart (:func:`unavoidable_collision`).
 
     Returns
     -------
@@ -211,6 +211,19 @@ def footprint_contact(t_s, xy_m, truth, footprint_radius_m: float, arrival_s: fl
             unavoidable_collision(t, xy, v, truth, k, float(t[i]), float(footprint_radius_m), float(accel_max_m_s2))
             for i, k in zip(*np.nonzero(began), strict=True))
     return out
+
+
+def acceleration_bound_m_s2(robot) -> float:
+    """A bound on the robot's world acceleration in any direction [m/s^2], whatever its motors:
+    the largest ``|(a_x, a_y)|`` over the No-Slip Acceleration Cone's vertices (each wheel's
+    ground force at most ``mu N_i`` along its roller axis, any rotation; the cone's projection onto
+    the translations), with a load transfer ``mu g`` (the ground's forces sum to at most ``mu``
+    times the weight)."""
+    if robot.has_load_transfer:
+        return float(robot.friction * robot.gravity_m_s2)
+    from planner.cones.cones import no_slip_cone
+
+    return float(np.hypot(*no_slip_cone(robot).vertices[:, :2].T).max())
 
 
 def unavoidable_collision(t_s, xy_m, v_m_s, truth, k: int, onset_s: float, footprint_radius_m: float,
@@ -249,4 +262,5 @@ def unavoidable_collision(t_s, xy_m, v_m_s, truth, k: int, onset_s: float, footp
     return bool(np.any(reach <= truth.radii_m[k] + footprint_radius_m))
 
 
-__all__ = ["OpponentField", "PredictedMotion", "RandomOpponents", "footprint_contact", "unavoidable_collision"]
+__all__ = ["OpponentField", "PredictedMotion", "RandomOpponents", "acceleration_bound_m_s2", "footprint_contact",
+           "unavoidable_collision"]

@@ -39,7 +39,7 @@ from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, replan
 from planner.robot.model import to_world
 from planner.sim.gains import ControllerGains
 from planner.sim.loop import _run, prepare_run, run_length
-from planner.sim.opponents import PredictedMotion, footprint_contact
+from planner.sim.opponents import PredictedMotion, acceleration_bound_m_s2, footprint_contact
 from planner.sim.reference import feedforward_voltages, reference_duration_s, reference_on_grid
 from planner.sim.result import SimulationResult, robot_limits
 from planner.sim.settings import SimulationError, SimulationSettings
@@ -189,9 +189,10 @@ class ReplannedRun:
         With moving circles, :func:`~planner.sim.opponents.footprint_contact` of the run against
         their true motion (``min_clearance_m``, ``collisions``, ``overlap_s``, and
         ``collisions_after_arrival``: those that began after the planned arrival, the robot at rest
-        on its goal, where it no longer re-plans; ``unavoidable_collisions``: those no motion with
-        ``|a| <= mu g`` could have avoided from the robot's state when the circle's motion last
-        changed, :func:`~planner.sim.opponents.unavoidable_collision`); None without.
+        on its goal, where it no longer re-plans; ``unavoidable_collisions``: those no motion within
+        :func:`~planner.sim.opponents.acceleration_bound_m_s2` could have avoided from the robot's
+        state when the circle's motion last changed, :func:`~planner.sim.opponents.unavoidable_collision`);
+        None without.
     sources : tuple of str
         ``ReplanResult.source`` of each re-plan (``"optimum"``, ``"shifted"``, ``"stop"``, or ``""``
         without a plan).
@@ -385,7 +386,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                         sources=tuple(r.source for _, r, _ in log), deadline_ms=deadline_ms,
                         contact=None if truth is None else footprint_contact(
                             result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
-                            arrival_s=hook.arrival_s, accel_max_m_s2=robot.friction * robot.gravity_m_s2))
+                            arrival_s=hook.arrival_s, accel_max_m_s2=acceleration_bound_m_s2(robot)))
 
 
 __all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "field_truth", "replan_period",

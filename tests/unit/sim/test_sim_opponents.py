@@ -102,6 +102,29 @@ def test_an_unavoidable_collision_counts_from_the_circles_last_turn():
     np.testing.assert_allclose(changes, opp.t_s[k + 1])
 
 
+def test_the_acceleration_bound_is_the_largest_sum_of_the_wheels_forces():
+    """Each wheel's ground force is at most ``mu N_i`` along its roller axis: the largest world
+    acceleration is the largest ``|sum_i s_i mu N_i u_i| / m`` over the sign patterns ``s``, recomputed
+    here by enumeration for the paper's robot, an uneven one, a mecanum one and the SSL one; with a
+    load transfer, ``mu g``."""
+    import itertools
+
+    from planner import load_robot
+    from planner.sim.opponents import acceleration_bound_m_s2
+
+    for name in ("ou_phase6.yaml", "uneven_3wheel.yaml", "mecanum_4wheel.yaml", "ssl_4wheel.yaml"):
+        robot = load_robot(ROOT / "models" / name)
+        u = robot.J[:, :2] * robot.roller_cos[:, None]
+        u = u / np.hypot(*u.T)[:, None]
+        F = robot.traction_limits_N[:, None] * u
+        best = max(np.hypot(*(np.array(s)[:, None] * F).sum(axis=0))
+                   for s in itertools.product((-1.0, 1.0), repeat=robot.wheel_count)) / robot.mass_kg
+        assert acceleration_bound_m_s2(robot) == pytest.approx(best, rel=1e-9)
+        assert acceleration_bound_m_s2(robot) <= robot.friction * robot.gravity_m_s2 + 1e-12
+        tall = robot.replace(com_height_m=0.1)
+        assert acceleration_bound_m_s2(tall) == pytest.approx(robot.friction * robot.gravity_m_s2)
+
+
 @pytest.fixture(scope="module")
 def crossing():
     """``field_moving_crossing`` and its closed loop re-planned at 50 Hz (no deadline, default margin)."""
