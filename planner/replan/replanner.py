@@ -376,16 +376,30 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
                                     f"{first[1].get('return_status')}")
         iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
-        clock = self._clock
-        if clock is not None and job.escape is None and math.isfinite(clock.iteration_s):
-            # from IPOPT's first to its last iteration callback, without the calls' set-up (measured: the
-            # 30-interval closed loop's first reserve 19 -> 11 ms); with several cold solves it still
-            # spans the time between them
-            iteration_s = clock.iteration_s
         self._keep(first[0])
         self._first_point = self._point
+        if self._clock is not None and job.escape is None:
+            with self._on(job):
+                probe = self._warm_iteration_s(job)
+            if math.isfinite(probe):
+                iteration_s = probe
         self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
         self.budget = self._measured_budget(job, first[0], iteration_s)
+
+    def _warm_iteration_s(self, job: Job) -> float:
+        """IPOPT's time per iteration of a warm solve [s] (the clock's, set-up excluded): the first
+        plan advanced by 5 % of its duration (:meth:`shifted`), solved warm back to its own start
+        (what an update does), not kept. ``nan`` when it took fewer than two iterations.
+
+        The first solve's own iterations are no measure of an update's: cold, with the linear
+        solver's inertia corrections and, when it failed from the cubic, several solves in a row
+        (measured on 100 Hermite-Simpson intervals: 5.5 ms against about 2 ms per warm iteration).
+        """
+        x, lam_x, lam_g = self._converged
+        T = float(self.nlp.unpack(x)["T"])
+        self._clock.reset()
+        self._warm(x0=self.shifted(0.05 * T), lam_x0=lam_x, lam_g0=lam_g, **self._bounds(job, T))
+        return self._clock.iteration_s
 
     # ----------------------------------------------------------------- solving
     def _keep(self, sol, stopped: bool = False) -> None:
