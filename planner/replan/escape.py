@@ -348,8 +348,7 @@ def _directions(away) -> np.ndarray:
     return np.vstack(W)
 
 
-def plan_escape(problem, circles, acceleration_m_s2: float, speed_m_s: float, margin_m: float,
-                horizon_s: float = HORIZON_S) -> Escape:
+def plan_escape(problem, circles, acceleration_m_s2: float, speed_m_s: float, margin_m: float) -> Escape:
     """The :class:`Escape` of ``problem.start`` from ``circles`` (:func:`overlapped_circles`).
 
     Raises
@@ -385,12 +384,12 @@ def plan_escape(problem, circles, acceleration_m_s2: float, speed_m_s: float, ma
         P = p0 + v0 * t[None, :, None] + 0.5 * acceleration_m_s2 * W[:, None, :] * (t * t)[None, :, None]
         return rho - np.stack([np.hypot(*(P - c.obstacle.center_at(t)[None]).transpose(2, 0, 1)) for c in circles])
 
-    def exits(A):          # (m, D) steps after the last with the relaxed rows acting; len(t): never out; 0: never in
-        n, inside = A.shape[-1], A > -(margin_m + EPS_M)
-        last = n - 1 - np.argmax(inside[:, :, ::-1], axis=2)
-        return np.where(~inside.any(axis=2), 0, np.where(last >= n - 1, n, last + 1))
+    def exits(A):          # (m, D) steps after the last with the relaxed rows acting; len(t): never out
+        n = A.shape[-1]
+        last = n - 1 - np.argmax((A > -(margin_m + EPS_M))[:, :, ::-1], axis=2)
+        return np.where(last >= n - 1, n, last + 1)
 
-    t = np.arange(0.0, horizon_s + 0.5 * SEARCH_STEP_S, SEARCH_STEP_S)    # the search, on a coarse grid
+    t = np.arange(0.0, HORIZON_S + 0.5 * SEARCH_STEP_S, SEARCH_STEP_S)    # the search, on a coarse grid
     n = len(t)
     A = overlaps(W, t)
     k_out = exits(A)
@@ -412,7 +411,7 @@ def plan_escape(problem, circles, acceleration_m_s2: float, speed_m_s: float, ma
     forced_any = (deeper > 1e-9).any(axis=0)
     first = np.where(forced_any, peak, worst * SEARCH_STEP_S)
     d = int(np.lexsort((np.where(forced_any, worst, peak), first, forced_any, ~ok))[0])
-    t = np.arange(0.0, horizon_s + 0.5 * STEP_S, STEP_S)                   # its tables, on the fine grid
+    t = np.arange(0.0, HORIZON_S + 0.5 * STEP_S, STEP_S)                   # its tables, on the fine grid
     n = len(t)
     A = overlaps(W[d:d + 1], t)[:, 0]                                        # (m, n): the NLP's reference
     k_out = exits(A[:, None])[:, 0]
@@ -533,8 +532,7 @@ def check_escape(check, sim, escape: Escape, tol):
     c_min = check.min_clearance_m
     for i, c in enumerate(escape.circles):
         e = _overlap(escape, i, t, sim.states)
-        # out for good from the first point out; a circle the start is clear of (a dodge) from its exit_s on
-        out = np.maximum.accumulate(e <= 0.0) if c.depth_m > 0 else t > escape.exit_s[i]
+        out = np.maximum.accumulate(e <= 0.0)
         allow = np.where(out, 0.0, escape.allowance_m(i, t))
         excess = e - allow
         k = int(np.argmax(excess))
