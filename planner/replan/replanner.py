@@ -30,7 +30,6 @@ import time
 import numpy as np
 
 from planner.errors import InfeasibleProblem
-from planner.ocp.field_limits import ObstacleSlot
 from planner.ocp.transcription import Collocation
 from planner.problem.frozen import Problem, require_boundaries
 from planner.problem.layout import CircleObstacle
@@ -42,8 +41,6 @@ from planner.replan.deadline import (
     stop_sweep,
 )
 from planner.replan.escape import (
-    EscapeBoundary,
-    EscapeSlot,
     check_later_points,
     escape_notes,
     overlapped_circles,
@@ -56,107 +53,22 @@ from planner.replan.fallback import FallbackMixin
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.seeding import checked_first_plan, plan_segment_durations_s
+from planner.replan.setup import (
+    HS_FROM_INTERVALS,
+    CompiledSolvers,
+    LazyCold,
+    ReplanJob,
+    held_planner,
+    held_problem,
+    replanner_options,
+)
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.replan.starts import ESCAPE_STRETCH, StartsMixin
 from planner.replan.verdicts import VerdictsMixin
 from planner.replan.waypoints import replan_waypoints
-from planner.solve.compiled import Job, Planner
+from planner.solve.compiled import Job
 from planner.solve.options import SolverOptions
 from planner.solve.preflight import check_boundaries, duration_lower_bound_s, speed_bound_m_s
-
-
-def held_problem(problem: Problem) -> Problem:
-    """``problem`` with held voltages (``planner.control: hold``) where the settings have that choice."""
-    if getattr(problem.settings, "control", "hold") != "hold":
-        return problem.with_settings(control="hold")
-    return problem
-
-
-def replanner_options(options: SolverOptions) -> SolverOptions:
-    """``options`` as the re-planner uses them: the NLP expanded to SX (it is solved again and again),
-    IPOPT's tolerance 1e-6; the rest (the linear solver, the check's tolerances ...) as given."""
-    return dataclasses.replace(options, expand=True, tol=1e-6)
-
-
-def held_planner(problem: Problem, options: SolverOptions | None = None, extra_limits: tuple = (),
-                 control: str = "hold") -> Planner:
-    """The :class:`Planner` of ``problem`` with the voltages held per interval (the re-planner's model),
-    or ramped (``control="ramp"``: the voltages are states, their slew rates the controls).
-
-    Raises
-    ------
-    ValueError
-        When the planning model is not the EOM with that control (``cones``, or a planner without it).
-    """
-    ps = problem.settings
-    slew = getattr(ps, "smooth", None) if control == "ramp" else None
-    try:
-        planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits,
-                          control=control, slew_V_s=slew)
-    except TypeError:   # a Planner without a choice of voltage control holds them
-        planner = Planner(problem.robot, ps.constraints, options, ps.facets, extra_limits=extra_limits)
-    model, n = planner.model, problem.robot.wheel_count
-    nx = 6 + (n if control == "ramp" else 0)
-    if not planner.cset.dynamic or model.nx != nx or model.nu != n:
-        raise ValueError(f"the re-planner needs {'ramped' if control == 'ramp' else 'held'} voltages on the EOM: "
-                         "constraint set 'full' or 'no_slip_off'")
-    return planner
-
-
-@dataclasses.dataclass(frozen=True)
-class _Solvers:
-    """One compiled NLP of the re-planner with its warm and cold solvers and its deadline clock."""
-
-    nlp: object
-    warm: object
-    cold: object
-    clock: object
-
-
-class _LazyCold:
-    """The cold solver of an NLP (:func:`~planner.replan.solvers.build_cold_solver`), built when first
-    called (the escape's: only its fallbacks use one)."""
-
-    def __init__(self, nlp, options, solver: str):
-        self._args, self._solver = (nlp, options, solver), None
-
-    def _built(self):
-        if self._solver is None:
-            self._solver = build_cold_solver(*self._args)
-        return self._solver
-
-    def __call__(self, **kwargs):
-        return self._built()(**kwargs)
-
-    def stats(self) -> dict:
-        return self._built().stats()
-
-
-#: The re-planner's default mesh is Hermite-Simpson from this many intervals on (degree-3 Radau below).
-HS_FROM_INTERVALS = 60
-class ReplanJob(Job):
-    """A :class:`Job` of the re-planner: with ``escape_slots`` its obstacle places are
-    :class:`~planner.replan.escape.EscapeSlot` s, and its attribute ``escape``
-    (:class:`~planner.replan.escape.Escape`, ``None`` when the start is clear) fills their escape
-    parameters through :meth:`boundary`."""
-
-    escape = None
-
-    def __init__(self, planner, problem, obstacle_slots: int = 0, per_solve_waypoints: bool = False,
-                 escape_slots: bool = False):
-        super().__init__(planner, problem, obstacle_slots=obstacle_slots, per_solve_waypoints=per_solve_waypoints)
-        if escape_slots:
-            self.constraints = tuple(EscapeSlot.of(c) if type(c) is ObstacleSlot else c for c in self.constraints)
-        self.places = {j: k for k, j in enumerate(j for j, o in enumerate(self.layout.obstacles)
-                                                  if any(o is c for c in self.slotted))}  # obstacles[j] -> place
-
-    def boundary(self, margins, interval_scale: dict | None = None):
-        b = super().boundary(margins, interval_scale)
-        if self.escape is None:
-            return b
-        places = tuple((self.places[c.index], self.escape.slot_parameters(i))
-                       for i, c in enumerate(self.escape.circles))
-        return EscapeBoundary(**{f.name: getattr(b, f.name) for f in dataclasses.fields(b)}, escape_slots=places)
 
 
 class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
@@ -337,16 +249,16 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._clock = WallClockStop(self.nlp.shapes) if solver.startswith("ipopt") else None
         self._warm = build_solver(self.nlp, self.options, solver, tol=self.tol, callback=self._clock)
         self._cold = build_cold_solver(self.nlp, self.options, solver, callback=self._clock)
-        self._plain = _Solvers(self.nlp, self._warm, self._cold, self._clock)
+        self._plain = CompiledSolvers(self.nlp, self._warm, self._cold, self._clock)
         self.escape_nlp, self._escaping = None, None
         if self.escape and self.max_obstacles:   # the same NLP with places that a start inside relaxes
             places = ReplanJob(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True,
                                escape_slots=True)
             self.escape_nlp = self.planner.nlp(self.method, places.constraints)
             clock = WallClockStop(self.escape_nlp.shapes) if solver.startswith("ipopt") else None
-            self._escaping = _Solvers(self.escape_nlp, build_solver(self.escape_nlp, self.options, solver,
+            self._escaping = CompiledSolvers(self.escape_nlp, build_solver(self.escape_nlp, self.options, solver,
                                                                     tol=self.tol, callback=clock),
-                                      _LazyCold(self.escape_nlp, self.options, solver), clock)
+                                      LazyCold(self.escape_nlp, self.options, solver), clock)
 
     def _first_solve(self, problem: Problem, first_plan) -> None:
         """The first (cold) solve: from ``first_plan`` if given and it converges, else from the cubic
