@@ -31,6 +31,18 @@ class _Checked:
     interval_scale: dict | None = None
 
 
+#: Back-off rounds of an update whose plan the check rejects (each a warm re-solve; the main planner's
+#: back-off runs as many): one round was measured too few among opponents, where pushing a clipped
+#: circle's rows out moves the traction peak to other intervals.
+BACKOFF_ROUNDS = 3
+
+
+def _goal_missed(ver, tol) -> bool:
+    """Whether a verdict's re-simulated end is off the goal by more than the tolerances."""
+    return not (ver.goal_position_error_m <= tol.position_m and ver.goal_phi_error_rad <= tol.phi_rad
+                and ver.goal_velocity_error_m_s <= tol.velocity_m_s and ver.goal_omega_error_rad_s <= tol.omega_rad_s)
+
+
 class VerdictsMixin:
     """The check, the back-off and the result of a :class:`~planner.replan.replanner.Replanner`'s
     solution (its ``nlp``, ``method``, ``checker``, ``budget`` and ``_warm``)."""
@@ -62,7 +74,7 @@ class VerdictsMixin:
         self.budget.observe("check", time.perf_counter() - t1)
         room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
         if not ver.verified and self.backoff and room:
-            backed = self._backed_off(job, sol, sim, ver, times)
+            backed = self._backed_off(job, sol, sim, ver, times, t_end)
             if backed is not None:
                 sol, v, times, sim, ver = backed
                 common.update(duration_s=v["T"], times_s=times, waypoint_times_s=self._waypoint_times(times),
@@ -101,25 +113,37 @@ class VerdictsMixin:
             ver = check_escape(ver, sim, escape, self.options.tolerances)
         return sim, ver
 
-    def _backed_off(self, job: Job, sol, sim, ver, times):
-        """One warm re-solve with the limits the check found exceeded tightened where they were;
-        ``(sol, values, times, sim, verdict)`` when it converges and verifies, else None."""
-        probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
-                         phase_times_s=np.asarray(times, float)[self.method.phase_starts])
-        scale = tightened_scales(job, probe)
-        clear = tightened_slots(job, probe)           # the circles clipped between the points
-        if clear:
-            scale = {**(scale or {}), **clear}
-        if scale is None:
-            return None
-        b = self._bounds(job, float(times[-1]), scale)
-        sol2 = self._warm(x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], **b)
-        if not converged(self._warm.stats()):
-            return None
-        v = self.nlp.unpack(sol2["x"])
-        times2 = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        sim2, ver2 = self._checked(job, times2, v["U"], self._start_voltages(v))
-        return (sol2, v, times2, sim2, ver2) if ver2.verified else None
+    def _backed_off(self, job: Job, sol, sim, ver, times, t_end: float | None = None):
+        """Up to :data:`BACKOFF_ROUNDS` warm re-solves, each with the limits the check found exceeded
+        and the circles it found clipped between the points tightened where they were (on top of the
+        round before's); ``(sol, values, times, sim, verdict)`` of the first that verifies, else None
+        (a re-solve that fails, nothing left to tighten, or, under a deadline ``t_end``, no room for
+        another round). A plan that misses the goal gets one round: tightening does not move its end.
+        """
+        scale = None
+        for k in range(BACKOFF_ROUNDS):
+            if k and _goal_missed(ver, self.options.tolerances):
+                return None
+            probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
+                             phase_times_s=np.asarray(times, float)[self.method.phase_starts], interval_scale=scale)
+            limits = tightened_scales(job, probe)
+            clear = tightened_slots(job, probe)           # the circles clipped between the points
+            if limits is None and not clear:
+                return None
+            scale = {**(limits if limits is not None else (scale or {})), **clear}
+            b = self._bounds(job, float(times[-1]), scale)
+            sol = self._warm(x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], **b)
+            if not converged(self._warm.stats()):
+                return None
+            v = self.nlp.unpack(sol["x"])
+            times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+            sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
+            if ver.verified:
+                return sol, v, times, sim, ver
+            late = time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s()
+            if t_end is not None and late >= t_end:
+                return None
+        return None
 
     def _mesh_states(self, v: dict):
         """Mesh and collocation states of a solution, sorted in time, and their world accelerations."""
@@ -138,4 +162,4 @@ class VerdictsMixin:
         return t, X, acc
 
 
-__all__ = ["VerdictsMixin"]
+__all__ = ["BACKOFF_ROUNDS", "VerdictsMixin"]

@@ -187,3 +187,50 @@ def test_a_plan_that_clips_a_moving_circle_between_points_is_backed_off_to_clear
     assert kept.status is ReplanStatus.OK, kept.reason
     assert _gap(kept, c0, v, 0.1, R).min() >= -1e-3
     assert kept.check.min_clearance_m == pytest.approx(_gap(kept, c0, v, 0.1, R).min(), abs=1e-9)
+
+
+OPPONENTS_1 = {   # crossing 1 of benchmarks/opponents.py --seed 0, the circles as seen at t = 0
+    "start": {"x": -3.5, "y": 0.9179862439359936, "phi": 0.0}, "goal": {"x": 3.5, "y": 0.17449996586169148, "phi": 0.0},
+    "obstacles": [{"circle": {"x": 3.6168627179635955, "y": 1.3465649818425711, "radius": 0.09},
+                   "velocity": {"x": -0.9277877340791912, "y": -0.38128728745913504}},
+                  {"circle": {"x": -1.310688885602732, "y": 1.770704868894881, "radius": 0.09},
+                   "velocity": {"x": -0.7739941640129288, "y": -0.9977194441913328}},
+                  {"circle": {"x": 4.41, "y": 0.9915683214932534, "radius": 0.09},
+                   "velocity": {"x": -1.4962094502789711, "y": -0.2377830911543918}},
+                  {"circle": {"x": -2.581004147306809, "y": 2.3237622188796534, "radius": 0.09},
+                   "velocity": {"x": 0.5866011564256294, "y": -1.4799844468254373}},
+                  {"circle": {"x": 4.41, "y": 0.9903346631176084, "radius": 0.09},
+                   "velocity": {"x": -1.6548211315591481, "y": -0.23625128966624603}}]}
+
+
+def test_one_back_off_round_is_too_few_among_opponents(tmp_path, monkeypatch):
+    """On 30 Radau intervals among five circles at up to 1.7 m/s, the first plan clips a circle
+    between the points and exceeds the traction limit; one back-off round pushes the circle's rows
+    out and moves the traction peak elsewhere (still unverified), three rounds verify. The clearance
+    is recomputed here against every circle's constant-velocity motion, the traction by SciPy's
+    integrator from the plan's voltages."""
+    import yaml
+
+    import planner.replan.verdicts as verdicts
+    from planner import load_problem
+    from tests.conftest import ROOT
+
+    path = tmp_path / "opponents_1.yaml"
+    path.write_text(yaml.safe_dump({"name": "opponents_1", "robot": str(ROOT / "models" / "ssl_4wheel.yaml"),
+                                    **OPPONENTS_1}))
+    problem = load_problem(path)
+    R = problem.robot.footprint_radius_m
+    obstacles = OPPONENTS_1["obstacles"]
+    monkeypatch.setattr(verdicts, "BACKOFF_ROUNDS", 1)
+    one = Replanner(problem, intervals=30, max_obstacles=5).update(obstacles=obstacles)
+    assert one.status is ReplanStatus.UNVERIFIED and "traction" in one.reason, one.reason
+    monkeypatch.setattr(verdicts, "BACKOFF_ROUNDS", 3)
+    three = Replanner(problem, intervals=30, max_obstacles=5).update(obstacles=obstacles)
+    assert three.status is ReplanStatus.OK, three.reason
+    gaps = [_gap(three, (o["circle"]["x"], o["circle"]["y"]), (o["velocity"]["x"], o["velocity"]["y"]), 0.09, R).min()
+            for o in obstacles]
+    assert min(gaps) >= -1e-3
+    robot = problem.robot
+    _, X, E = robot.simulate(three.states[0], three.times_s, three.voltages_V,
+                             t_eval=np.linspace(0, three.times_s[-1], 2000))
+    assert np.all(np.abs(robot.traction_from_controls(X, E)) <= 1.005 * robot.traction_limits_N[None])
