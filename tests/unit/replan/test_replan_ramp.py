@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 from planner.ocp.transcription import Collocation
 from planner.problem.frozen import BoundaryState, load_problem
-from planner.replan.replanner import Replanner
+from planner.replan.replanner import Replanner, ReplanStatus
 from planner.robot.model import to_body
 from planner.solve.api import solve
 from tests.conftest import ROOT
@@ -61,14 +61,17 @@ def test_bad_control_is_refused():
 @pytest.mark.slow
 def test_closed_loop_replanning_with_ramps_plans_nearer_the_optimum():
     """The closed loop at 50 Hz on Table III with a 30-interval re-planner: ramped voltages' first plan
-    is within 1 % of the main planner's optimum (its own default, refined), held voltages' is not, and
+    verifies within 1.5 % of the main planner's optimum (its own default, refined; one back-off round
+    left it 0.7 % above but 5 % over the traction limit), held voltages' is more than 5 % above, and
     the ramped loop still tracks within 5 mm."""
     from planner.sim.replan import simulate_replanning
 
     p = load_problem(ROOT / "problems" / "table3.yaml")
     optimum = solve(p).duration_s
     ramp = simulate_replanning(p, 50.0, intervals=30, control="ramp")
-    assert ramp.first_duration_s == pytest.approx(optimum, rel=0.01)
+    assert ramp.first_duration_s == pytest.approx(optimum, rel=0.015)
+    first = Replanner(p, intervals=30, control="ramp").update()      # the loop's first plan, alone
+    assert first.status is ReplanStatus.OK and first.duration_s == pytest.approx(ramp.first_duration_s, rel=1e-9)
     held = Replanner(p, intervals=30)
     assert held.first_duration_s > 1.05 * optimum
     assert ramp.result.tracking_error_max_m < 5e-3
