@@ -45,6 +45,7 @@ import numpy as np
 import yaml
 
 from planner import load_problem
+from planner.replan.deadline import SOURCES
 from planner.sim.opponents import RandomOpponents, acceleration_bound_m_s2, footprint_contact
 from planner.sim.problems import simulate_problem
 from planner.sim.replan import simulate_replanning
@@ -133,7 +134,7 @@ def summarise(rows: list) -> dict:
                              solve_max_ms=float(max(r["max_ms"] for r in ok)),
                              verified_fraction_min=float(min(r["verified_fraction"] for r in ok)),
                              source_counts={k: sum(r["source_counts"][k] for r in ok)
-                                            for k in ("optimum", "shifted", "stop")})
+                                            for k in SOURCES})
     return out
 
 

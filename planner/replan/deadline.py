@@ -5,6 +5,9 @@ through :class:`WallClockStop` (IPOPT's iteration callback; it ends the solve at
 iteration that ends after its stop time) early enough to check what it returns, and falls back,
 in this order, to
 
+``"iterate"``
+    IPOPT's last iterate, when its re-simulation verifies (every limit, the field, the goal): a
+    plan to the goal that is not yet the optimum; the next update goes on from it;
 ``"shifted"``
     the previous plan's held voltages from the new start's time on (:func:`shifted_schedule`),
     re-simulated from the new start and checked against the new goal, limits and obstacles;
@@ -35,7 +38,7 @@ STOP_INTERVALS = 60
 #: A stop that would last longer than this [s] is none (the limits leave almost no slow-down).
 MAX_STOP_S = 30.0
 #: Sources of a plan returned under a deadline (``ReplanResult.source``).
-SOURCES = ("optimum", "shifted", "stop")
+SOURCES = ("optimum", "iterate", "shifted", "stop")
 
 
 class DeadlineBudget:

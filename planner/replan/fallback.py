@@ -1,6 +1,7 @@
-"""A re-planner's answers under a deadline when the optimum is not there in time: the shifted
-previous plan or the fastest stop, and the budget measured at construction (:class:`FallbackMixin`,
-a part of :class:`~planner.replan.replanner.Replanner`; the pieces are in :mod:`planner.replan.deadline`)."""
+"""A re-planner's answers under a deadline when the optimum is not there in time: the stopped
+iterate when it verifies, the shifted previous plan or the fastest stop, and the budget measured at
+construction (:class:`FallbackMixin`, a part of :class:`~planner.replan.replanner.Replanner`; the
+pieces are in :mod:`planner.replan.deadline`)."""
 
 from __future__ import annotations
 
@@ -47,6 +48,24 @@ class FallbackMixin:
         ver = check_field(ver, sim, job.problem.replace(field_layout=area), np.array([0.0, times[-1]]),
                           self.options.tolerances)
         return times, U, sim, ver
+
+    def _stopped_iterate(self, job: Job, sol, t0: float, timings: dict, iterations: int, why: str):
+        """The plan of IPOPT's last iterate when a deadline stopped it, if its re-simulation verifies
+        (every limit, the field, the goal), as ``source`` ``"iterate"``; else None."""
+        v = self.nlp.unpack(sol["x"])
+        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        t1 = time.perf_counter()
+        sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
+        self.budget.observe("check", time.perf_counter() - t1)
+        if not ver.verified:
+            return None
+        timings["check"] = time.perf_counter() - t1
+        timings["total"] = time.perf_counter() - t0
+        return ReplanResult(status=ReplanStatus.OK, reason=f"{why}; its last iterate verifies",
+                            duration_s=float(v["T"]), verified=True, solve_time_s=timings["total"], times_s=times,
+                            t_s=sim.t_s, states=sim.states, accelerations=sim.accelerations, check=ver,
+                            source="iterate", iterations=iterations, timings_s=timings,
+                            waypoint_times_s=self._waypoint_times(times), **self._plan_controls(v))
 
     def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
                            why: str) -> ReplanResult:

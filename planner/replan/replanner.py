@@ -409,7 +409,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         deadline_ms : float, optional
             Return within this many milliseconds of the call [ms] (IPOPT variants only): IPOPT is
             stopped early enough to check what there is (:class:`~planner.replan.deadline.DeadlineBudget`);
-            the converged optimum if it verifies (``source`` ``"optimum"``), else the previous plan from
+            the converged optimum if it verifies (``source`` ``"optimum"``), else the stopped solve's last
+            iterate if its re-simulation verifies (``"iterate"``: a plan to the goal, not yet the
+            optimum), else the previous plan from
             ``shift_s`` on if it still reaches the goal within every limit and clearance (``"shifted"``),
             else the fastest stop (``"stop"``, status STOPPING; ``verified``: its limits hold). No cold
             fallback solve. A stopped solve's last iterate is the next update's warm start
@@ -583,6 +585,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                     if self.resume_stopped:
                         self._keep(sol, stopped=True)   # the next update under a deadline goes on from here
                     reason = f"the optimum was not reached by the deadline ({iterations} iterations)"
+                    iterate = self._stopped_iterate(job, sol, t0, timings, iterations, reason)
+                    if iterate is not None:
+                        return iterate
                 return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
             return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,
                                 iterations=iterations, solve_time_s=time.perf_counter() - t0, timings_s=timings,

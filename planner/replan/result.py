@@ -67,7 +67,8 @@ class ReplanResult:
         Whether the solve from the cubic guess was needed.
     source : str
         What the plan is (:data:`planner.replan.deadline.SOURCES`): ``"optimum"`` (the solver
-        converged), ``"shifted"`` (under a deadline: the previous plan from the new start's time on)
+        converged), ``"iterate"`` (under a deadline: the stopped solve's last iterate, which verified),
+        ``"shifted"`` (under a deadline: the previous plan from the new start's time on)
         or ``"stop"`` (under a deadline: the fastest stop, status STOPPING); ``""`` without a plan.
     duration_lower_bound_s : float
         A lower bound [s] on the duration of any motion to the goal

@@ -34,7 +34,7 @@ import math
 import numpy as np
 
 from planner.problem.layout import CircleObstacle
-from planner.replan.deadline import checked_deadline_ms
+from planner.replan.deadline import SOURCES, checked_deadline_ms
 from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, replanner_options
 from planner.robot.model import to_world
 from planner.sim.gains import ControllerGains
@@ -194,8 +194,8 @@ class ReplannedRun:
         state when the circle's motion last changed, :func:`~planner.sim.opponents.unavoidable_collision`);
         None without.
     sources : tuple of str
-        ``ReplanResult.source`` of each re-plan (``"optimum"``, ``"shifted"``, ``"stop"``, or ``""``
-        without a plan).
+        ``ReplanResult.source`` of each re-plan (``"optimum"``, ``"iterate"``, ``"shifted"``, ``"stop"``,
+        or ``""`` without a plan).
     deadline_ms : float or None
         Each re-plan's deadline [ms] (None: none).
     """
@@ -243,7 +243,7 @@ class ReplannedRun:
                 "verified_fraction": self.verified_fraction, "projected_starts": self.projected_starts,
                 "first_duration_s": self.first_duration_s, "last_accept_s": self.last_accept_s,
                 "planned_arrival_s": self.planned_arrival_s, "deadline_ms": self.deadline_ms,
-                "source_counts": {k: self.sources.count(k) for k in ("optimum", "shifted", "stop")},
+                "source_counts": {k: self.sources.count(k) for k in SOURCES},
                 **({} if self.contact is None else {k: self.contact[k] for k in (
                     "min_clearance_m", "collisions", "collisions_after_arrival", "unavoidable_collisions",
                     "overlap_s")})}

@@ -208,3 +208,30 @@ def test_a_stop_into_a_circle_says_so_and_is_not_verified(table3):
         assert res.check.min_clearance_m == pytest.approx(gap.min(), abs=1e-9)
         assert res.verified is not hit and ("the stop meets an obstacle" in res.reason) is hit, res.reason
         assert bool(gap.min() < -0.1) is hit
+
+
+def test_a_stopped_iterate_is_returned_only_when_its_re_simulation_verifies(rp, table3):
+    """An iterate a deadline stopped is the plan only if its check passes: the converged point of an
+    update (an iterate that happens to be the end) comes back as ``source`` ``"iterate"``, its plan
+    the update's, whose traction and arrival are re-measured here by SciPy's integrator; the point of
+    another goal 1 m away (an iterate far from done) does not verify, so it is no plan."""
+    import time
+
+    from planner.replan.replanner import boundary_state
+
+    rp.reset()
+    goal = {"x": 1.5, "y": 2.0}
+    done = rp.update(goal=goal)
+    assert done.status is ReplanStatus.OK
+    q = rp._current(rp.problem.start, boundary_state(goal, rp.problem.goal, "goal"))
+    job = rp._job(q)
+    sol = dict(zip(("x", "lam_x", "lam_g"), rp._point, strict=True))
+    res = rp._stopped_iterate(job, sol, time.perf_counter(), {}, 7, "stopped")
+    assert res is not None and res.source == "iterate" and res.verified and res.status is ReplanStatus.OK
+    assert res.duration_s == pytest.approx(done.duration_s, rel=1e-12) and "iterate verifies" in res.reason
+    robot = table3.robot
+    _, X, E = robot.simulate(res.states[0], res.times_s, res.voltages_V, t_eval=np.linspace(0, res.times_s[-1], 400))
+    assert np.abs(robot.traction_from_controls(X, E)).max() <= 1.005 * robot.traction_limit_N
+    assert np.hypot(X[-1, 0] - 1.5, X[-1, 1] - 2.0) < 5e-3
+    far = rp._current(rp.problem.start, boundary_state({"x": 0.5, "y": 2.0}, rp.problem.goal, "goal"))
+    assert rp._stopped_iterate(rp._job(far), sol, time.perf_counter(), {}, 7, "stopped") is None

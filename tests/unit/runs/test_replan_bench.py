@@ -118,12 +118,14 @@ def test_unknown_scenario_is_refused(table3):
 
 
 def test_a_deadline_run_counts_its_sources_and_keeps_the_limits(table3):
-    """A deadline no solve can meet (1 ns): every update that has one is a shifted plan or a stop, never
-    the optimum, each keeping every limit on its check; the updates without one are the new tasks."""
+    """A deadline no solve can meet (1 ns): every update that has one is a verified iterate, a shifted
+    plan or a stop, never the optimum, each keeping every limit on its check; the updates without one
+    are the new tasks."""
     rep = rb.run_benchmark(table3, count=12, scenario="mpc", intervals=30, reference_every=0, deadline_ms=1e-6)
     d = rep["deadline"]
     assert d["updates"] + d["exempt"] == 12
     assert d["source_counts"]["optimum"] == 0
-    assert d["source_counts"]["shifted"] + d["source_counts"]["stop"] + d["source_counts"]["none"] == d["updates"]
+    c = d["source_counts"]
+    assert c["iterate"] + c["shifted"] + c["stop"] + c["none"] == d["updates"]
     assert d["limits_kept_fraction"] == 1.0
     assert rb.run_benchmark(table3, count=2, scenario="mpc", intervals=30, reference_every=0)["deadline"] is None
