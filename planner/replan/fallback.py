@@ -53,19 +53,18 @@ class FallbackMixin:
         """The plan of IPOPT's last iterate when a deadline stopped it, if its re-simulation verifies
         (every limit, the field, the goal), as ``source`` ``"iterate"``; else None."""
         v = self.nlp.unpack(sol["x"])
-        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        plan = self._plan_fields(v)
         t1 = time.perf_counter()
-        sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
+        sim, ver = self._checked(job, plan["times_s"], v["U"], self._start_voltages(v))
         self.budget.observe("check", time.perf_counter() - t1)
         if not ver.verified:
             return None
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
-        return ReplanResult(status=ReplanStatus.OK, reason=f"{why}; its last iterate verifies",
-                            duration_s=float(v["T"]), verified=True, solve_time_s=timings["total"], times_s=times,
-                            t_s=sim.t_s, states=sim.states, accelerations=sim.accelerations, check=ver,
-                            source="iterate", iterations=iterations, timings_s=timings,
-                            waypoint_times_s=self._waypoint_times(times), **self._plan_controls(v))
+        return ReplanResult(status=ReplanStatus.OK, reason=f"{why}; its last iterate verifies", verified=True,
+                            solve_time_s=timings["total"], t_s=sim.t_s, states=sim.states,
+                            accelerations=sim.accelerations, check=ver, source="iterate", iterations=iterations,
+                            timings_s=timings, **plan)
 
     def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
                            why: str) -> ReplanResult:

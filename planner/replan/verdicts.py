@@ -58,12 +58,18 @@ class VerdictsMixin:
         nodes = np.asarray(v["X"], float)[:, 6:]                # (K+1, N) [V]
         return {"voltages_V": nodes[:-1], "node_voltages_V": nodes, "slew_V_s": np.asarray(v["U"], float)}
 
+    def _plan_fields(self, v: dict) -> dict:
+        """The result's fields of the NLP point ``v`` (unpacked): its duration [s], switching times
+        [s] (K+1,), waypoint times [s] and controls."""
+        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
+        return {"duration_s": float(v["T"]), "times_s": times, "waypoint_times_s": self._waypoint_times(times),
+                **self._plan_controls(v)}
+
     def _result(self, job: Job, sol, t0: float, timings: dict, iterations: int, fell_back: bool,
                 t_end: float | None = None) -> ReplanResult:
         v = self.nlp.unpack(sol["x"])
-        times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
-        common = {"duration_s": v["T"], "iterations": iterations, "times_s": times, **self._plan_controls(v),
-                  "fallback": fell_back, "source": "optimum", "waypoint_times_s": self._waypoint_times(times)}
+        common = {**self._plan_fields(v), "iterations": iterations, "fallback": fell_back, "source": "optimum"}
+        times = common["times_s"]
         if not self.check:
             t, X, acc = self._mesh_states(v)
             timings["total"] = time.perf_counter() - t0
@@ -77,8 +83,7 @@ class VerdictsMixin:
             backed = self._backed_off(job, sol, sim, ver, times, t_end)
             if backed is not None:
                 sol, v, times, sim, ver = backed
-                common.update(duration_s=v["T"], times_s=times, waypoint_times_s=self._waypoint_times(times),
-                              **self._plan_controls(v))
+                common.update(self._plan_fields(v))
                 self._keep(sol)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0

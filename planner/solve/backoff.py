@@ -148,6 +148,16 @@ def tightened_scales(job, att, exceeded: dict | None = None):
     return new if changed else None
 
 
+def _pushed_out(c: np.ndarray, rho, m: float, old) -> np.ndarray:
+    """Per-interval factors on an obstacle row's lower bound ``d^2 / rho^2 >= 1``: where the
+    footprint's clearance ``c`` (N,) [m] is negative inside an interval, ``(1 + (m - c) / rho)^2``
+    for it and its neighbours (the margin ``m`` [m] then holds between the points too), else 1;
+    times the attempt's factors ``old`` ((N,) or None)."""
+    f = np.where(c < 0, (1.0 + (m - c) / rho) ** 2, 1.0)
+    _with_neighbours(f, np.maximum)
+    return np.array(old if old is not None else np.ones(len(c)), float) * f
+
+
 #: The obstacle rows a local back-off can push out, and the obstacles they keep out.
 _CLEARANCE_ROWS = (("obstacle_circle", CircleObstacle), ("obstacle_polygon", PolygonObstacle))
 
@@ -185,9 +195,7 @@ def tightened_clearance(job, att) -> dict:
         if not (ck < 0).any():
             continue
         rho = np.array([(o.radius_m if kind is CircleObstacle else 0.0) + R + m for o in obs])[nearest]
-        f = np.where(ck < 0, (1.0 + (m - ck) / rho) ** 2, 1.0)
-        _with_neighbours(f, np.maximum)
-        out[name] = np.array(old.get(name, np.ones(N)), float) * f
+        out[name] = _pushed_out(ck, rho, m, old.get(name))
     return out
 
 
@@ -221,11 +229,8 @@ def tightened_slots(job, att) -> dict:
         c = (np.hypot(*(xy - ob.center_at(t)).T) - ob.radius_m - R).reshape(N, -1).min(axis=1)   # (N,)
         if not (c < 0).any():
             continue
-        rho = ob.radius_m + R + m
-        f = np.where(c < 0, (1.0 + (m - c) / rho) ** 2, 1.0)
-        _with_neighbours(f, np.maximum)
         key = f"obstacle_slot[{k}]"
-        out[key] = np.array(old.get(key, np.ones(N)), float) * f
+        out[key] = _pushed_out(c, ob.radius_m + R + m, m, old.get(key))
     return out
 
 
