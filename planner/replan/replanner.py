@@ -238,6 +238,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                             if self.ramp else self.checker.with_intervals(STOP_INTERVALS))
         self._v_max = speed_bound_m_s(problem.robot)
         self._point = self._converged = self._followed = None
+        self._scale = None     # the back-off factors carried to the next update (verdicts.carried_scale)
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         self._first_solve(problem, first_plan)
 
@@ -324,7 +325,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
     def reset(self) -> None:
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
         self._point = self._converged = self._first_point
-        self._followed, self._kept_last = None, True
+        self._followed, self._kept_last, self._scale = None, True, None
 
     def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:
         return self.nlp.bounds(job.boundary(self.margins, interval_scale), (1e-3, 50 * T_s + 10))
@@ -553,7 +554,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         """One update's solve from the kept point (advanced by ``warm_shift_s`` [s]); ``shift_s``: how
         far the start is along the previous plan returned (the shifted fallback's), ``t_end``: the deadline."""
         x, lam_x, lam_g = self._point if t_end is not None else self._converged
-        b = self._bounds(job, float(self.nlp.unpack(x)["T"]))
+        job.interval_scale = self._scale if job.escape is None else None
+        b = self._bounds(job, float(self.nlp.unpack(x)["T"]), job.interval_scale)
         if warm_shift_s and x is self._point[0]:    # (shifted() advances the kept point)
             x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
@@ -571,11 +573,13 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             sol, stats = (self._cold_solve(job) if job.escape is None
                           else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"])))
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
+            job.interval_scale = None
         elif (not converged(stats) and self.fallback and job.escape is None
               and stats.get("return_status") != "User_Requested_Stop" and time.perf_counter() < stop_at):
             with self._clocked(stop_at):    # time left under the deadline: the cubic's cold solve, on the same clock
                 sol, stats = self._cold_solve(job, frozen=False)
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
+            job.interval_scale = None
         t2 = time.perf_counter()
         timings = {"bounds": t1 - t0, "solve": t2 - t1, "check": 0.0}
         if not converged(stats):

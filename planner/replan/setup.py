@@ -89,9 +89,11 @@ class ReplanJob(Job):
     """A :class:`Job` of the re-planner: with ``escape_slots`` its obstacle places are
     :class:`~planner.replan.escape.EscapeSlot` s, and its attribute ``escape``
     (:class:`~planner.replan.escape.Escape`, ``None`` when the start is clear) fills their escape
-    parameters through :meth:`boundary`."""
+    parameters through :meth:`boundary`; ``interval_scale`` is the back-off factors its solve is
+    bounded by (``Boundary.interval_scale``; carried over from the previous update, None: none)."""
 
     escape = None
+    interval_scale = None
 
     def __init__(self, planner, problem, obstacle_slots: int = 0, per_solve_waypoints: bool = False,
                  escape_slots: bool = False):

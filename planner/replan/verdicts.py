@@ -37,6 +37,34 @@ class _Checked:
 BACKOFF_ROUNDS = 3
 
 
+#: Each update relaxes the back-off factors it carries over from the previous plan towards 1 by this
+#: power (``f -> f ** CARRY_POWER``): a limit that bulged between the points of the previous plan bulges
+#: where the next plan (one warm step on) does too, so its factors are the next solve's first bounds,
+#: and the ones no longer needed fade out instead of keeping the plans conservative.
+CARRY_POWER = 0.9
+#: Factors within this of 1 are dropped from the carried ones.
+CARRY_DROP = 1e-3
+
+
+def carried_scale(scale: dict | None, filled_slots: int, power: float = CARRY_POWER) -> dict | None:
+    """The back-off factors ``scale`` (``Boundary.interval_scale``: ``{key: (N,) factors}``) an update
+    carries to the next: each relaxed towards 1 (``f ** power``), those of obstacle places
+    ``obstacle_slot[k]`` with ``k >= filled_slots`` left out (an empty place's rows are the constant 1:
+    a factor above 1 on their bound would make them infeasible), and keys whose factors are all within
+    :data:`CARRY_DROP` of 1 dropped. None when nothing is left.
+    """
+    if not scale:
+        return None
+    out = {}
+    for key, f in scale.items():
+        if key.startswith("obstacle_slot[") and int(key[len("obstacle_slot["):-1]) >= filled_slots:
+            continue
+        g = np.asarray(f, float) ** power
+        if np.abs(g - 1.0).max() > CARRY_DROP:
+            out[key] = g
+    return out or None
+
+
 def _goal_missed(ver, tol) -> bool:
     """Whether a verdict's re-simulated end is off the goal by more than the tolerances."""
     return not (ver.goal_position_error_m <= tol.position_m and ver.goal_phi_error_rad <= tol.phi_rad
@@ -79,12 +107,14 @@ class VerdictsMixin:
         sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
         self.budget.observe("check", time.perf_counter() - t1)
         room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
+        scale = getattr(job, "interval_scale", None)    # the factors the solve was bounded by
         if not ver.verified and self.backoff and room:
             backed = self._backed_off(job, sol, sim, ver, times, t_end)
             if backed is not None:
-                sol, v, times, sim, ver = backed
+                sol, v, times, sim, ver, scale = backed
                 common.update(self._plan_fields(v))
                 self._keep(sol)
+        self._scale = carried_scale(scale, len(getattr(job, "slotted", ())))
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
         status = ReplanStatus.OK if ver.verified else ReplanStatus.UNVERIFIED
@@ -121,11 +151,12 @@ class VerdictsMixin:
     def _backed_off(self, job: Job, sol, sim, ver, times, t_end: float | None = None):
         """Up to :data:`BACKOFF_ROUNDS` warm re-solves, each with the limits the check found exceeded
         and the circles it found clipped between the points tightened where they were (on top of the
-        round before's); ``(sol, values, times, sim, verdict)`` of the first that verifies, else None
+        round before's, starting from the factors the solve was bounded by, ``job.interval_scale``);
+        ``(sol, values, times, sim, verdict, factors)`` of the first that verifies, else None
         (a re-solve that fails, nothing left to tighten, or, under a deadline ``t_end``, no room for
         another round). A plan that misses the goal gets one round: tightening does not move its end.
         """
-        scale = None
+        scale = getattr(job, "interval_scale", None)
         for k in range(BACKOFF_ROUNDS):
             if k and _goal_missed(ver, self.options.tolerances):
                 return None
@@ -144,7 +175,7 @@ class VerdictsMixin:
             times = np.concatenate([[0.0], np.cumsum(np.maximum(v["H"], 0.0))])
             sim, ver = self._checked(job, times, v["U"], self._start_voltages(v))
             if ver.verified:
-                return sol, v, times, sim, ver
+                return sol, v, times, sim, ver, scale
             late = time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s()
             if t_end is not None and late >= t_end:
                 return None
@@ -167,4 +198,4 @@ class VerdictsMixin:
         return t, X, acc
 
 
-__all__ = ["BACKOFF_ROUNDS", "VerdictsMixin"]
+__all__ = ["BACKOFF_ROUNDS", "CARRY_POWER", "VerdictsMixin", "carried_scale"]
