@@ -50,6 +50,7 @@ from planner.replan.escape import (
     without_circles,
 )
 from planner.replan.fallback import FallbackMixin
+from planner.replan.library import LIBRARY_SIZE, WarmEntry, WarmLibrary, boundary_key
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.seeding import checked_first_plan, plan_segment_durations_s
@@ -155,6 +156,11 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         about 1-2 s more), the others on the plain one as before. False: such a start is
         ``INFEASIBLE`` naming the circle. Either way a start inside a polygon or outside the keep-in
         region is ``INFEASIBLE``, and so is a goal inside a circle.
+    warm_library : int
+        Keep this many verified optima (default :data:`~planner.replan.library.LIBRARY_SIZE`, 0: none):
+        an update whose start is not advanced along the kept plan (no ``shift_s``) starts from the
+        nearest of them instead when its boundary conditions (start, goal, waypoints, circles) are
+        nearer the new ones than the kept point's (:mod:`planner.replan.library`).
 
     Attributes
     ----------
@@ -185,7 +191,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
                  backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
-                 control: str = "hold", first_plan=None, escape: bool = True):
+                 control: str = "hold", first_plan=None, escape: bool = True, warm_library: int = LIBRARY_SIZE):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if control not in ("hold", "ramp"):
@@ -239,6 +245,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._v_max = speed_bound_m_s(problem.robot)
         self._point = self._converged = self._followed = None
         self._scale = None     # the back-off factors carried to the next update (verdicts.carried_scale)
+        self.library, self._kept_key = WarmLibrary(warm_library), None   # earlier optima, the kept point's key
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         self._first_solve(problem, first_plan)
 
@@ -291,6 +298,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
         self._keep(first[0])
         self._first_point = self._point
+        self._first_key = self._kept_key = boundary_key(problem, self.max_obstacles)
+        self.library.add(WarmEntry(key=self._first_key, point=self._point))
         if self._clock is not None and job.escape is None:
             with self._on(job):
                 probe = self._warm_iteration_s(job)
@@ -326,6 +335,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
         self._point = self._converged = self._first_point
         self._followed, self._kept_last, self._scale = None, True, None
+        self._kept_key = self._first_key
 
     def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:
         return self.nlp.bounds(job.boundary(self.margins, interval_scale), (1e-3, 50 * T_s + 10))
@@ -466,8 +476,14 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             return ReplanResult(status=ReplanStatus.OK, duration_s=0.0, verified=self.check,
                                 reason="" if self.check else "check off", solve_time_s=time.perf_counter() - t0)
         bound = duration_lower_bound_s(q, self.planner.cset, self._v_max)
+        warm_shift_s = shift_s if self._kept_last else None
+        key = boundary_key(q, self.max_obstacles)
+        if not warm_shift_s and job.escape is None:
+            self._from_library(key)
+        kept = self._point
         with self._on(job):
-            res = self._solve(job, t0, shift_s if self._kept_last else None, shift_s, t_end)
+            res = self._solve(job, t0, warm_shift_s, shift_s, t_end)
+        self._noted_point(res, job, key, kept)
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
         if t_end is not None:
             self.budget.observe("overshoot", max(0.0, time.perf_counter() - t_end))
@@ -475,6 +491,22 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                           else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return self._noted(res, job)
+
+    def _from_library(self, key) -> None:
+        """Start from the nearest earlier optimum (:meth:`WarmLibrary.nearer
+        <planner.replan.library.WarmLibrary.nearer>`) when it is much nearer ``key`` than the kept point."""
+        entry = self.library.nearer(key, self._kept_key)
+        if entry is not None:
+            self._point = self._converged = entry.point
+            self._scale, self._kept_key = entry.scale, entry.key
+
+    def _noted_point(self, res: ReplanResult, job: Job, key, kept) -> None:
+        """After a solve of boundary conditions ``key``: the point kept since ``kept`` is theirs, and a
+        verified optimum goes into the library."""
+        if self._point is not kept:
+            self._kept_key = key
+        if res.status == ReplanStatus.OK and res.source == "optimum" and getattr(job, "escape", None) is None:
+            self.library.add(WarmEntry(key=key, point=self._converged, scale=self._scale))
 
     @staticmethod
     def _noted(res: ReplanResult, job: Job) -> ReplanResult:
@@ -520,6 +552,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         q = self._current(self.problem.start, self.problem.goal)
         job = self._job(q)
         t1 = time.perf_counter()
+        kept = self._point
         with self._on(job):
             sol, stats = self._seeded_solve(job, plan)
             timings = {"bounds": t1 - t0, "solve": time.perf_counter() - t1, "check": 0.0}
@@ -530,6 +563,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                                                 solve_time_s=time.perf_counter() - t0, timings_s=timings), job)
             self._keep(sol)
             res = self._result(job, sol, t0, timings, iterations, False)
+        self._noted_point(res, job, boundary_key(q, self.max_obstacles), kept)
         res = dataclasses.replace(res, duration_lower_bound_s=duration_lower_bound_s(q, self.planner.cset,
                                                                                      self._v_max))
         self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp

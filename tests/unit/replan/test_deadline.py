@@ -21,6 +21,7 @@ from planner.replan.deadline import (
     shifted_schedule,
     stop_sweep,
 )
+from planner.replan.library import WarmLibrary
 from planner.replan.replanner import Replanner, ReplanStatus
 from planner.robot.model import to_world
 from planner.solve.preflight import duration_lower_bound_s
@@ -73,7 +74,8 @@ def test_the_shifted_schedule_is_the_same_motion_from_the_later_state(plan, tabl
     assert shifted_schedule(plan.times_s, plan.voltages_V, plan.duration_s + 1.0, len(plan.voltages_V)) is None
 
 
-def test_a_far_deadline_gives_the_plain_optimum(rp, table3):
+def test_a_far_deadline_gives_the_plain_optimum(rp, table3, monkeypatch):
+    monkeypatch.setattr(rp, "library", WarmLibrary(0))    # both from the first solve's point
     goal = {"x": 1.5, "y": 1.8}
     rp.reset()
     plain = rp.update(goal=goal)
@@ -127,9 +129,10 @@ def test_a_stopped_solve_is_not_made_again_with_mumps(rp):
     assert rp._warm.stats()["return_status"] == "User_Requested_Stop"
 
 
-def test_an_update_without_a_deadline_starts_from_the_last_converged_point(rp):
+def test_an_update_without_a_deadline_starts_from_the_last_converged_point(rp, monkeypatch):
     """A stopped iterate is resumed only under a deadline: without one, the update is the one the
     last converged point gives (same iterations, same plan), whatever was stopped in between."""
+    monkeypatch.setattr(rp, "library", WarmLibrary(0))    # not the earlier optimum of new_goal
     first_goal, new_goal = {"x": 1.5, "y": 1.8}, {"x": -0.8, "y": 2.2}
     rp.reset()
     rp.update(goal=first_goal)

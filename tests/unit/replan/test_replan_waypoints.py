@@ -192,11 +192,15 @@ def test_waypoint_objects_are_taken_as_they_are(rp):
     objects = replan_waypoints(MOVED, 2)
     assert objects[0] == Waypoint(x_m=-0.1, y_m=0.5, phi_rad=math.radians(90.0), stop=True)
     assert objects[1].velocity_world == pytest.approx((0.8 * math.cos(-math.pi / 6), 0.8 * math.sin(-math.pi / 6)))
+    rp.library.entries.clear()              # both from the first solve's point
     rp.reset()
     by_dict = rp.update(waypoints=list(MOVED))
+    rp.library.entries.clear()
+    rp.reset()
     by_object = rp.update(waypoints=list(objects))
     assert rp.waypoints == objects
-    assert by_object.duration_s == pytest.approx(by_dict.duration_s, rel=1e-4)
+    assert by_object.iterations == by_dict.iterations
+    assert by_object.duration_s == pytest.approx(by_dict.duration_s, rel=1e-9)
 
 
 # ------------------------------------------------------------------ the constraints on their own
