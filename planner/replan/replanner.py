@@ -601,8 +601,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
         stats = self._warm.stats()
         iterations, fell_back = int(stats.get("iter_count", 0)), False
-        if self._clock is not None and self._clock.calls > 1:
-            self.budget.observe("iteration", self._clock.iteration_s)
+        if self._clock is not None and self._clock.calls > 1 and t_end is not None:   # an update's iterations
+            self.budget.observe("iteration", self._clock.iteration_s)   # (a new task's are slower)
         if not converged(stats) and self.fallback and t_end is None:
             sol, stats = (self._cold_solve(job) if job.escape is None
                           else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"])))

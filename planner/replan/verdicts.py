@@ -44,14 +44,17 @@ BACKOFF_ROUNDS = 3
 CARRY_POWER = 0.9
 #: Factors within this of 1 are dropped from the carried ones.
 CARRY_DROP = 1e-3
+#: The carried factors are clipped to this range (a limit at least half its value, a circle's rows
+#: pushed out at most twofold): a run of rejected plans must not compound them without end.
+CARRY_RANGE = (0.5, 2.0)
 
 
 def carried_scale(scale: dict | None, filled_slots: int, power: float = CARRY_POWER) -> dict | None:
     """The back-off factors ``scale`` (``Boundary.interval_scale``: ``{key: (N,) factors}``) an update
     carries to the next: each relaxed towards 1 (``f ** power``), those of obstacle places
     ``obstacle_slot[k]`` with ``k >= filled_slots`` left out (an empty place's rows are the constant 1:
-    a factor above 1 on their bound would make them infeasible), and keys whose factors are all within
-    :data:`CARRY_DROP` of 1 dropped. None when nothing is left.
+    a factor above 1 on their bound would make them infeasible), each clipped to :data:`CARRY_RANGE`,
+    and keys whose factors are all within :data:`CARRY_DROP` of 1 dropped. None when nothing is left.
     """
     if not scale:
         return None
@@ -59,7 +62,7 @@ def carried_scale(scale: dict | None, filled_slots: int, power: float = CARRY_PO
     for key, f in scale.items():
         if key.startswith("obstacle_slot[") and int(key[len("obstacle_slot["):-1]) >= filled_slots:
             continue
-        g = np.asarray(f, float) ** power
+        g = np.clip(np.asarray(f, float) ** power, *CARRY_RANGE)
         if np.abs(g - 1.0).max() > CARRY_DROP:
             out[key] = g
     return out or None
@@ -114,6 +117,8 @@ class VerdictsMixin:
                 sol, v, times, sim, ver, scale = backed
                 common.update(self._plan_fields(v))
                 self._keep(sol)
+        if not ver.verified and self.backoff:   # no room or no luck: the next update starts tightened
+            scale = self._tightened(job, sim, ver, times, scale) or scale
         self._scale = carried_scale(scale, len(getattr(job, "slotted", ())))
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
@@ -148,6 +153,17 @@ class VerdictsMixin:
             ver = check_escape(ver, sim, escape, self.options.tolerances)
         return sim, ver
 
+    def _tightened(self, job: Job, sim, ver, times, scale: dict | None) -> dict | None:
+        """The factors ``scale`` with the limits the check ``ver`` (of ``sim``) found exceeded and the
+        circles it found clipped between the points tightened where they were; None: nothing to tighten."""
+        probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
+                         phase_times_s=np.asarray(times, float)[self.method.phase_starts], interval_scale=scale)
+        limits = tightened_scales(job, probe)
+        clear = tightened_slots(job, probe)           # the circles clipped between the points
+        if limits is None and not clear:
+            return None
+        return {**(limits if limits is not None else (scale or {})), **clear}
+
     def _backed_off(self, job: Job, sol, sim, ver, times, t_end: float | None = None):
         """Up to :data:`BACKOFF_ROUNDS` warm re-solves, each with the limits the check found exceeded
         and the circles it found clipped between the points tightened where they were (on top of the
@@ -160,13 +176,9 @@ class VerdictsMixin:
         for k in range(BACKOFF_ROUNDS):
             if k and _goal_missed(ver, self.options.tolerances):
                 return None
-            probe = _Checked(nlp=self.nlp, intervals=self.method.intervals, sim=sim, check=ver,
-                             phase_times_s=np.asarray(times, float)[self.method.phase_starts], interval_scale=scale)
-            limits = tightened_scales(job, probe)
-            clear = tightened_slots(job, probe)           # the circles clipped between the points
-            if limits is None and not clear:
+            scale = self._tightened(job, sim, ver, times, scale)
+            if scale is None:
                 return None
-            scale = {**(limits if limits is not None else (scale or {})), **clear}
             b = self._bounds(job, float(times[-1]), scale)
             sol = self._warm(x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], **b)
             if not converged(self._warm.stats()):

@@ -71,3 +71,28 @@ def test_an_update_verifies_without_a_backoff_under_the_carried_factors(monkeypa
     rp.update(goal=goal)
     assert rounds, "without the carried factors the check should reject the plan first"
     assert min(float(np.min(f)) for f in carried.values() if np.min(f) < 1) < 1.0
+
+
+@pytest.mark.slow
+def test_a_rejected_plan_without_a_backoff_round_leaves_its_factors_to_the_next_update(monkeypatch):
+    """Under a deadline there may be no room for a back-off round: the factors the check asks for
+    are then the next update's first bounds, and that update verifies without a round."""
+    p = load_problem(ROOT / "problems" / "table3.yaml")
+    rp = Replanner(p, intervals=30, scheme="radau", control="ramp", warm_library=0)
+    monkeypatch.setattr(type(rp), "_backed_off", lambda self, *a, **k: None)   # as if no room
+    goal = {"x": 1.9, "y": 2.2, "phi": 0.2}
+    rp.reset()
+    first = rp.update(goal=goal)
+    assert not first.verified and "traction" in first.reason and rp._scale is not None
+    assert min(float(np.min(f)) for f in rp._scale.values()) < 1.0
+    again = rp.update(goal=goal)
+    assert again.verified, again.reason
+    x0 = np.concatenate([p.start.pose, to_body(p.start.pose[2], p.start.velocity)])
+    assert _peak_traction_N(p.robot, x0, again.times_s, again.node_voltages_V) <= 1.005 * p.robot.traction_limit_N
+    assert _peak_traction_N(p.robot, x0, first.times_s, first.node_voltages_V) > 1.005 * p.robot.traction_limit_N
+
+
+def test_carried_factors_are_clipped():
+    out = carried_scale({"traction": np.array([0.01, 1.0]), "obstacle_slot[0]": np.array([9.0, 1.0])}, 1)
+    np.testing.assert_allclose(out["traction"], [0.5, 1.0])
+    np.testing.assert_allclose(out["obstacle_slot[0]"], [2.0, 1.0])
