@@ -37,6 +37,10 @@ STOP_SAFETY = (0.9, 0.7)
 STOP_INTERVALS = 60
 #: A stop that would last longer than this [s] is none (the limits leave almost no slow-down).
 MAX_STOP_S = 30.0
+#: The swerves [rad] tried, in turn, when the straight stop meets an obstacle (and time is left).
+#: Beyond about 0.6 rad the slow-down along the twist is too small for the stop's last interval to end
+#: at rest (measured on Table III: at 0.8 rad 0.012 m/s are left).
+SWERVES_RAD = (0.6, -0.6)
 #: Sources of a plan returned under a deadline (``ReplanResult.source``).
 SOURCES = ("optimum", "iterate", "shifted", "stop")
 
@@ -88,12 +92,13 @@ def limits_kept(check, tol: float) -> bool:
     return all(e.ratio <= tol for e in check.limits.values() if e.checked)
 
 
-def stopping_plan(robot, sweep, checker, x0, constraints, traction_N, voltage_V, tolerances):
+def stopping_plan(robot, sweep, checker, x0, constraints, traction_N, voltage_V, tolerances, swerve_rad: float = 0.0):
     """The fastest stop from ``x0`` (:func:`fastest_stop`) re-simulated by ``checker`` and checked
     against ``constraints``' limits (the goal: rest where it ends); the first of
-    :data:`STOP_SAFETY` that keeps them. Segment limits (a constraint with a ``phase``) are not
-    measured: the stop only slows the twist down, so a speed or turn-rate limit that holds at its
-    start holds along it.
+    :data:`STOP_SAFETY` that keeps them (``swerve_rad``: :func:`fastest_stop`'s). Segment limits (a
+    constraint with a ``phase``) are not measured: the stop only slows the twist down, so a speed or
+    turn-rate limit that holds at its start holds along it (a swerving stop's speed falls too, but
+    for a ripple under 1 mm/s as it comes to rest).
 
     Returns
     -------
@@ -106,8 +111,8 @@ def stopping_plan(robot, sweep, checker, x0, constraints, traction_N, voltage_V,
     K, N = sweep.size2_in(1), robot.wheel_count
     at_rest = float(np.abs(np.asarray(x0, float)[3:]).max()) < 1e-9
     for safety in STOP_SAFETY:
-        stop = (np.zeros(K + 1), np.zeros((K, N)), None) if at_rest else fastest_stop(sweep, x0, traction_N,
-                                                                                       voltage_V, safety=safety)
+        stop = (np.zeros(K + 1), np.zeros((K, N)), None) if at_rest else fastest_stop(
+            sweep, x0, traction_N, voltage_V, safety=safety, swerve_rad=swerve_rad)
         if stop is None:
             return out
         times, U, _ = stop
@@ -235,18 +240,28 @@ def stop_sweep(robot, intervals: int, steps: int = 8, jit: bool = False) -> ca.F
     ``|E| <= voltage_V`` and ``|T| <= traction_N`` is a closed form per wheel; ``safety`` of it is held
     for ``min(sigma, dsigma) / rate``.
 
-    ``P`` (columns, one per interval): ``size0, length_m, voltage_V, traction_N, safety, dsigma``;
-    ``jit``: the step compiled by the system's C compiler (:func:`planner.replan.check.compiled`).
+    With a swerve ``theta`` [rad] the translational part of the twist's direction is turned by
+    ``theta`` (counter-clockwise) before it is decelerated along, so that the path curves to the right
+    of the motion (``theta > 0``) or to the left while the speed falls at ``cos theta`` of the
+    straight stop's rate (the interval lengths allow for it).
+
+    ``P`` (columns, one per interval): ``size0, length_m, voltage_V, traction_N, safety, dsigma,
+    theta``; ``jit``: the step compiled by the system's C compiler (:func:`planner.replan.check.compiled`).
     """
     f, trac = robot.dynamics, robot.traction_function
     nx, nu = f.size1_in(0), f.size1_in(1)
-    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", 6)
-    size0, length, volt, tract, safety, dsig = (p[i] for i in range(6))
+    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", 7)
+    size0, length, volt, tract, safety, dsig, theta = (p[i] for i in range(7))
     c, sn = ca.cos(x[2]), ca.sin(x[2])
     v = x[3:6]
     V = ca.vertcat(c * v[0] - sn * v[1], sn * v[0] + c * v[1], v[2])
     sigma = ca.sqrt(V[0] ** 2 + V[1] ** 2 + (length * V[2]) ** 2) / size0
-    d = V / ca.fmax(sigma, 1e-9)                                       # world acceleration per unit s
+    ct, st = ca.cos(theta), ca.sin(theta)
+    # the world acceleration per unit slow-down: the twist's direction, its translation turned by theta
+    d = ca.vertcat(ct * V[0] - st * V[1], st * V[0] + ct * V[1], V[2]) / ca.fmax(sigma, 1e-9)
+    # the share of the slow-down that shrinks the twist: cos(theta) of the translation, all of the turn
+    vv, ww = V[0] ** 2 + V[1] ** 2, (length * V[2]) ** 2
+    shrink = (ct * vv + ww) / ca.fmax(vv + ww, 1e-18)
     d_body = ca.vertcat(c * d[0] + sn * d[1], -sn * d[0] + c * d[1], d[2])
     spin = v[2] * ca.vertcat(-v[1], v[0], 0.0)                          # omega S v
     E_sym = ca.SX.sym("E", nu)
@@ -263,7 +278,7 @@ def stop_sweep(robot, intervals: int, steps: int = 8, jit: bool = False) -> ca.F
     lo, hi = ca.fmax(lo_v, lo_t), ca.fmin(hi_v, hi_t)
     rate = ca.if_else(ca.logic_and(lo <= hi, lo > -ca.inf), -lo, 0.0) * safety
     moving = ca.logic_and(sigma > 1e-4, rate > 0)
-    h = ca.if_else(moving, ca.fmin(sigma, dsig) / ca.fmax(rate, 1e-12), 0.0)
+    h = ca.if_else(moving, ca.fmin(sigma, dsig) / ca.fmax(rate * shrink, 1e-12), 0.0)
     E = E0 - rate * E1
     step = ca.Function("stop_step", [x, p], [rk4(f, x, E, h / steps, steps), E, h])
     if jit:
@@ -272,7 +287,7 @@ def stop_sweep(robot, intervals: int, steps: int = 8, jit: bool = False) -> ca.F
 
 
 def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V: float,
-                 safety: float = STOP_SAFETY[0], length_m: float = 0.1):
+                 safety: float = STOP_SAFETY[0], length_m: float = 0.1, swerve_rad: float = 0.0):
     """Held voltages that bring the robot at ``state0`` to rest (:func:`stop_sweep`).
 
     The world twist shrinks along its own direction (``-V / sigma`` per unit rate: what is left of
@@ -296,6 +311,10 @@ def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V
         Share of the largest slow-down (0 < safety <= 1).
     length_m : float
         Length that weighs the turn rate in the twist's size ``|(vx, vy, length_m omega)|`` [m].
+    swerve_rad : float
+        The twist's translation turned by this angle [rad] before the slow-down along it
+        (``|swerve_rad| < pi / 2``; 0: the straight stop; > 0 curves to the right of the motion): a
+        stop that steers away from an obstacle ahead (:data:`SWERVES_RAD`).
 
     Returns
     -------
@@ -312,12 +331,15 @@ def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V
     dsig = np.full(K, 2.0 / K)   # half the intervals at the start rate; the slow-down decays along each
     dsig[-1] = 1.0
     tract = 1e12 if traction_N is None else float(traction_N)
-    P = np.vstack([np.full((5, K), [[size0], [length_m], [float(voltage_V)], [tract], [float(safety)]]), dsig])
+    if not abs(swerve_rad) < 0.5 * math.pi:
+        raise ValueError(f"swerve_rad must be within (-pi/2, pi/2), got {swerve_rad!r}")
+    P = np.vstack([np.full((5, K), [[size0], [length_m], [float(voltage_V)], [tract], [float(safety)]]), dsig,
+                   np.full(K, float(swerve_rad))])
     X, E, h = (np.asarray(r) for r in sweep(x, P))
     if h[0, 0] <= 0 or not (np.all(np.isfinite(X)) and np.sum(h) <= MAX_STOP_S):
         return None
     return np.concatenate([[0.0], np.cumsum(h.ravel())]), E.T, X[:, -1]
 
 
-__all__ = ["SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "DeadlineBudget", "WallClockStop", "fastest_stop",
+__all__ = ["SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "SWERVES_RAD", "DeadlineBudget", "WallClockStop", "fastest_stop",
            "limits_kept", "shifted_schedule", "stop_sweep", "stopping_plan"]

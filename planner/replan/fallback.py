@@ -11,7 +11,7 @@ import numpy as np
 
 from planner.check.field import check_field
 from planner.problem.layout import FieldLayout
-from planner.replan.deadline import DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
+from planner.replan.deadline import SWERVES_RAD, DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
 from planner.replan.result import ReplanResult, ReplanStatus
 from planner.solve.compiled import Job
 
@@ -30,16 +30,16 @@ class FallbackMixin:
         self._stopping(job, sim.states[len(sim.states) // 2])
         return DeadlineBudget(iteration_s=iteration_s, check_s=t1 - t0, stop_s=time.perf_counter() - t1)
 
-    def _stopping(self, job: Job, x0):
+    def _stopping(self, job: Job, x0, swerve_rad: float = 0.0):
         """:func:`~planner.replan.deadline.stopping_plan` from ``x0`` under the problem's margins, its
         verdict with the footprint's clearance from the obstacles and the keep-in edge (a moving
         circle where it stands at each re-simulated time; the stop reaches no waypoint, so none is
-        checked)."""
+        checked). ``swerve_rad``: :func:`~planner.replan.deadline.fastest_stop`'s."""
         robot, m = self.problem.robot, self.problem.settings.margins
         # the least wheel's static limit (the stop's rows are one number; its check measures each wheel's)
         traction = float(robot.traction_limits_N.min()) * (1.0 - m.friction) if self.planner.cset.traction else None
         out = stopping_plan(robot, self._stop, self._stop_check, x0, job.constraints, traction,
-                            robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances)
+                            robot.voltage_max_V * (1.0 - m.voltage), self.options.tolerances, swerve_rad)
         layout = job.problem.field_layout
         if out is None or not (layout.obstacles or layout.keep_in):
             return out
@@ -66,8 +66,36 @@ class FallbackMixin:
                             accelerations=sim.accelerations, check=ver, source="iterate", iterations=iterations,
                             timings_s=timings, **plan)
 
+    def _clear_stop(self, job: Job, x0, stop, t_end: float | None):
+        """``stop`` (:meth:`_stopping`'s), or when it meets an obstacle the first swerving stop
+        (:data:`~planner.replan.deadline.SWERVES_RAD`) that keeps its limits and the clearance, tried
+        while one more stop fits before ``t_end``; of none such, the stop that keeps its limits and
+        comes nearest to clear. ``(stop, swerve_rad)``."""
+        tol = self.options.tolerances
+
+        def clear(st):
+            return not st[3].min_clearance_m < -tol.clearance_m
+
+        def kept(st):
+            return limits_kept(st[3], tol.ratio) and st[3].goal_velocity_error_m_s <= tol.velocity_m_s
+
+        if stop is None or clear(stop):
+            return stop, 0.0
+        best, best_swerve = stop, 0.0
+        for swerve in SWERVES_RAD:
+            if t_end is not None and time.perf_counter() + self.budget.stop_s > t_end:
+                break
+            other = self._stopping(job, x0, swerve)
+            if other is None or not kept(other):
+                continue
+            if clear(other):
+                return other, swerve
+            if other[3].min_clearance_m > best[3].min_clearance_m:
+                best, best_swerve = other, swerve
+        return best, best_swerve
+
     def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
-                           why: str) -> ReplanResult:
+                           why: str, t_end: float | None = None) -> ReplanResult:
         """The shifted previous plan if it verifies, else the fastest stop (``update(deadline_ms=)``)."""
         t1 = time.perf_counter()
         x0 = job.x_start(self.nlp.model)
@@ -89,6 +117,7 @@ class FallbackMixin:
         t2 = time.perf_counter()
         stop = self._stopping(job, x0)
         self.budget.observe("stop", time.perf_counter() - t2)
+        stop, swerve = self._clear_stop(job, x0, stop, t_end)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
         if stop is None:
@@ -98,6 +127,8 @@ class FallbackMixin:
         tol = self.options.tolerances
         clear = not ver.min_clearance_m < -tol.clearance_m
         kept = limits_kept(ver, tol.ratio) and clear
+        if swerve:
+            why = f"{why}; the straight stop met an obstacle: a stop swerving {swerve:+.2f} rad"
         if not clear:
             why = f"{why}; the stop meets an obstacle: {ver.reasons[-1]}"
         return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; a stop (reaches no goal)",

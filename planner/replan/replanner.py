@@ -626,14 +626,15 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                     iterate = self._stopped_iterate(job, sol, t0, timings, iterations, reason)
                     if iterate is not None:
                         return iterate
-                return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
+                return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason, t_end)
             return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,
                                 iterations=iterations, solve_time_s=time.perf_counter() - t0, timings_s=timings,
                                 fallback=fell_back)
         self._keep(sol)
         res = self._result(job, sol, t0, timings, iterations, fell_back, t_end)
         if t_end is not None and res.status != ReplanStatus.OK:
-            return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}")
+            return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}",
+                                           t_end)
         return res
 
 

@@ -238,3 +238,69 @@ def test_a_stopped_iterate_is_returned_only_when_its_re_simulation_verifies(rp, 
     assert np.hypot(X[-1, 0] - 1.5, X[-1, 1] - 2.0) < 5e-3
     far = rp._current(rp.problem.start, boundary_state({"x": 0.5, "y": 2.0}, rp.problem.goal, "goal"))
     assert rp._stopped_iterate(rp._job(far), sol, time.perf_counter(), {}, 7, "stopped") is None
+
+
+def test_a_swerving_stop_curves_to_its_side_and_comes_to_rest_within_the_limits(table3):
+    """Moving along +x, a swerve of +0.6 rad ends to the right (y < 0) and -0.6 mirrors it; both come
+    to rest, further on than the straight stop, with traction and voltages within the limits on
+    SciPy's integrator."""
+    robot = table3.robot
+    sweep = stop_sweep(robot, STOP_INTERVALS)
+    x0 = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+    ends = {}
+    for swerve in (0.0, 0.6, -0.6):
+        times, U, _ = fastest_stop(sweep, x0, robot.traction_limit_N, robot.voltage_max_V, swerve_rad=swerve)
+        t, X, E = robot.simulate(x0, times, U, t_eval=np.linspace(0, times[-1], 600))
+        assert np.abs(robot.traction_from_controls(X, E)).max() <= 0.9 * robot.traction_limit_N * 1.01
+        assert np.abs(U).max() <= robot.voltage_max_V
+        v_end = to_world(X[-1, 2], X[-1, 3:])
+        assert np.hypot(*v_end[:2]) < 2e-3
+        speed = np.hypot(*to_world(X[:, 2], X[:, 3:])[:, :2].T)
+        assert speed.max() <= speed[0] + 1e-9                   # never faster than at the start
+        fast = speed > 0.02 * speed[0]
+        assert np.all(np.diff(speed)[fast[1:]] <= 1e-6)         # falling (a ripple under 1 mm/s at the end)
+        ends[swerve] = X[-1, :2]
+    assert abs(ends[0.0][1]) < 1e-6 and ends[0.6][1] < -0.1 and ends[-0.6][1] > 0.1
+    assert ends[0.6] == pytest.approx(ends[-0.6] * np.array([1.0, -1.0]), abs=1e-6)
+    assert ends[0.6][0] > ends[0.0][0]
+    with pytest.raises(ValueError, match="swerve_rad"):
+        fastest_stop(sweep, x0, robot.traction_limit_N, robot.voltage_max_V, swerve_rad=2.0)
+
+
+def test_a_stop_swerves_around_a_circle_beside_its_straight_way(table3):
+    """A circle 0.1 m beside the straight stop's way (which it overlaps by 40 mm): with time left the
+    fallback returns a swerving stop to the other side, verified; SciPy's integrator re-runs its
+    voltages and finds it clear of the circle and at rest; without time left, the straight one."""
+    import dataclasses
+    import time
+
+    from planner.problem.layout import CircleObstacle
+    from planner.replan.replanner import boundary_state
+
+    rp = Replanner(table3, intervals=60, max_obstacles=1)
+    first = rp.update(obstacles=[])
+    dt = 0.5 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    goal = {"x": -1.0, "y": 0.5}
+    straight = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6)
+    assert straight.source == "stop" and straight.verified
+    p0, p1 = straight.states[0, :2], straight.states[-1, :2]
+    left = np.array([p0[1] - p1[1], p1[0] - p0[0]]) / np.hypot(*(p1 - p0))
+    q = rp._current(boundary_state(start, rp.problem.start, "start"), boundary_state(goal, rp.problem.goal, "goal"))
+    R, r = table3.robot.footprint_radius_m, 0.05
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        c = p0 + 0.7 * (p1 - p0) + sign * 0.1 * left
+        job = rp._job(q.replace(field_layout=dataclasses.replace(
+            q.field_layout, obstacles=(CircleObstacle(center=tuple(c), radius_m=r),))), None)
+        assert (np.hypot(*(straight.states[:, :2] - c).T) - r - R).min() < -0.03      # the straight stop hits
+        res = rp._deadline_fallback(job, time.perf_counter(), None, {}, 0, "test", t_end=time.perf_counter() + 5.0)
+        assert res.source == "stop" and res.verified and "swerving" in res.reason, res.reason
+        swerve = float(res.reason.split("swerving ")[1].split(" rad")[0])
+        assert swerve == (0.6 if side == "left" else -0.6)       # away from the circle: right of a left one
+        t, X, E = table3.robot.simulate(res.states[0], res.times_s, res.voltages_V,
+                                        t_eval=np.linspace(0, res.times_s[-1], 800))
+        assert (np.hypot(*(X[:, :2] - c).T) - r - R).min() > 0.005
+        assert np.hypot(*to_world(X[-1, 2], X[-1, 3:])[:2]) < 2e-3
+        late = rp._deadline_fallback(job, time.perf_counter(), None, {}, 0, "test", t_end=time.perf_counter())
+        assert not late.verified and "swerving" not in late.reason
