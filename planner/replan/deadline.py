@@ -41,8 +41,31 @@ MAX_STOP_S = 30.0
 #: Beyond about 0.6 rad the slow-down along the twist is too small for the stop's last interval to end
 #: at rest (measured on Table III: at 0.8 rad 0.012 m/s are left).
 SWERVES_RAD = (0.6, -0.6)
+#: The shifted plan is tried (and its check reserved for) while at least one of its last
+#: :data:`SHIFT_RECORD` tries verified, or fewer than :data:`SHIFT_TRIAL` were made: from a measured
+#: start with noise it rarely verifies (among opponents 29 of 2,750 closed-loop updates), and its
+#: check is the reserve's largest part after IPOPT's.
+SHIFT_RECORD = 20
+SHIFT_TRIAL = 5
 #: Sources of a plan returned under a deadline (``ReplanResult.source``).
 SOURCES = ("optimum", "iterate", "shifted", "stop")
+
+
+class ShiftRecord:
+    """Whether the shifted plan has been worth trying: the outcomes of its last :data:`SHIFT_RECORD`
+    tries (verified or not)."""
+
+    def __init__(self):
+        self.outcomes: list[bool] = []
+
+    def note(self, verified: bool) -> None:
+        """Fold one try's outcome in."""
+        self.outcomes = [*self.outcomes[-(SHIFT_RECORD - 1):], bool(verified)]
+
+    @property
+    def worth_trying(self) -> bool:
+        """Fewer than :data:`SHIFT_TRIAL` tries so far, or one of the kept ones verified."""
+        return len(self.outcomes) < SHIFT_TRIAL or any(self.outcomes)
 
 
 class DeadlineBudget:
@@ -341,5 +364,6 @@ def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V
     return np.concatenate([[0.0], np.cumsum(h.ravel())]), E.T, X[:, -1]
 
 
-__all__ = ["SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "SWERVES_RAD", "DeadlineBudget", "WallClockStop", "fastest_stop",
+__all__ = ["SHIFT_RECORD", "SHIFT_TRIAL", "SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "SWERVES_RAD",
+           "DeadlineBudget", "ShiftRecord", "WallClockStop", "fastest_stop",
            "limits_kept", "shifted_schedule", "stop_sweep", "stopping_plan"]

@@ -66,6 +66,13 @@ class FallbackMixin:
                             accelerations=sim.accelerations, check=ver, source="iterate", iterations=iterations,
                             timings_s=timings, **plan)
 
+    def _shift_worth(self, job: Job, shift_s) -> bool:
+        """Whether the shifted previous plan is a fallback to try (and reserve a check for): a plan
+        to shift (held voltages), ``shift_s`` given, no waypoints, and
+        :attr:`ShiftRecord.worth_trying <planner.replan.deadline.ShiftRecord.worth_trying>`."""
+        return (self._followed is not None and bool(shift_s) and not job.problem.field_layout.waypoints
+                and self.shift_record.worth_trying)
+
     def _clear_stop(self, job: Job, x0, stop, t_end: float | None):
         """``stop`` (:meth:`_stopping`'s), or when it meets an obstacle the first swerving stop
         (:data:`~planner.replan.deadline.SWERVES_RAD`) that keeps its limits and the clearance, tried
@@ -101,11 +108,12 @@ class FallbackMixin:
         x0 = job.x_start(self.nlp.model)
         common = {"iterations": iterations, "timings_s": timings}
         sched = None
-        if self._followed is not None and shift_s and not job.problem.field_layout.waypoints:
+        if self._shift_worth(job, shift_s):
             sched = shifted_schedule(*self._followed, float(shift_s), self.method.intervals)
         if sched is not None:
             sim, ver = self._checked(job, *sched)
             self.budget.observe("check", time.perf_counter() - t1)
+            self.shift_record.note(ver.verified)
             if ver.verified:
                 timings["check"] = time.perf_counter() - t1
                 timings["total"] = time.perf_counter() - t0

@@ -36,6 +36,7 @@ from planner.problem.layout import CircleObstacle
 from planner.replan.check import MeshCheck
 from planner.replan.deadline import (
     STOP_INTERVALS,
+    ShiftRecord,
     WallClockStop,
     checked_deadline_ms,
     stop_sweep,
@@ -244,6 +245,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                             if self.ramp else self.checker.with_intervals(STOP_INTERVALS))
         self._v_max = speed_bound_m_s(problem.robot)
         self._point = self._converged = self._followed = None
+        self.shift_record = ShiftRecord()   # whether the shifted fallback has been verifying
         self._scale = None     # the back-off factors carried to the next update (verdicts.carried_scale)
         self.library, self._kept_key = WarmLibrary(warm_library), None   # earlier optima, the kept point's key
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
@@ -595,7 +597,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         t1 = time.perf_counter()
         stop_at = math.inf
         if self._clock is not None and t_end is not None:
-            shifted = self._followed is not None and bool(shift_s) and not job.problem.field_layout.waypoints
+            shifted = self._shift_worth(job, shift_s)
             stop_at = t_end - self.budget.reserve_s(shifted)
         with self._clocked(stop_at):
             sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)

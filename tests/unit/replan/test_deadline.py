@@ -304,3 +304,21 @@ def test_a_stop_swerves_around_a_circle_beside_its_straight_way(table3):
         assert np.hypot(*to_world(X[-1, 2], X[-1, 3:])[:2]) < 2e-3
         late = rp._deadline_fallback(job, time.perf_counter(), None, {}, 0, "test", t_end=time.perf_counter())
         assert not late.verified and "swerving" not in late.reason
+
+
+def test_the_shifted_plan_is_tried_while_it_has_been_verifying():
+    from planner.replan.deadline import SHIFT_RECORD, SHIFT_TRIAL, ShiftRecord
+
+    r = ShiftRecord()
+    for _ in range(SHIFT_TRIAL - 1):
+        r.note(False)
+    assert r.worth_trying                          # too few tries to judge
+    r.note(False)
+    assert not r.worth_trying                      # five failures in a row
+    r.note(True)
+    assert r.worth_trying
+    for _ in range(SHIFT_RECORD - 1):
+        r.note(False)
+    assert r.worth_trying                          # the success is still among the last 20
+    r.note(False)
+    assert not r.worth_trying and len(r.outcomes) == SHIFT_RECORD
