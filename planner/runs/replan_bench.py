@@ -332,7 +332,8 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
         ``iterations_median``, ``status_counts``, ``time_split_ms_median``, ``deadline`` (None
         without; else over the updates that had one: ``updates``, ``exempt``, ``p50_ms`` ...
         ``max_ms``, ``source_counts`` of ``optimum``, ``shifted``, ``stop``, ``none``, and
-        ``limits_kept_fraction``: returned plans whose check found every planned limit kept) ...
+        ``limits_kept_fraction``: returned plans whose check found every planned limit kept),
+        ``warm_library_used`` (updates that started from an earlier optimum) ...
     """
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario must be one of {SCENARIOS}, got {scenario!r}")
@@ -375,6 +376,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     return {**_summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances, check, reference_every),
             "solver": solver, "intervals": int(intervals), "fallbacks": int(fallbacks),
             "control": rp.control, "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
+            "warm_library_used": int(rp.library.used),
             "deadline": (None if deadline_ms is None
                          else _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms)),
             "wall_s": time.perf_counter() - t0}

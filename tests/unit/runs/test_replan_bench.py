@@ -110,7 +110,9 @@ def test_each_scenario_runs_and_reports(table3, scenario):
     assert rep["scenario"] == scenario and rep["count"] == 6
     assert sum(rep["status_counts"].values()) == 6
     assert 0.0 <= rep["verified_fraction"] <= 1.0 and rep["p50_ms"] <= rep["p99_ms"] <= rep["max_ms"]
-
+    assert 0 <= rep["warm_library_used"] <= 6
+    if scenario in ("mpc", "moving_start", "opponents"):      # a shifted start is the kept plan's
+        assert rep["warm_library_used"] <= 2
 
 def test_unknown_scenario_is_refused(table3):
     with pytest.raises(ValueError, match="scenario"):
