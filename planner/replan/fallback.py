@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from planner.check.field import check_field
-from planner.problem.layout import FieldLayout
+from planner.problem.layout import CircleObstacle, FieldLayout
 from planner.replan.deadline import SWERVES_RAD, DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
 from planner.replan.result import ReplanResult, ReplanStatus
 from planner.solve.compiled import Job
@@ -77,7 +77,8 @@ class FallbackMixin:
         """``stop`` (:meth:`_stopping`'s), or when it meets an obstacle the first swerving stop
         (:data:`~planner.replan.deadline.SWERVES_RAD`) that keeps its limits and the clearance, tried
         while one more stop fits before ``t_end``; of none such, the stop that keeps its limits and
-        comes nearest to clear. ``(stop, swerve_rad)``."""
+        comes nearest to clear. The swerves away from the circle the straight stop comes nearest go
+        first. ``(stop, swerve_rad)``."""
         tol = self.options.tolerances
 
         def clear(st):
@@ -89,7 +90,7 @@ class FallbackMixin:
         if stop is None or clear(stop):
             return stop, 0.0
         best, best_swerve = stop, 0.0
-        for swerve in SWERVES_RAD:
+        for swerve in _away_first(job, stop[2], SWERVES_RAD):
             if t_end is not None and time.perf_counter() + self.budget.stop_s > t_end:
                 break
             other = self._stopping(job, x0, swerve)
@@ -143,6 +144,23 @@ class FallbackMixin:
                             duration_s=float(times[-1]), verified=kept, solve_time_s=timings["total"],
                             times_s=times, voltages_V=U, t_s=sim.t_s, states=sim.states,
                             accelerations=sim.accelerations, check=ver, source="stop", **common)
+
+
+def _away_first(job: Job, sim, swerves) -> tuple:
+    """``swerves`` [rad] ordered so that those curving away from the circle that the stop re-simulated
+    in ``sim`` comes nearest (where it stands at each time) go first: a positive swerve curves to the
+    right of the motion, away from a circle on the left."""
+    circles = [o for o in job.problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
+    if not circles or len(sim.t_s) < 2:
+        return tuple(swerves)
+    xy = np.asarray(sim.states, float)[:, :2]
+    gaps = [np.hypot(*(xy - c.center_at(sim.t_s)).T) - c.radius_m for c in circles]
+    k = int(np.argmin([g.min() for g in gaps]))
+    i = int(np.argmin(gaps[k]))
+    heading = xy[-1] - xy[0]
+    to_circle = circles[k].center_at(sim.t_s[i]) - xy[0]
+    left = heading[0] * to_circle[1] - heading[1] * to_circle[0] > 0.0
+    return tuple(sorted(swerves, key=lambda s: (s > 0) != left))
 
 
 __all__ = ["FallbackMixin"]

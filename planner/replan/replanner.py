@@ -496,7 +496,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
 
     def _from_library(self, key) -> None:
         """Start from the nearest earlier optimum (:meth:`WarmLibrary.nearer
-        <planner.replan.library.WarmLibrary.nearer>`) when it is much nearer ``key`` than the kept point."""
+        <planner.replan.library.WarmLibrary.nearer>`) when it is nearer ``key`` than the kept point."""
         entry = self.library.nearer(key, self._kept_key)
         if entry is not None:
             self._point = self._converged = entry.point
