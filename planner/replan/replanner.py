@@ -101,6 +101,12 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         or ``"cvodes"`` (rtol = atol = 1e-10, about 10x slower).
     fallback : bool
         Try once from the cubic guess when the warm solve fails.
+    fallback_max_s : float, optional
+        Wall time [s] an update without a deadline may spend in that fallback, from the update's
+        start (IPOPT variants; the cold solve is stopped by the same clock as a deadline's, and the
+        main planner's frozen-circle plans, which cannot be stopped, are not tried): past it the
+        update is NOT_CONVERGED, its reason saying so. ``None`` (default): no limit (measured among
+        opponents: fallbacks of 1–12 s, once 97 s).
     traction_margin : float
         Added to the problem's friction margin in the NLP (default 0.005): the traction limit is
         imposed at the collocation points only and was measured up to 0.6 % over between them
@@ -192,7 +198,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                  check_factor: int = 2, check_backend: str = "rk4", fallback: bool = True,
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
                  backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
-                 control: str = "hold", first_plan=None, escape: bool = True, warm_library: int = LIBRARY_SIZE):
+                 control: str = "hold", first_plan=None, escape: bool = True, warm_library: int = LIBRARY_SIZE,
+                 fallback_max_s: float | None = None):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if control not in ("hold", "ramp"):
@@ -236,6 +243,11 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._build_solvers(problem, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)
+        if fallback_max_s is not None and not (isinstance(fallback_max_s, (int, float)) and not
+                                               isinstance(fallback_max_s, bool) and math.isfinite(fallback_max_s)
+                                               and fallback_max_s > 0):
+            raise ValueError(f"fallback_max_s must be a finite number > 0 [s] or None, got {fallback_max_s!r}")
+        self.fallback_max_s = None if fallback_max_s is None else float(fallback_max_s)
         ppi = int(check_factor) * (degree + 1) + 1
         self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True,
                                  ramp=self.ramp)
@@ -268,7 +280,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             clock = WallClockStop(self.escape_nlp.shapes) if solver.startswith("ipopt") else None
             self._escaping = CompiledSolvers(self.escape_nlp, build_solver(self.escape_nlp, self.options, solver,
                                                                     tol=self.tol, callback=clock),
-                                      LazyCold(self.escape_nlp, self.options, solver), clock)
+                                      LazyCold(self.escape_nlp, self.options, solver, clock), clock)
 
     def _first_solve(self, problem: Problem, first_plan) -> None:
         """The first (cold) solve: from ``first_plan`` if given and it converges, else from the cubic
@@ -606,8 +618,11 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         if self._clock is not None and self._clock.calls > 1 and t_end is not None:   # an update's iterations
             self.budget.observe("iteration", self._clock.iteration_s)   # (a new task's are slower)
         if not converged(stats) and self.fallback and t_end is None:
-            sol, stats = (self._cold_solve(job) if job.escape is None
-                          else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"])))
+            capped = self.fallback_max_s is not None
+            with self._clocked(t0 + self.fallback_max_s if capped else math.inf):
+                sol, stats = (self._cold_solve(job, frozen=not capped) if job.escape is None
+                              else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"]),
+                                                         frozen=not capped))
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
             job.interval_scale = None
         elif (not converged(stats) and self.fallback and job.escape is None
@@ -620,6 +635,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         timings = {"bounds": t1 - t0, "solve": t2 - t1, "check": 0.0}
         if not converged(stats):
             reason = f"solver: {stats.get('return_status')}"
+            if t_end is None and fell_back and stats.get("return_status") == "User_Requested_Stop":
+                reason = f"the fallback ran out of its time (fallback_max_s = {self.fallback_max_s:g} s)"
             if t_end is not None:
                 if stats.get("return_status") == "User_Requested_Stop":
                     if self.resume_stopped:

@@ -63,11 +63,11 @@ class CompiledSolvers:
 
 
 class LazyCold:
-    """The cold solver of an NLP (:func:`~planner.replan.solvers.build_cold_solver`), built when first
-    called (the escape's: only its fallbacks use one)."""
+    """The cold solver of an NLP (:func:`~planner.replan.solvers.build_cold_solver`, with IPOPT's
+    iteration ``callback``), built when first called (the escape's: only its fallbacks use one)."""
 
-    def __init__(self, nlp, options, solver: str):
-        self._args, self._solver = (nlp, options, solver), None
+    def __init__(self, nlp, options, solver: str, callback=None):
+        self._args, self._solver = (nlp, options, solver, callback), None
 
     def _built(self):
         if self._solver is None:

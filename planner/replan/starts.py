@@ -23,16 +23,16 @@ class StartsMixin:
     :class:`~planner.replan.replanner.Replanner` (its ``nlp``, ``method``, ``_cold``, ``_bounds``
     and kept ``_point``)."""
 
-    def _escape_fallback(self, job: Job, T_s: float):
+    def _escape_fallback(self, job: Job, T_s: float, frozen: bool = True):
         """The cold solves of an escape whose warm solve failed: from the escape's guess
         (:meth:`_escape_solve`), kept when its duration is within :data:`ESCAPE_STRETCH` of ``T_s``
         (the kept plan's); else also from the cubic (:meth:`_cold_solve`), the shorter of the two
-        that converge. ``(sol, stats)``, the iterations summed."""
+        that converge (``frozen``: :meth:`_cold_solve`'s). ``(sol, stats)``, the iterations summed."""
         sol, stats = self._escape_solve(job, T_s)
         its = int(stats.get("iter_count", 0))
         if converged(stats) and float(self.nlp.unpack(sol["x"])["T"]) <= ESCAPE_STRETCH * T_s:
             return sol, stats
-        sol2, stats2 = self._cold_solve(job)
+        sol2, stats2 = self._cold_solve(job, frozen=frozen)
         its += int(stats2.get("iter_count", 0))
         if converged(stats2) and (not converged(stats) or float(sol2["f"]) < float(sol["f"])):
             sol, stats = sol2, stats2

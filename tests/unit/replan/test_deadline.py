@@ -267,6 +267,17 @@ def test_a_swerving_stop_curves_to_its_side_and_comes_to_rest_within_the_limits(
         fastest_stop(sweep, x0, robot.traction_limit_N, robot.voltage_max_V, swerve_rad=2.0)
 
 
+class _StopSpy:
+    """Records the swerve of each stop the re-planner computes."""
+
+    def __init__(self, stopping):
+        self.stopping, self.swerves = stopping, []
+
+    def __call__(self, job, x0, swerve_rad=0.0):
+        self.swerves.append(swerve_rad)
+        return self.stopping(job, x0, swerve_rad)
+
+
 def test_a_stop_swerves_around_a_circle_beside_its_straight_way(table3):
     """A circle 0.1 m beside the straight stop's way (which it overlaps by 40 mm): with time left the
     fallback returns a swerving stop to the other side, verified; SciPy's integrator re-runs its
@@ -294,15 +305,14 @@ def test_a_stop_swerves_around_a_circle_beside_its_straight_way(table3):
         job = rp._job(q.replace(field_layout=dataclasses.replace(
             q.field_layout, obstacles=(CircleObstacle(center=tuple(c), radius_m=r),))), None)
         assert (np.hypot(*(straight.states[:, :2] - c).T) - r - R).min() < -0.03      # the straight stop hits
-        calls = []
-        stopping = rp._stopping
-        rp._stopping = lambda job, x0, swerve_rad=0.0: calls.append(swerve_rad) or stopping(job, x0, swerve_rad)
+        spy = _StopSpy(rp._stopping)
+        rp._stopping = spy
         try:
             res = rp._deadline_fallback(job, time.perf_counter(), None, {}, 0, "test", t_end=time.perf_counter() + 5.0)
         finally:
             del rp._stopping
         assert res.source == "stop" and res.verified and "swerving" in res.reason, res.reason
-        assert calls == [0.0, 0.6 if side == "left" else -0.6]    # the side away from the circle first
+        assert spy.swerves == [0.0, 0.6 if side == "left" else -0.6]    # the side away from the circle first
         swerve = float(res.reason.split("swerving ")[1].split(" rad")[0])
         assert swerve == (0.6 if side == "left" else -0.6)       # away from the circle: right of a left one
         t, X, E = table3.robot.simulate(res.states[0], res.times_s, res.voltages_V,
