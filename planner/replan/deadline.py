@@ -96,18 +96,22 @@ class DeadlineBudget:
         return self.iteration_s + (2.0 if shifted else 1.0) * self.check_s + self.stop_s + 1e-3 + self.overshoot_s
 
 
-def checked_deadline_ms(deadline_ms) -> float:
-    """``deadline_ms`` as a float [ms].
+def checked_positive(value, name: str, unit: str = "") -> float:
+    """``value`` as a float, named ``name`` (with ``unit``, e.g. ``" [s]"``) in the error.
 
     Raises
     ------
     ValueError
         Not a finite number > 0 (a bool is none).
     """
-    if isinstance(deadline_ms, bool) or not (isinstance(deadline_ms, (int, float))
-                                             and math.isfinite(deadline_ms) and deadline_ms > 0):
-        raise ValueError(f"deadline_ms must be a finite number > 0, got {deadline_ms!r}")
-    return float(deadline_ms)
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0{unit}, got {value!r}")
+    return float(value)
+
+
+def checked_deadline_ms(deadline_ms) -> float:
+    """``deadline_ms`` as a float [ms] (:func:`checked_positive`)."""
+    return checked_positive(deadline_ms, "deadline_ms")
 
 
 def limits_kept(check, tol: float) -> bool:
@@ -365,5 +369,5 @@ def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V
 
 
 __all__ = ["SHIFT_RECORD", "SHIFT_TRIAL", "SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "SWERVES_RAD",
-           "DeadlineBudget", "ShiftRecord", "WallClockStop", "fastest_stop",
+           "DeadlineBudget", "ShiftRecord", "WallClockStop", "checked_positive", "fastest_stop",
            "limits_kept", "shifted_schedule", "stop_sweep", "stopping_plan"]

@@ -153,10 +153,11 @@ def _away_first(job: Job, sim, swerves) -> tuple:
     circles = [o for o in job.problem.field_layout.obstacles if isinstance(o, CircleObstacle)]
     if not circles or len(sim.t_s) < 2:
         return tuple(swerves)
+    from planner.field.geometry import _obstacle_distances  # field problems only (shapely)
+
     xy = np.asarray(sim.states, float)[:, :2]
-    gaps = [np.hypot(*(xy - c.center_at(sim.t_s)).T) - c.radius_m for c in circles]
-    k = int(np.argmin([g.min() for g in gaps]))
-    i = int(np.argmin(gaps[k]))
+    gaps = _obstacle_distances(xy, circles, sim.t_s)            # (points, circles) [m]
+    i, k = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
     heading = xy[-1] - xy[0]
     to_circle = circles[k].center_at(sim.t_s[i]) - xy[0]
     left = heading[0] * to_circle[1] - heading[1] * to_circle[0] > 0.0

@@ -1,5 +1,5 @@
 """Warm starts kept from earlier updates: the re-planner starts from the nearest earlier optimum when
-its boundary conditions are much nearer the new ones than the last plan's (:class:`WarmLibrary`).
+its boundary conditions are nearer the new ones than the last plan's (:class:`WarmLibrary`).
 
 A re-planner's warm start is the previous update's optimum. When the goal jumps (a new task, a new
 target among a few places) the previous plan can be the worst start there is, while an earlier one
@@ -120,7 +120,12 @@ class WarmLibrary:
         as an earlier optimum)."""
         if not self.entries:
             return None
-        d = [key_distance(key, e.key) for e in reversed(self.entries)]    # a tie goes to the newest
+        keys = np.array([e.key for e in reversed(self.entries)])            # a tie goes to the newest
+        if keys.shape[1:] != key.shape:
+            return None
+        empty = np.isnan(keys)
+        d = np.where(empty, 0.0, np.abs(keys - key)).sum(axis=1)            # key_distance, all at once
+        d[(empty != np.isnan(key)).any(axis=1)] = math.inf
         j = int(np.argmin(d))
         ref = math.inf if kept_key is None else key_distance(key, kept_key)
         if not (math.isfinite(d[j]) and d[j] < self.gain * ref):       # a tie goes to the kept point

@@ -39,6 +39,7 @@ from planner.replan.deadline import (
     ShiftRecord,
     WallClockStop,
     checked_deadline_ms,
+    checked_positive,
     stop_sweep,
 )
 from planner.replan.escape import (
@@ -243,11 +244,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._build_solvers(problem, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)
-        if fallback_max_s is not None and not (isinstance(fallback_max_s, (int, float)) and not
-                                               isinstance(fallback_max_s, bool) and math.isfinite(fallback_max_s)
-                                               and fallback_max_s > 0):
-            raise ValueError(f"fallback_max_s must be a finite number > 0 [s] or None, got {fallback_max_s!r}")
-        self.fallback_max_s = None if fallback_max_s is None else float(fallback_max_s)
+        self.fallback_max_s = (None if fallback_max_s is None
+                               else checked_positive(fallback_max_s, "fallback_max_s", " [s] or None"))
         ppi = int(check_factor) * (degree + 1) + 1
         self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True,
                                  ramp=self.ramp)
@@ -474,14 +472,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                                 solve_time_s=time.perf_counter() - t0)
         q = self._current(s, g)
         try:
-            inside = self._overlapped(q)         # circles the start is inside: planned out of (escape)
-            try:
-                check_boundaries(without_circles(q, inside) if inside else q, self.planner.cset)
-            except InfeasibleProblem as exc:    # named as in the whole field
-                raise renamed(exc, inside, len(q.field_layout.obstacles)) if inside else exc from None
-            if inside:
-                check_later_points(q, inside)
-            escape = self._escape_of(q, inside)
+            escape = self._checked_escape(q)
         except InfeasibleProblem as exc:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason=str(exc), solve_time_s=time.perf_counter() - t0)
         job = self._job(q, escape)
@@ -505,6 +496,24 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                           else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return self._noted(res, job)
+
+    def _checked_escape(self, q: Problem):
+        """The boundary test of ``q`` (the circles the start is inside left out, and named as in the
+        whole field) and its start's :class:`~planner.replan.escape.Escape` (None when clear).
+
+        Raises
+        ------
+        InfeasibleProblem
+            A bad start or goal, or no way out of the circles the start is inside.
+        """
+        inside = self._overlapped(q)         # circles the start is inside: planned out of (escape)
+        try:
+            check_boundaries(without_circles(q, inside) if inside else q, self.planner.cset)
+        except InfeasibleProblem as exc:    # named as in the whole field
+            raise renamed(exc, inside, len(q.field_layout.obstacles)) if inside else exc from None
+        if inside:
+            check_later_points(q, inside)
+        return self._escape_of(q, inside)
 
     def _from_library(self, key) -> None:
         """Start from the nearest earlier optimum (:meth:`WarmLibrary.nearer
@@ -624,13 +633,13 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                               else self._escape_fallback(job, float(self.nlp.unpack(self._point[0])["T"]),
                                                          frozen=not capped))
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
-            job.interval_scale = None
         elif (not converged(stats) and self.fallback and job.escape is None
               and stats.get("return_status") != "User_Requested_Stop" and time.perf_counter() < stop_at):
             with self._clocked(stop_at):    # time left under the deadline: the cubic's cold solve, on the same clock
                 sol, stats = self._cold_solve(job, frozen=False)
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
-            job.interval_scale = None
+        if fell_back:
+            job.interval_scale = None        # the cold solves' bounds carry no factors
         t2 = time.perf_counter()
         timings = {"bounds": t1 - t0, "solve": t2 - t1, "check": 0.0}
         if not converged(stats):

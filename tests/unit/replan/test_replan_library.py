@@ -72,3 +72,13 @@ def test_a_goal_near_an_earlier_one_starts_from_its_optimum():
     assert runs[16][2].iterations < runs[0][2].iterations
     # the same plan from either start (IPOPT's tolerance 1e-4: within 0.1 %)
     assert runs[16][2].duration_s == pytest.approx(runs[0][2].duration_s, rel=1e-3)
+
+
+def test_the_library_skips_an_entry_whose_places_differ():
+    lib = WarmLibrary(size=4)
+    lib.add(WarmEntry(key=np.array([0.0, math.nan]), point=("near, empty place",) * 3))
+    lib.add(WarmEntry(key=np.array([5.0, 1.0]), point=("far, a circle",) * 3))
+    got = lib.nearer(np.array([0.1, 2.0]), kept_key=None)     # a circle in the place now
+    assert got.point[0] == "far, a circle"
+    assert lib.nearer(np.array([0.1, 2.0]), kept_key=np.array([0.1, 2.5])) is None   # 4.9 + 1.0 > 0.5
+    assert lib.nearer(np.array([0.1, 2.0, 3.0]), kept_key=None) is None                # another length
