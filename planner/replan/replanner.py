@@ -108,6 +108,13 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         main planner's frozen-circle plans, which cannot be stopped, are not tried): past it the
         update is NOT_CONVERGED, its reason saying so. ``None`` (default): no limit (measured among
         opponents: fallbacks of 1–12 s, once 97 s).
+    stop_on_failure : bool
+        When an update without a deadline finds no plan (the warm solve and the fallback fail),
+        return what an update under a deadline returns then: the previous plan shifted by
+        ``shift_s`` when it still verifies (source ``"shifted"``), else the fastest stop, swerving
+        round an obstacle the straight one meets (status STOPPING, source ``"stop"``); the reason
+        says why no plan was found. A converged plan that the check rejects is still returned
+        UNVERIFIED. Default False: such an update is NOT_CONVERGED, with no motion.
     traction_margin : float
         Added to the problem's friction margin in the NLP (default 0.005): the traction limit is
         imposed at the collocation points only and was measured up to 0.6 % over between them
@@ -200,7 +207,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
                  backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
                  control: str = "hold", first_plan=None, escape: bool = True, warm_library: int = LIBRARY_SIZE,
-                 fallback_max_s: float | None = None):
+                 fallback_max_s: float | None = None, stop_on_failure: bool = False):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if control not in ("hold", "ramp"):
@@ -246,6 +253,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self.fallback = bool(fallback)
         self.fallback_max_s = (None if fallback_max_s is None
                                else checked_positive(fallback_max_s, "fallback_max_s", " [s] or None"))
+        if not isinstance(stop_on_failure, bool):
+            raise ValueError(f"stop_on_failure must be True or False, got {stop_on_failure!r}")
+        self.stop_on_failure = stop_on_failure
         ppi = int(check_factor) * (degree + 1) + 1
         self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True,
                                  ramp=self.ramp)
@@ -655,6 +665,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                     if iterate is not None:
                         return iterate
                 return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason, t_end)
+            if self.stop_on_failure:
+                return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
             return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,
                                 iterations=iterations, solve_time_s=time.perf_counter() - t0, timings_s=timings,
                                 fallback=fell_back)

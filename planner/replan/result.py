@@ -24,7 +24,7 @@ class ReplanStatus(str, enum.Enum):
     UNVERIFIED = "unverified"          #: solved, but the re-simulation check failed
     NOT_CONVERGED = "not_converged"    #: the solver failed (also from the cubic guess, if tried)
     INFEASIBLE = "infeasible"          #: bad boundary conditions, found before any solve
-    STOPPING = "stopping"              #: under a deadline, neither the optimum nor the shifted plan: a stop
+    STOPPING = "stopping"              #: a stop: under a deadline (or, with ``stop_on_failure``, without a plan)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -21,6 +21,10 @@ Semantics of :func:`simulate_replanning`
   Without that guard a failed warm start near the end falls back to a worse local optimum (table3
   with voltage feed-forward: +0.8 s), and without feed-forward the PI loop's lag makes each plan
   from the measured state a little later: the robot never settles (table3: 0.3 rad off after 8 s).
+* Among moving circles a verified stop is followed too (``follow_stops``; the re-planner returns one
+  under a deadline, or when it finds no plan: ``Replanner(stop_on_failure=True)``). The reference
+  becomes the stop from that instant on, and re-planning goes on from it until a plan to the goal is
+  accepted, however late that plan arrives.
 * Re-planning stops once the followed plan has less than two re-plan periods left; the PI loop
   finishes it. The run lasts the first plan's duration plus ``settle_s``, longer if the planned
   arrival (start of the last accepted plan plus its duration) is later -- by at most ``max_overrun_s``.
@@ -47,8 +51,9 @@ from planner.solve.options import SolverOptions
 
 #: Statuses whose plan may replace the reference.
 ACCEPTED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
-#: What became of a re-plan: it replaced the reference, it arrived too late, its status was not accepted.
-OUTCOMES = ("accepted", "later", "failed")
+#: What became of a re-plan: it replaced the reference, it arrived too late, its status was not accepted,
+#: it was a verified stop that replaced the reference (``follow_stops``).
+OUTCOMES = ("accepted", "later", "failed", "stopped")
 
 
 def replan_period(settings: SimulationSettings, replan_hz: float) -> int:
@@ -100,11 +105,16 @@ class ReplanHook:
         (``truth.at(t)``, ``update(obstacles=...)``).
     deadline_ms : float, optional
         Each re-plan's deadline [ms] (``update(deadline_ms=)``); None: none.
+    follow_stops : bool
+        A verified stop (status STOPPING, ``verified``) replaces the reference, and re-planning goes
+        on from it whatever the followed plan's arrival; the next plan to the goal is accepted however
+        late it arrives.
     """
 
     def __init__(self, robot, replanner, period: int, dt_s: float, first_duration_s: float, *,
                  feedforward: float = 0.0, accept=ACCEPTED, speed_allowed: float = 1.0,
-                 max_delay_s: float = math.inf, truth=None, deadline_ms: float | None = None):
+                 max_delay_s: float = math.inf, truth=None, deadline_ms: float | None = None,
+                 follow_stops: bool = False):
         self.robot, self.replanner = robot, replanner
         self.period, self.dt, self.ff, self.accept = int(period), float(dt_s), float(feedforward), tuple(accept)
         self.speed_allowed, self.max_delay_s = float(speed_allowed), float(max_delay_s)
@@ -114,11 +124,14 @@ class ReplanHook:
         self.accepted_s = 0.0                      # start of the followed plan [s]
         self.converged_s = 0.0                     # start of the re-planner's kept solution [s]
         self.projected = 0                         # start velocities scaled into the cone
+        self.follow_stops = bool(follow_stops)
+        self.stopped = False                       # the reference is a stop: re-plan until a plan is accepted
         self.log = []                              # (t [s], ReplanResult, outcome) per re-plan
 
     def due(self, k: int) -> bool:
         """Re-plan at instant ``k``: a multiple of the period, with two periods of plan left."""
-        return k > 0 and k % self.period == 0 and self.arrival_s - k * self.dt >= 2 * self.period * self.dt
+        return k > 0 and k % self.period == 0 and (self.stopped
+                                                   or self.arrival_s - k * self.dt >= 2 * self.period * self.dt)
 
     def measured_state(self, pose, wheel_speeds) -> dict:
         """A start dict of :data:`~planner.replan.replanner.STATE_KEYS` (world frame) from the measured
@@ -140,21 +153,30 @@ class ReplanHook:
                   and bool(np.all(np.isfinite(res.states))))   # an unverified plan whose check diverged is none
         if solved:   # the re-planner keeps every converged solution as its next warm start
             self.converged_s = t
-        if not (solved and res.status in self.accept):
+        if self._followed_stop(res):
+            outcome = "stopped"
+        elif not (solved and res.status in self.accept):
             outcome = "failed"
-        elif t + res.duration_s > self.arrival_s + self.max_delay_s:
+        elif t + res.duration_s > self.arrival_s + self.max_delay_s and not self.stopped:
             outcome = "later"
         else:
             outcome = "accepted"
         self.log.append((t, res, outcome))
-        if outcome != "accepted":
+        if outcome not in ("accepted", "stopped"):
             return
         grid = reference_on_grid(res, np.arange(len(ref_pose) - k) * self.dt)
         ref_pose[k:] = grid.pose.tolist()
         ref_velocity[k:] = grid.velocity.tolist()
         if self.ff > 0:
             E_ff[k:] = self.ff * feedforward_voltages(self.robot, res, grid)
-        self.accepted_s, self.arrival_s = t, t + float(res.duration_s)
+        self.accepted_s, self.stopped = t, outcome == "stopped"
+        if not self.stopped:
+            self.arrival_s = t + float(res.duration_s)
+
+    def _followed_stop(self, res) -> bool:
+        """Whether ``res`` is a stop to follow: ``follow_stops``, STOPPING, verified, with a motion."""
+        return (self.follow_stops and res.status == ReplanStatus.STOPPING and bool(res.verified)
+                and math.isfinite(res.duration_s) and res.duration_s > 0 and bool(np.all(np.isfinite(res.states))))
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -283,7 +305,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
                         control: str = "hold", max_delay_s: float | None = None, max_overrun_s: float = 1.0,
                         truth=None, deadline_ms: float | None = None,
-                        obstacle_margin_m: float | None = None) -> ReplannedRun:
+                        obstacle_margin_m: float | None = None, follow_stops: bool | None = None) -> ReplannedRun:
     """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
 
     See the module docstring for the semantics.
@@ -323,9 +345,15 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     deadline_ms : float, optional
         Each re-plan returns within this many milliseconds [ms] (``Replanner.update(deadline_ms=)``:
         the optimum if converged and verified in time, else the previous plan shifted, else a stop).
-        A stop is not followed (its status, STOPPING, is not in ``accept``): the robot goes on with
-        the plan it follows. Default None: each re-plan runs to convergence (and falls back to cold
-        solves, which can take seconds; the simulation counts none of their time).
+        Default None: each re-plan runs to convergence (and falls back to cold solves, which can take
+        seconds; the simulation counts none of their time).
+    follow_stops : bool, optional
+        Follow a verified stop (status STOPPING): the reference becomes the stop, and re-planning goes
+        on from it until a plan to the goal is accepted, however late it arrives. A stop that is not
+        verified, or with ``follow_stops`` False, is not followed: the robot goes on with the plan it
+        follows. Default: True among moving circles (``truth``), where the re-planner built here also
+        stops when it finds no plan (``Replanner(stop_on_failure=True)``: the plan followed knows
+        nothing of where the circles went since), else False.
     obstacle_margin_m : float, optional
         The distance [m] the re-planner built here keeps between the footprint and each obstacle
         (:attr:`SolverOptions.obstacle_margin_m <planner.solve.options.SolverOptions.obstacle_margin_m>`,
@@ -353,8 +381,9 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
             raise SimulationError(f"the re-plan deadline: {exc}") from None
     gains = ControllerGains.for_problem(problem) if gains is None else gains
     truth = field_truth(problem) if truth is None else truth
+    follow_stops = truth is not None if follow_stops is None else bool(follow_stops)
     if replanner is None:
-        slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0))}
+        slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0)), "stop_on_failure": follow_stops}
         if obstacle_margin_m is not None:
             slots["options"] = replanner_options(SolverOptions(obstacle_margin_m=float(obstacle_margin_m)))
         replanner = Replanner(problem, intervals=intervals, control=control, **slots)
@@ -367,8 +396,10 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     hook = ReplanHook(robot, replanner, period, settings.dt_s, T1, feedforward=gains.voltage_feedforward,
                       accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
                       max_delay_s=(period * settings.dt_s if truth is None else math.inf) if max_delay_s is None
-                      else max_delay_s, truth=truth, deadline_ms=deadline_ms)
+                      else max_delay_s, truth=truth, deadline_ms=deadline_ms, follow_stops=follow_stops)
     hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
+    if hook.stopped:    # the run ended on a stop: no plan to the goal since
+        hook.arrival_s = n_max * settings.dt_s
     n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
     result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
                               dt_s=settings.dt_s, reference_duration_s=hook.arrival_s, gains=gains,

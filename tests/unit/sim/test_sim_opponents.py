@@ -175,7 +175,7 @@ def test_a_bad_re_plan_deadline_is_refused_before_anything_is_solved(bad):
 @pytest.mark.slow
 def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified(crossing):
     """A deadline far away gives the same run as none up to the first re-plan that is not OK: under a
-    deadline an unverified optimum is never returned (a stop is, which the loop does not follow)."""
+    deadline an unverified optimum is never returned (a stop is, which the loop follows when verified)."""
     problem, plain = crossing
     timed = simulate_replanning(problem, replan_hz=50, deadline_ms=1e7)
     k = next((i for i, st in enumerate(plain.statuses) if st != "ok"), len(plain.statuses))
@@ -185,7 +185,8 @@ def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified(cross
     assert np.allclose(timed.result.pose[:same.sum()], plain.result.pose[same], atol=1e-9)
     if k < len(plain.statuses):
         assert timed.sources[k] in ("shifted", "stop")              # a fallback, never the unverified optimum
-        assert timed.sources[k] == "shifted" or timed.outcomes[k] == "failed"   # a stop is not followed
+        if timed.sources[k] == "stop":          # followed when verified (follow_stops, among moving circles)
+            assert timed.outcomes[k] == ("stopped" if timed.verified[k] else "failed")
     s = timed.summary()
     assert s["deadline_ms"] == 1e7 and plain.summary()["deadline_ms"] is None
     assert sum(s["source_counts"].values()) == s["updates"]

@@ -203,3 +203,58 @@ def test_cli_refuses_what_it_cannot_replan():
         _cli(["simulate", path, "--replan-hz", "50", "--plan", "cubic"])
     with pytest.raises(SimulationError, match="whole number"):
         _cli(["simulate", path, "--replan-hz", "33"])
+
+
+class _Queued:
+    """A re-planner returning the results it was given, in order."""
+
+    def __init__(self, results):
+        self.results = list(results)
+
+    def update(self, **kw):
+        return self.results.pop(0)
+
+
+@pytest.fixture(scope="module")
+def a_stop(table3):
+    """A plan, the verified stop (under a deadline already past) from 40 % along it, and a plan from there."""
+    rp = Replanner(table3, intervals=INTERVALS)
+    first = rp.update()
+    dt = 0.4 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(STATE_KEYS, [*s.pose[0], *s.velocity[0]], strict=True))
+    stop = rp.update(start=start, goal={"x": 0.5, "y": 3.0, "phi": 0.0}, shift_s=dt, deadline_ms=1e-6)
+    assert stop.status.value == "stopping" and stop.verified and stop.duration_s > 0
+    on = rp.update(start=start, shift_s=dt)
+    assert on.status.value == "ok"
+    return first, stop, on
+
+
+@pytest.mark.parametrize("follow", [True, False])
+def test_a_followed_stop_becomes_the_reference_and_re_planning_goes_on(table3, a_stop, follow):
+    """Followed, a verified stop rewrites the reference from its instant on (ending at rest where the
+    stop ends), re-planning goes on past the old plan's arrival, and the next plan to the goal is
+    accepted even though it arrives later than the plan followed before; not followed, nothing changes."""
+    first, stop, on = a_stop
+    n, k, dt, period = 6000, 400, 1e-3, 20
+    hook = ReplanHook(table3.robot, _Queued([stop, on]), period, dt, first.duration_s, follow_stops=follow,
+                      max_delay_s=0.0)
+    ref_pose, ref_vel, E_ff = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, table3.robot.wheel_count))
+    wheels = np.zeros(table3.robot.wheel_count)
+    hook.update(k, [0.0, 0.0, 0.0], wheels, ref_pose, ref_vel, E_ff)
+    assert hook.log[-1][2] == ("stopped" if follow else "failed")
+    late = period * math.ceil(first.duration_s / dt / period)      # a re-plan instant past the old arrival
+    if not follow:
+        assert not ref_pose.any() and not hook.due(late)
+        return
+    end = stop.sample(stop.duration_s)
+    assert np.allclose(ref_pose[k], stop.states[0, :3], atol=1e-9)
+    at_end = k + int(stop.duration_s / dt)
+    assert np.allclose(ref_pose[at_end], end.pose[0], atol=1e-4)
+    assert np.allclose(ref_pose[-1], end.pose[0], atol=1e-3) and np.allclose(ref_vel[-1], 0.0, atol=2e-3)  # at rest
+    assert hook.stopped and hook.due(late) and hook.arrival_s == first.duration_s
+    k2 = late
+    hook.update(k2, [0.0, 0.0, 0.0], wheels, ref_pose, ref_vel, E_ff)
+    assert k2 * dt + on.duration_s > first.duration_s          # later than the followed plan, max_delay_s 0
+    assert hook.log[-1][2] == "accepted" and not hook.stopped
+    assert hook.arrival_s == pytest.approx(k2 * dt + on.duration_s)
