@@ -48,7 +48,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--scenario", choices=SCENARIOS, default="goal_moves",
                    help="goal_moves: the goal walks by up to 0.3 m / 0.3 rad per update; goal_jumps: an "
                         "independent goal every update; mpc: the start advances 20 ms; moving_start: the "
-                        "start advances 20 ms and the goal jumps every 10 updates")
+                        "start advances 20 ms and the goal jumps every 10 updates; opponents: crossings of a "
+                        "9 m x 6 m field among 3-6 circles moving at up to 2 m/s (max_obstacles 6)")
     r.add_argument("--intervals", type=_positive, default=100, help="mesh intervals (default 100)")
     r.add_argument("--scheme", choices=["radau", "hermite_simpson", "legendre"], default=None,
                    help="the re-planner's transcription (default: hermite_simpson, degree 1, from 60 intervals "

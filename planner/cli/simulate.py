@@ -13,7 +13,7 @@ def register_cli(subparsers) -> None:
     """Add ``simulate`` to an ``argparse`` subparsers object (``func=`` the handler).
 
     ``omniplan simulate PROBLEM.yaml [--plan optimal|cubic|trapezoid] [--replan-hz HZ [--replan-intervals N]
-    [--replan-deadline-ms D]]
+    [--replan-deadline-ms D] [--replan-no-follow-stops]]
     [--json] [--plot DIR]``
     """
     p = subparsers.add_parser("simulate", help="execute a problem's motion or tracking reference closed loop "
@@ -31,7 +31,10 @@ def register_cli(subparsers) -> None:
                    help="the re-planner's voltages: held per interval (default) or ramped")
     p.add_argument("--replan-deadline-ms", type=float, default=None, metavar="D",
                    help="each re-plan returns within D ms (the optimum, else the previous plan shifted, "
-                        "else a stop, which is not followed; default: no deadline)")
+                        "else a stop; default: no deadline)")
+    p.add_argument("--replan-no-follow-stops", action="store_true",
+                   help="among moving obstacles, do not follow a verified stop (a deadline's, or an "
+                        "update's that found no plan): go on with the plan followed")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--plot", metavar="DIR", help="write commanded-vs-actual PNGs into DIR")
     p.set_defaults(func=cli_simulate)
@@ -50,7 +53,8 @@ def cli_simulate(args) -> int:
         text = result.describe()
     else:
         run = replanned(problem, args.plan, hz, getattr(args, "replan_intervals", 30),
-                        getattr(args, "replan_control", "hold"), getattr(args, "replan_deadline_ms", None))
+                        getattr(args, "replan_control", "hold"), getattr(args, "replan_deadline_ms", None),
+                        follow_stops=False if getattr(args, "replan_no_follow_stops", False) else None)
         result = run.result
         rep = {"problem": problem.name, "plan": "optimal", **result.summary(), "replan": run.summary()}
         text = run.describe()

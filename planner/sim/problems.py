@@ -116,14 +116,17 @@ def simulate_problem(problem, plan: str | None = None, gains: ControllerGains | 
     return simulate(problem.robot, reference, gains, settings, label=f"{problem.name}: {kind}")
 
 
-def replanned(problem, plan, replan_hz: float, intervals: int, control: str = "hold", deadline_ms: float | None = None):
-    """:func:`planner.sim.replan.simulate_replanning` for the CLI (the re-planned motion is the optimal one)."""
+def replanned(problem, plan, replan_hz: float, intervals: int, control: str = "hold", deadline_ms: float | None = None,
+              follow_stops: bool | None = None):
+    """:func:`planner.sim.replan.simulate_replanning` for the CLI (the re-planned motion is the optimal one;
+    ``follow_stops`` None: its default, on among moving circles)."""
     from planner.sim.replan import simulate_replanning
 
     if plan not in (None, "optimal"):
         raise SimulationError(f"--replan-hz re-plans the optimal motion; --plan {plan} cannot be re-planned")
     _require_ends(problem, "re-plan between")
     try:
-        return simulate_replanning(problem, replan_hz, intervals=intervals, control=control, deadline_ms=deadline_ms)
+        return simulate_replanning(problem, replan_hz, intervals=intervals, control=control, deadline_ms=deadline_ms,
+                                   follow_stops=follow_stops)
     except ValueError as exc:   # a constraint set the re-planner cannot hold (e.g. cones)
         raise SimulationError(f"{problem.name}: cannot re-plan: {exc}") from exc

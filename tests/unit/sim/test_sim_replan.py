@@ -169,8 +169,9 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
 
     calls = []
 
-    def fake(problem, replan_hz, intervals, control="hold", deadline_ms=None):
-        calls.append((problem.name, replan_hz, intervals, control) + (() if deadline_ms is None else (deadline_ms,)))
+    def fake(problem, replan_hz, intervals, control="hold", deadline_ms=None, follow_stops=None):
+        calls.append((problem.name, replan_hz, intervals, control) + (() if deadline_ms is None else (deadline_ms,))
+                     + (() if follow_stops is None else (follow_stops,)))
         return replanned
 
     monkeypatch.setattr(sim_replan, "simulate_replanning", fake)
@@ -195,6 +196,8 @@ def test_cli_json_and_text(capsys, monkeypatch, replanned):
     assert calls[-1] == ("table3", 50.0, 30, "ramp")
     assert _cli(["simulate", path, "--replan-hz", "50", "--replan-deadline-ms", "20"]) == 0
     assert calls[-1] == ("table3", 50.0, 30, "hold", 20.0)
+    assert _cli(["simulate", path, "--replan-hz", "50", "--replan-no-follow-stops"]) == 0
+    assert calls[-1] == ("table3", 50.0, 30, "hold", False)
 
 
 def test_cli_refuses_what_it_cannot_replan():
