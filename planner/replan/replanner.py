@@ -290,61 +290,6 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                                                                     tol=self.tol, callback=clock),
                                       LazyCold(self.escape_nlp, self.options, solver, clock), clock)
 
-    def _first_solve(self, problem: Problem, first_plan) -> None:
-        """The first (cold) solve: from ``first_plan`` if given and it converges, else from the cubic
-        (else, for a start inside the problem's own circles, from the escape's guess); keeps its point
-        and measures the deadline's budget.
-
-        Raises
-        ------
-        InfeasibleProblem
-            None of them converged.
-        """
-        t0 = time.perf_counter()
-        job = self._job(problem)                # with its start's escape, if it is inside its own circles
-        if self._clock is not None:
-            self._clock.reset()
-        with self._on(job):
-            first = None if first_plan is None else self._seeded_solve(job, first_plan)
-            self.first_seeded = first is not None and converged(first[1])
-            iterations = 0 if first is None else int(first[1].get("iter_count", 0))
-            if not self.first_seeded:
-                first = self._cold_solve(job)
-                iterations += int(first[1].get("iter_count", 0))
-                if not converged(first[1]) and job.escape is not None:   # the problem's start inside its circles
-                    first = self._escape_solve(job, max(job.cubic().duration_s, 0.05))
-                    iterations += int(first[1].get("iter_count", 0))
-        if not converged(first[1]):
-            raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
-                                    f"{first[1].get('return_status')}")
-        iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
-        self._keep(first[0])
-        self._first_point = self._point
-        self._first_key = self._kept_key = boundary_key(problem, self.max_obstacles)
-        self.library.add(WarmEntry(key=self._first_key, point=self._point))
-        if self._clock is not None and job.escape is None:
-            with self._on(job):
-                probe = self._warm_iteration_s(job)
-            if math.isfinite(probe):
-                iteration_s = probe
-        self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
-        self.budget = self._measured_budget(job, first[0], iteration_s)
-
-    def _warm_iteration_s(self, job: Job) -> float:
-        """IPOPT's time per iteration of a warm solve [s] (the clock's, set-up excluded): the first
-        plan advanced by 5 % of its duration (:meth:`shifted`), solved warm back to its own start
-        (what an update does), not kept. ``nan`` when it took fewer than two iterations.
-
-        The first solve's own iterations are no measure of an update's: cold, with the linear
-        solver's inertia corrections and, when it failed from the cubic, several solves in a row
-        (measured on 100 Hermite-Simpson intervals: 5.5 ms against about 2 ms per warm iteration).
-        """
-        x, lam_x, lam_g = self._converged
-        T = float(self.nlp.unpack(x)["T"])
-        self._clock.reset()
-        self._warm(x0=self.shifted(0.05 * T), lam_x0=lam_x, lam_g0=lam_g, **self._bounds(job, T))
-        return self._clock.iteration_s
-
     # ----------------------------------------------------------------- solving
     def _keep(self, sol, stopped: bool = False) -> None:
         """Keep ``sol``'s primal-dual point as the next warm start; a converged one also as
@@ -470,17 +415,10 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             if self._clock is None:
                 raise ValueError(f"deadline_ms needs an IPOPT solver variant, not {self.solver_name!r}")
             t_end = t0 + 1e-3 * deadline_ms
-        s = boundary_state(start, self.problem.start, "start")
-        g = boundary_state(goal, self.problem.goal, "goal")
-        if obstacles is not None:
-            self.obstacles = circle_obstacles(obstacles, self.max_obstacles)
-        if waypoints is not None:
-            self.waypoints = replan_waypoints(waypoints, len(self.problem.field_layout.waypoints))
-        values = np.array(s.pose + s.velocity + g.velocity + (g.pose[:2] if g.phi_free else g.pose), float)
-        if not np.all(np.isfinite(values)):
+        q = self._told(start, goal, obstacles, waypoints)
+        if q is None:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason="non-finite start or goal value",
                                 solve_time_s=time.perf_counter() - t0)
-        q = self._current(s, g)
         try:
             escape = self._checked_escape(q)
         except InfeasibleProblem as exc:
@@ -506,6 +444,24 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                           else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return self._noted(res, job)
+
+    def _told(self, start, goal, obstacles, waypoints) -> Problem | None:
+        """The problem from ``start`` to ``goal`` among the circles and waypoints now, those given
+        (not None) taking the place of the last; None when a start or goal value is not finite.
+
+        Raises
+        ------
+        ValueError
+            A bad key, obstacle or waypoint entry (see :meth:`update`).
+        """
+        s = boundary_state(start, self.problem.start, "start")
+        g = boundary_state(goal, self.problem.goal, "goal")
+        if obstacles is not None:
+            self.obstacles = circle_obstacles(obstacles, self.max_obstacles)
+        if waypoints is not None:
+            self.waypoints = replan_waypoints(waypoints, len(self.problem.field_layout.waypoints))
+        values = np.array(s.pose + s.velocity + g.velocity + (g.pose[:2] if g.phi_free else g.pose), float)
+        return self._current(s, g) if np.all(np.isfinite(values)) else None
 
     def _checked_escape(self, q: Problem):
         """The boundary test of ``q`` (the circles the start is inside left out, and named as in the

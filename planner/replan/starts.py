@@ -1,13 +1,19 @@
 """Where a re-planner's solve starts from when the warm restart does not serve: the cubic guess, the
 main planner's plan among circles frozen where they meet, the escape's reference, a given plan, or
-the kept point advanced in time (:class:`StartsMixin`, a part of
-:class:`~planner.replan.replanner.Replanner`)."""
+the kept point advanced in time; and the first solve, which starts the re-planner
+(:class:`StartsMixin`, a part of :class:`~planner.replan.replanner.Replanner`)."""
 
 from __future__ import annotations
 
+import math
+import time
+
 import numpy as np
 
+from planner.errors import InfeasibleProblem
+from planner.problem.frozen import Problem
 from planner.replan.escape import escape_samples
+from planner.replan.library import WarmEntry, boundary_key
 from planner.replan.seeding import guess_from_plan, plan_segment_durations_s
 from planner.replan.solvers import converged
 from planner.solve.attempt import guess_from_motion, guess_from_result
@@ -19,9 +25,64 @@ ESCAPE_STRETCH = 1.5
 
 
 class StartsMixin:
-    """The cold, escape and seeded solves and the shifted warm point of a
-    :class:`~planner.replan.replanner.Replanner` (its ``nlp``, ``method``, ``_cold``, ``_bounds``
-    and kept ``_point``)."""
+    """The first solve, the cold, escape and seeded solves and the shifted warm point of a
+    :class:`~planner.replan.replanner.Replanner` (its ``nlp``, ``method``, ``_cold``, ``_bounds``,
+    ``_clock`` and kept ``_point``)."""
+
+    def _first_solve(self, problem: Problem, first_plan) -> None:
+        """The first (cold) solve: from ``first_plan`` if given and it converges, else from the cubic
+        (else, for a start inside the problem's own circles, from the escape's guess); keeps its point
+        and measures the deadline's budget.
+
+        Raises
+        ------
+        InfeasibleProblem
+            None of them converged.
+        """
+        t0 = time.perf_counter()
+        job = self._job(problem)                # with its start's escape, if it is inside its own circles
+        if self._clock is not None:
+            self._clock.reset()
+        with self._on(job):
+            first = None if first_plan is None else self._seeded_solve(job, first_plan)
+            self.first_seeded = first is not None and converged(first[1])
+            iterations = 0 if first is None else int(first[1].get("iter_count", 0))
+            if not self.first_seeded:
+                first = self._cold_solve(job)
+                iterations += int(first[1].get("iter_count", 0))
+                if not converged(first[1]) and job.escape is not None:   # the problem's start inside its circles
+                    first = self._escape_solve(job, max(job.cubic().duration_s, 0.05))
+                    iterations += int(first[1].get("iter_count", 0))
+        if not converged(first[1]):
+            raise InfeasibleProblem(f"{problem.name}: the first (cold) solve did not converge: "
+                                    f"{first[1].get('return_status')}")
+        iteration_s = (time.perf_counter() - t0) / max(iterations, 1)
+        self._keep(first[0])
+        self._first_point = self._point
+        self._first_key = self._kept_key = boundary_key(problem, self.max_obstacles)
+        self.library.add(WarmEntry(key=self._first_key, point=self._point))
+        if self._clock is not None and job.escape is None:
+            with self._on(job):
+                probe = self._warm_iteration_s(job)
+            if math.isfinite(probe):
+                iteration_s = probe
+        self.first_duration_s = float(self.nlp.unpack(first[0]["x"])["T"])
+        self.budget = self._measured_budget(job, first[0], iteration_s)
+
+    def _warm_iteration_s(self, job: Job) -> float:
+        """IPOPT's time per iteration of a warm solve [s] (the clock's, set-up excluded): the first
+        plan advanced by 5 % of its duration (:meth:`shifted`), solved warm back to its own start
+        (what an update does), not kept. ``nan`` when it took fewer than two iterations.
+
+        The first solve's own iterations are no measure of an update's: cold, with the linear
+        solver's inertia corrections and, when it failed from the cubic, several solves in a row
+        (measured on 100 Hermite-Simpson intervals: 5.5 ms against about 2 ms per warm iteration).
+        """
+        x, lam_x, lam_g = self._converged
+        T = float(self.nlp.unpack(x)["T"])
+        self._clock.reset()
+        self._warm(x0=self.shifted(0.05 * T), lam_x0=lam_x, lam_g0=lam_g, **self._bounds(job, T))
+        return self._clock.iteration_s
 
     def _escape_fallback(self, job: Job, T_s: float, frozen: bool = True):
         """The cold solves of an escape whose warm solve failed: from the escape's guess
