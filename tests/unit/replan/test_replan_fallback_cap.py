@@ -3,26 +3,10 @@
 which converges to the plan of an unforced update without a cap and is stopped at its first
 iteration with a tiny one. No wall-clock time is asserted."""
 
-import dataclasses
-
 import pytest
 
 from planner.replan.replanner import Replanner, ReplanStatus
-
-
-class _Failing:
-    """A warm solver that returns its start unchanged and reports an infeasible problem."""
-
-    def __call__(self, **kw):
-        return {"x": kw["x0"], "lam_x": kw.get("lam_x0"), "lam_g": kw.get("lam_g0"), "f": 0.0}
-
-    def stats(self):
-        return {"return_status": "Infeasible_Problem_Detected", "iter_count": 1, "success": False}
-
-
-def _fail_warm(rp):
-    rp._plain = dataclasses.replace(rp._plain, warm=_Failing())
-    rp._warm = rp._plain.warm
+from tests._replan_helpers import fail_warm
 
 
 @pytest.fixture(scope="module")
@@ -34,12 +18,12 @@ def test_a_capped_fallback_stops_and_says_so(table3, goal):
     free = Replanner(table3, intervals=20)
     expected = free.update(goal=goal)
     assert expected.status is ReplanStatus.OK
-    _fail_warm(free)
+    fail_warm(free)
     fell = free.update(goal=goal)
     assert fell.fallback and fell.status is ReplanStatus.OK and fell.iterations > 5
     assert fell.duration_s == pytest.approx(expected.duration_s, rel=1e-3)
     capped = Replanner(table3, intervals=20, fallback_max_s=1e-6)
-    _fail_warm(capped)
+    fail_warm(capped)
     res = capped.update(goal=goal)
     assert res.status is ReplanStatus.NOT_CONVERGED and res.fallback
     assert "fallback_max_s = 1e-06 s" in res.reason, res.reason

@@ -3,29 +3,12 @@ solve is made to fail (its solver replaced by one that reports IPOPT's failure) 
 off. On the followed plan the shifted plan still verifies; towards a new goal it cannot, and the
 update returns the fastest stop, which SciPy's integrator re-runs to rest within the limits."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus
 from planner.robot.model import to_world
-
-
-class _Failing:
-    """A warm solver that returns its start unchanged and reports an infeasible problem."""
-
-    def __call__(self, **kw):
-        return {"x": kw["x0"], "lam_x": kw.get("lam_x0"), "lam_g": kw.get("lam_g0"), "f": 0.0}
-
-    def stats(self):
-        return {"return_status": "Infeasible_Problem_Detected", "iter_count": 1, "success": False}
-
-
-def _failing(rp):
-    rp._plain = dataclasses.replace(rp._plain, warm=_Failing())
-    rp._warm = rp._plain.warm
-    return rp
+from tests._replan_helpers import fail_warm
 
 
 def _on_plan(plan, t_s: float) -> dict:
@@ -40,7 +23,7 @@ def moving(table3):
     first = rp.update()
     assert first.status is ReplanStatus.OK
     dt = 0.4 * first.duration_s
-    return _failing(rp), first, dt, _on_plan(first, dt)
+    return fail_warm(rp), first, dt, _on_plan(first, dt)
 
 
 def test_on_the_followed_plan_the_shifted_plan_is_returned(table3, moving):
@@ -74,7 +57,7 @@ def test_towards_a_new_goal_the_fastest_stop_is_returned(table3, moving):
 def test_without_it_no_plan_is_returned(table3):
     rp = Replanner(table3, intervals=20, fallback=False)
     first = rp.update()
-    _failing(rp)
+    fail_warm(rp)
     dt = 0.4 * first.duration_s
     res = rp.update(start=_on_plan(first, dt), shift_s=dt)
     assert res.status is ReplanStatus.NOT_CONVERGED and not np.isfinite(res.duration_s) and res.source == ""
