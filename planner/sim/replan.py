@@ -22,10 +22,9 @@ Semantics of :func:`simulate_replanning`
   with voltage feed-forward: +0.8 s), and without feed-forward the PI loop's lag makes each plan
   from the measured state a little later: the robot never settles (table3: 0.3 rad off after 8 s).
 * Among moving circles a verified stop is followed too (``follow_stops``; the re-planner returns one
-  under a deadline, or when it finds no plan: ``Replanner(stop_on_failure=True)``), unless the rest
-  of the followed plan still keeps the obstacle margin from the circles as the re-plan was told them
-  (then the plan is held). The reference becomes the stop from that instant on, and re-planning goes
-  on from it until a plan to the goal is accepted, however late that plan arrives.
+  under a deadline, or when it finds no plan: ``Replanner(stop_on_failure=True)``). The reference
+  becomes the stop from that instant on, and re-planning goes on from it until a plan to the goal is
+  accepted, however late that plan arrives.
 * Re-planning stops once the followed plan has less than two re-plan periods left; the PI loop
   finishes it. The run lasts the first plan's duration plus ``settle_s``, longer if the planned
   arrival (start of the last accepted plan plus its duration) is later -- by at most ``max_overrun_s``.
@@ -38,7 +37,6 @@ import math
 
 import numpy as np
 
-from planner.field.geometry import obstacle_clearance_m
 from planner.problem.layout import CircleObstacle
 from planner.replan.deadline import SOURCES, checked_deadline_ms
 from planner.replan.replanner import STATE_KEYS, Replanner, ReplanStatus, replanner_options
@@ -54,9 +52,8 @@ from planner.solve.options import SolverOptions
 #: Statuses whose plan may replace the reference.
 ACCEPTED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
 #: What became of a re-plan: it replaced the reference, it arrived too late, its status was not accepted,
-#: it was a verified stop that replaced the reference (``follow_stops``), it was a verified stop while
-#: the followed plan was still clear of the circles as now predicted (the plan was held).
-OUTCOMES = ("accepted", "later", "failed", "stopped", "held")
+#: it was a verified stop that replaced the reference (``follow_stops``).
+OUTCOMES = ("accepted", "later", "failed", "stopped")
 
 
 def replan_period(settings: SimulationSettings, replan_hz: float) -> int:
@@ -111,17 +108,13 @@ class ReplanHook:
     follow_stops : bool
         A verified stop (status STOPPING, ``verified``) replaces the reference, and re-planning goes
         on from it whatever the followed plan's arrival; the next plan to the goal is accepted however
-        late it arrives. Not while the rest of the followed plan keeps ``clear_margin_m`` from the
-        circles as the re-plan was told them (moving as predicted): the plan is held.
-    clear_margin_m : float
-        The clearance [m] between the footprint and the circles the rest of the followed plan must
-        keep to be held instead of a stop (default 3 mm, the re-planner's obstacle margin).
+        late it arrives.
     """
 
     def __init__(self, robot, replanner, period: int, dt_s: float, first_duration_s: float, *,
                  feedforward: float = 0.0, accept=ACCEPTED, speed_allowed: float = 1.0,
                  max_delay_s: float = math.inf, truth=None, deadline_ms: float | None = None,
-                 follow_stops: bool = False, clear_margin_m: float = SolverOptions().obstacle_margin_m):
+                 follow_stops: bool = False):
         self.robot, self.replanner = robot, replanner
         self.period, self.dt, self.ff, self.accept = int(period), float(dt_s), float(feedforward), tuple(accept)
         self.speed_allowed, self.max_delay_s = float(speed_allowed), float(max_delay_s)
@@ -131,7 +124,7 @@ class ReplanHook:
         self.accepted_s = 0.0                      # start of the followed plan [s]
         self.converged_s = 0.0                     # start of the re-planner's kept solution [s]
         self.projected = 0                         # start velocities scaled into the cone
-        self.follow_stops, self.clear_margin_m = bool(follow_stops), float(clear_margin_m)
+        self.follow_stops = bool(follow_stops)
         self.stopped = False                       # the reference is a stop: re-plan until a plan is accepted
         self.log = []                              # (t [s], ReplanResult, outcome) per re-plan
 
@@ -161,7 +154,7 @@ class ReplanHook:
         if solved:   # the re-planner keeps every converged solution as its next warm start
             self.converged_s = t
         if self._followed_stop(res):
-            outcome = "held" if self._still_clear(k, ref_pose, seen.get("obstacles", ())) else "stopped"
+            outcome = "stopped"
         elif not (solved and res.status in self.accept):
             outcome = "failed"
         elif t + res.duration_s > self.arrival_s + self.max_delay_s and not self.stopped:
@@ -179,18 +172,6 @@ class ReplanHook:
         self.accepted_s, self.stopped = t, outcome == "stopped"
         if not self.stopped:
             self.arrival_s = t + float(res.duration_s)
-
-    def _still_clear(self, k: int, ref_pose, obstacles) -> bool:
-        """Whether the followed reference from instant ``k`` to its arrival keeps :attr:`clear_margin_m`
-        from the circles ``obstacles`` (as seen at ``k``, moving as predicted), footprint included."""
-        circles = [o for o in obstacles if isinstance(o, CircleObstacle)]
-        if not circles or self.stopped:
-            return not circles
-        end = min(len(ref_pose), max(k + 1, math.ceil(self.arrival_s / self.dt) + 1))
-        points = np.asarray(ref_pose[k:end], float)[:, :2]
-        t = np.arange(len(points)) * self.dt
-        clear = obstacle_clearance_m(points, circles, self.robot.footprint_radius_m, t_s=t)
-        return bool(clear.min() >= self.clear_margin_m)
 
     def _followed_stop(self, res) -> bool:
         """Whether ``res`` is a stop to follow: ``follow_stops``, STOPPING, verified, with a motion."""
@@ -367,12 +348,10 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
         Default None: each re-plan runs to convergence (and falls back to cold solves, which can take
         seconds; the simulation counts none of their time).
     follow_stops : bool, optional
-        Follow a verified stop (status STOPPING) when the rest of the followed plan no longer keeps
-        the obstacle margin from the circles as the re-plan was told them: the reference becomes the
-        stop, and re-planning goes on from it until a plan to the goal is accepted, however late it
-        arrives. A stop that is not verified, one while the followed plan is still clear (outcome
-        ``"held"``), or any with ``follow_stops`` False, is not followed: the robot goes on with the
-        plan it follows. Default: True among moving circles (``truth``), where the re-planner built here also
+        Follow a verified stop (status STOPPING): the reference becomes the stop, and re-planning goes
+        on from it until a plan to the goal is accepted, however late it arrives. A stop that is not
+        verified, or with ``follow_stops`` False, is not followed: the robot goes on with the plan it
+        follows. Default: True among moving circles (``truth``), where the re-planner built here also
         stops when it finds no plan (``Replanner(stop_on_failure=True)``: the plan followed knows
         nothing of where the circles went since), else False.
     obstacle_margin_m : float, optional
@@ -417,9 +396,7 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     hook = ReplanHook(robot, replanner, period, settings.dt_s, T1, feedforward=gains.voltage_feedforward,
                       accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
                       max_delay_s=(period * settings.dt_s if truth is None else math.inf) if max_delay_s is None
-                      else max_delay_s, truth=truth, deadline_ms=deadline_ms, follow_stops=follow_stops,
-                      clear_margin_m=SolverOptions().obstacle_margin_m if obstacle_margin_m is None
-                      else float(obstacle_margin_m))
+                      else max_delay_s, truth=truth, deadline_ms=deadline_ms, follow_stops=follow_stops)
     hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
     if hook.stopped:    # the run ended on a stop: no plan to the goal since
         hook.arrival_s = n_max * settings.dt_s

@@ -186,7 +186,7 @@ def test_a_far_re_plan_deadline_changes_nothing_until_a_plan_is_unverified(cross
     if k < len(plain.statuses):
         assert timed.sources[k] in ("shifted", "stop")              # a fallback, never the unverified optimum
         if timed.sources[k] == "stop":          # followed when verified (follow_stops, among moving circles)
-            assert timed.outcomes[k] in (("stopped", "held") if timed.verified[k] else ("failed",))
+            assert timed.outcomes[k] == ("stopped" if timed.verified[k] else "failed")
     s = timed.summary()
     assert s["deadline_ms"] == 1e7 and plain.summary()["deadline_ms"] is None
     assert sum(s["source_counts"].values()) == s["updates"]

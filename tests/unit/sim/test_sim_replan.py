@@ -233,37 +233,22 @@ def a_stop(table3):
     return first, stop, on
 
 
-class _Seen:
-    """A truth whose circle is seen at ``center`` [m], standing still."""
-
-    def __init__(self, center):
-        from planner.problem.layout import CircleObstacle
-
-        self.circle = CircleObstacle(center=tuple(center), radius_m=0.05)
-
-    def at(self, t_s):
-        return (self.circle,)
-
-
-@pytest.mark.parametrize("case", ["on_the_way", "far", "not_followed"])
-def test_a_verified_stop_is_followed_when_the_followed_plan_meets_a_circle(table3, a_stop, case):
+@pytest.mark.parametrize("follow", [True, False])
+def test_a_followed_stop_becomes_the_reference_and_re_planning_goes_on(table3, a_stop, follow):
     """Followed, a verified stop rewrites the reference from its instant on (ending at rest where the
     stop ends), re-planning goes on past the old plan's arrival, and the next plan to the goal is
-    accepted even though it arrives later than the plan followed before. It is followed only while
-    the rest of the followed plan (here: standing at the origin) meets a circle as seen then (at the
-    origin); with the circle 10 m away the plan is held; with ``follow_stops`` off nothing changes."""
+    accepted even though it arrives later than the plan followed before; not followed, nothing changes."""
     first, stop, on = a_stop
     n, k, dt, period = 6000, 400, 1e-3, 20
-    seen = _Seen((10.0, 10.0) if case == "far" else (0.0, 0.02))
-    hook = ReplanHook(table3.robot, _Queued([stop, on]), period, dt, first.duration_s,
-                      follow_stops=case != "not_followed", max_delay_s=0.0, truth=seen)
+    hook = ReplanHook(table3.robot, _Queued([stop, on]), period, dt, first.duration_s, follow_stops=follow,
+                      max_delay_s=0.0)
     ref_pose, ref_vel, E_ff = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, table3.robot.wheel_count))
     wheels = np.zeros(table3.robot.wheel_count)
     hook.update(k, [0.0, 0.0, 0.0], wheels, ref_pose, ref_vel, E_ff)
-    assert hook.log[-1][2] == {"on_the_way": "stopped", "far": "held", "not_followed": "failed"}[case]
+    assert hook.log[-1][2] == ("stopped" if follow else "failed")
     late = period * math.ceil(first.duration_s / dt / period)      # a re-plan instant past the old arrival
-    if case != "on_the_way":
-        assert not ref_pose.any() and not hook.due(late) and not hook.stopped
+    if not follow:
+        assert not ref_pose.any() and not hook.due(late)
         return
     end = stop.sample(stop.duration_s)
     assert np.allclose(ref_pose[k], stop.states[0, :3], atol=1e-9)
@@ -271,7 +256,8 @@ def test_a_verified_stop_is_followed_when_the_followed_plan_meets_a_circle(table
     assert np.allclose(ref_pose[at_end], end.pose[0], atol=1e-4)
     assert np.allclose(ref_pose[-1], end.pose[0], atol=1e-3) and np.allclose(ref_vel[-1], 0.0, atol=2e-3)  # at rest
     assert hook.stopped and hook.due(late) and hook.arrival_s == first.duration_s
-    hook.update(late, [0.0, 0.0, 0.0], wheels, ref_pose, ref_vel, E_ff)
-    assert late * dt + on.duration_s > first.duration_s          # later than the followed plan, max_delay_s 0
+    k2 = late
+    hook.update(k2, [0.0, 0.0, 0.0], wheels, ref_pose, ref_vel, E_ff)
+    assert k2 * dt + on.duration_s > first.duration_s          # later than the followed plan, max_delay_s 0
     assert hook.log[-1][2] == "accepted" and not hook.stopped
-    assert hook.arrival_s == pytest.approx(late * dt + on.duration_s)
+    assert hook.arrival_s == pytest.approx(k2 * dt + on.duration_s)
