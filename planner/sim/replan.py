@@ -206,7 +206,8 @@ class ReplannedRun:
     last_accept_s : float
         Time of the last accepted re-plan [s] (0: none, the first plan ran to its end).
     planned_arrival_s : float
-        End of the followed plan [s] (its start time plus its duration).
+        End of the followed plan [s] (its start time plus its duration); the run's end when the run
+        ended on a followed stop (no plan to the goal since).
     contact : dict or None
         With moving circles, :func:`~planner.sim.opponents.footprint_contact` of the run against
         their true motion (``min_clearance_m``, ``collisions``, ``overlap_s``, and

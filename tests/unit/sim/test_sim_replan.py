@@ -261,3 +261,37 @@ def test_a_followed_stop_becomes_the_reference_and_re_planning_goes_on(table3, a
     assert k2 * dt + on.duration_s > first.duration_s          # later than the followed plan, max_delay_s 0
     assert hook.log[-1][2] == "accepted" and not hook.stopped
     assert hook.arrival_s == pytest.approx(k2 * dt + on.duration_s)
+
+
+class _StopThenNothing:
+    """A re-planner whose first plan is ``first``, second ``stop``, and every later one no plan."""
+
+    def __init__(self, first, stop):
+        self.results = [first, stop]
+
+    def update(self, **kw):
+        if self.results:
+            return self.results.pop(0)
+        return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason="solver: Infeasible_Problem_Detected")
+
+
+def test_a_run_that_ends_on_a_followed_stop_comes_to_rest_where_the_stop_ends(table3):
+    """The first re-plan is a verified stop from 20 ms along the first plan, and none after it finds a
+    plan: the loop follows the stop, keeps re-planning to the end of the run (it never reaches the
+    goal), and the plant (the closed loop, slip and saturation on) comes to rest where the stop ends."""
+    rp = Replanner(table3, intervals=INTERVALS)
+    first = rp.update()
+    s = first.sample(0.02)
+    start = dict(zip(STATE_KEYS, [*s.pose[0], *s.velocity[0]], strict=True))
+    stop = rp.update(start=start, goal={"x": 0.5, "y": 3.0, "phi": 0.0}, shift_s=0.02, deadline_ms=1e-6)
+    assert stop.source == "stop" and stop.verified
+    run = simulate_replanning(table3, 50.0, replanner=_StopThenNothing(first, stop), follow_stops=True)
+    assert run.outcomes[0] == "stopped" and set(run.outcomes[1:]) == {"failed"}
+    assert run.updates > 200                                          # re-planned to the run's end
+    r = run.result
+    assert run.planned_arrival_s == pytest.approx(r.t_s[-1] + r.dt_s, abs=2 * r.dt_s)
+    end = stop.sample(stop.duration_s).pose[0]
+    assert np.hypot(*(r.pose[-1, :2] - end[:2])) < 5e-3
+    assert np.abs(r.velocity[-1, :2]).max() < 1e-3                     # at rest [m/s]
+    goal = np.asarray(table3.goal.pose[:2])
+    assert np.hypot(*(r.pose[-1, :2] - goal)) > 1.0                    # a stop reaches no goal
