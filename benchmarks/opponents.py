@@ -27,7 +27,7 @@ state when the circle last turned, every motion within the acceleration no wheel
 meets it: :func:`planner.sim.opponents.unavoidable_collision`, a sufficient condition).
 
 Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D]
-[--obstacle-margin-m M] [--json]`` (one line per crossing, on
+[--obstacle-margin-m M] [--fallback-max-s S] [--json]`` (one line per crossing, on
 stderr with ``--json``).
 """
 
@@ -76,14 +76,14 @@ def _contact(result, truth, robot) -> dict:
 
 
 def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None,
-            obstacle_margin_m: float | None = None) -> dict:
+            obstacle_margin_m: float | None = None, fallback_max_s: float | None = None) -> dict:
     """The three drives of one crossing."""
     problem = load_problem(path)
     out = {"name": problem.name, "circles": len(truth.at(0.0))}
     t0 = time.perf_counter()
     try:
         run = simulate_replanning(problem, 50.0, intervals=intervals, truth=truth, deadline_ms=deadline_ms,
-                                  obstacle_margin_m=obstacle_margin_m)
+                                  obstacle_margin_m=obstacle_margin_m, fallback_max_s=fallback_max_s)
         s = run.summary()
         out["replan"] = {**run.contact, "arrival_s": run.planned_arrival_s, "p50_ms": s["p50_ms"],
                          "source_counts": s["source_counts"], "outcomes": s["outcomes"],
@@ -154,6 +154,8 @@ def main() -> None:
                     help="each re-plan's deadline [ms] (default: none; each re-plan runs to convergence)")
     ap.add_argument("--obstacle-margin-m", type=float, default=None,
                     help="the re-planner's distance from each obstacle [m] (default: SolverOptions', 3 mm)")
+    ap.add_argument("--fallback-max-s", type=float, default=None,
+                    help="wall time [s] a re-plan may spend in its fallback (default: no limit)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -163,7 +165,8 @@ def main() -> None:
             data, truth = crossing(rng, k)
             path = Path(tmp) / f"opponents_{k}.yaml"
             path.write_text(yaml.safe_dump(data))
-            rows.append(run_one(path, truth, args.intervals, args.deadline_ms, args.obstacle_margin_m))
+            rows.append(run_one(path, truth, args.intervals, args.deadline_ms, args.obstacle_margin_m,
+                                args.fallback_max_s))
             r = rows[-1]
             print(f"{r['name']}: {r['circles']} circles; " + "; ".join(
                 f"{kind} " + (r[kind]["error"][:60] if "error" in r[kind] else _line(r[kind]))
@@ -173,7 +176,8 @@ def main() -> None:
                          f"--intervals {args.intervals}"
                          + ("" if args.deadline_ms is None else f" --deadline-ms {args.deadline_ms:g}")
                          + ("" if args.obstacle_margin_m is None
-                            else f" --obstacle-margin-m {args.obstacle_margin_m:g}"),
+                            else f" --obstacle-margin-m {args.obstacle_margin_m:g}")
+                         + ("" if args.fallback_max_s is None else f" --fallback-max-s {args.fallback_max_s:g}"),
               "wall_s": time.perf_counter() - t0,
               "summary": summarise(rows), "crossings": rows}
     if args.json:

@@ -248,14 +248,14 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self.waypoints = layout.waypoints
         self.solver_name = solver
         self.tol = float(tol)
-        self._build_solvers(problem, solver)
-        self.check = bool(check)
-        self.fallback = bool(fallback)
-        self.fallback_max_s = (None if fallback_max_s is None
+        self.fallback_max_s = (None if fallback_max_s is None          # checked before anything is built
                                else checked_positive(fallback_max_s, "fallback_max_s", " [s] or None"))
         if not isinstance(stop_on_failure, bool):
             raise ValueError(f"stop_on_failure must be True or False, got {stop_on_failure!r}")
         self.stop_on_failure = stop_on_failure
+        self._build_solvers(problem, solver)
+        self.check = bool(check)
+        self.fallback = bool(fallback)
         ppi = int(check_factor) * (degree + 1) + 1
         self.checker = MeshCheck(problem.robot, self.method.intervals, ppi, backend=check_backend, jit=True,
                                  ramp=self.ramp)

@@ -306,7 +306,8 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
                         control: str = "hold", max_delay_s: float | None = None, max_overrun_s: float = 1.0,
                         truth=None, deadline_ms: float | None = None,
-                        obstacle_margin_m: float | None = None, follow_stops: bool | None = None) -> ReplannedRun:
+                        obstacle_margin_m: float | None = None, follow_stops: bool | None = None,
+                        fallback_max_s: float | None = None) -> ReplannedRun:
     """Execute a problem's time-optimal motion closed loop, re-planning from the measured state.
 
     See the module docstring for the semantics.
@@ -355,6 +356,11 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
         follows. Default: True among moving circles (``truth``), where the re-planner built here also
         stops when it finds no plan (``Replanner(stop_on_failure=True)``: the plan followed knows
         nothing of where the circles went since), else False.
+    fallback_max_s : float, optional
+        The wall time [s] each re-plan of the re-planner built here may spend in its fallback
+        (``Replanner(fallback_max_s=)``; default None: no limit). The simulation counts none of a
+        solve's time; a cap keeps a re-plan that would take seconds from finding a plan no loop
+        would wait for.
     obstacle_margin_m : float, optional
         The distance [m] the re-planner built here keeps between the footprint and each obstacle
         (:attr:`SolverOptions.obstacle_margin_m <planner.solve.options.SolverOptions.obstacle_margin_m>`,
@@ -385,6 +391,8 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     follow_stops = truth is not None if follow_stops is None else bool(follow_stops)
     if replanner is None:
         slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0)), "stop_on_failure": follow_stops}
+        if fallback_max_s is not None:
+            slots["fallback_max_s"] = fallback_max_s
         if obstacle_margin_m is not None:
             slots["options"] = replanner_options(SolverOptions(obstacle_margin_m=float(obstacle_margin_m)))
         replanner = Replanner(problem, intervals=intervals, control=control, **slots)

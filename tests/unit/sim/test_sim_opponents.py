@@ -210,3 +210,11 @@ def test_an_obstacle_margin_keeps_the_closed_loop_that_far_from_the_moving_circl
     wide = simulate_replanning(problem, replan_hz=50, obstacle_margin_m=0.05)
     assert clearance(wide) == pytest.approx(wide.contact["min_clearance_m"], abs=1e-9)
     assert clearance(wide) > 0.04 and clearance(wide) > clearance(plain) + 0.02
+
+
+def test_the_fallback_cap_reaches_the_re_planner_built_for_the_loop():
+    """``simulate_replanning(..., fallback_max_s=)`` is the re-planner's own (refused there, naming it,
+    before anything is compiled)."""
+    problem = load_problem(ROOT / "problems" / "field_moving_crossing.yaml")
+    with pytest.raises(ValueError, match="fallback_max_s"):
+        simulate_replanning(problem, replan_hz=50, fallback_max_s=0.0)
