@@ -104,7 +104,9 @@ class FallbackMixin:
 
     def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
                            why: str, t_end: float | None = None) -> ReplanResult:
-        """The shifted previous plan if it verifies, else the fastest stop (``update(deadline_ms=)``)."""
+        """The shifted previous plan if it verifies, else the fastest stop: what an update returns
+        without the optimum, under a deadline (``update(deadline_ms=)``, ``t_end``) or, with
+        ``stop_on_failure``, when no plan was found (``t_end`` None: no time limit on the swerves)."""
         t1 = time.perf_counter()
         x0 = job.x_start(self.nlp.model)
         common = {"iterations": iterations, "timings_s": timings}

@@ -56,6 +56,11 @@ ACCEPTED = (ReplanStatus.OK, ReplanStatus.UNVERIFIED)
 OUTCOMES = ("accepted", "later", "failed", "stopped")
 
 
+def _moves(res) -> bool:
+    """Whether the re-plan ``res`` has a motion to follow: a finite duration > 0 and finite states."""
+    return math.isfinite(res.duration_s) and res.duration_s > 0 and bool(np.all(np.isfinite(res.states)))
+
+
 def replan_period(settings: SimulationSettings, replan_hz: float) -> int:
     """Control periods between two re-plans, ``rate_hz / replan_hz``.
 
@@ -149,8 +154,7 @@ class ReplanHook:
         seen = {} if self.truth is None else {"obstacles": list(self.truth.at(t))}
         res = self.replanner.update(start=self.measured_state(pose, wheel_speeds), shift_s=t - self.converged_s,
                                     **seen, **self.deadline)
-        solved = (res.status in ACCEPTED and math.isfinite(res.duration_s) and res.duration_s > 0
-                  and bool(np.all(np.isfinite(res.states))))   # an unverified plan whose check diverged is none
+        solved = res.status in ACCEPTED and _moves(res)   # an unverified plan whose check diverged is none
         if solved:   # the re-planner keeps every converged solution as its next warm start
             self.converged_s = t
         if self._followed_stop(res):
@@ -175,8 +179,7 @@ class ReplanHook:
 
     def _followed_stop(self, res) -> bool:
         """Whether ``res`` is a stop to follow: ``follow_stops``, STOPPING, verified, with a motion."""
-        return (self.follow_stops and res.status == ReplanStatus.STOPPING and bool(res.verified)
-                and math.isfinite(res.duration_s) and res.duration_s > 0 and bool(np.all(np.isfinite(res.states))))
+        return self.follow_stops and res.status == ReplanStatus.STOPPING and bool(res.verified) and _moves(res)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
