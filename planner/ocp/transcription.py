@@ -361,19 +361,21 @@ class NLP:
         x_end = sum(D[r] * pts[r] for r in range(d + 1))
         return defects, x_end, pts + ([x_end] if method.checks_end_separately else [])
 
-    def solver(self, options: dict, assembled: bool = True) -> ca.Function:
+    def solver(self, options: dict, assembled: bool = True, buffered: bool = False) -> ca.Function:
         """The (cached) IPOPT solver for these ``nlpsol`` options (with omniplan's LDLᵀ: a
         :class:`planner.linsolve.kkt.FallbackSolver`, which solves again with MUMPS when it fails).
 
         ``assembled``: hand IPOPT the derivatives of :attr:`derivatives` (built once per NLP and
         shared by all its solvers) instead of CasADi's own; not with ``expand``, whose SX
-        derivatives are as fast.
+        derivatives are as fast. ``buffered``: called through CasADi's buffers, with NumPy results
+        (:class:`planner.linsolve.buffered.BufferedFunction`; the re-planner's solvers).
         """
         extra = self.derivatives if assembled and not options.get("expand") else {}
         problem = self.expanded if options.get("expand") else self._nlp
-        key = (repr(sorted(options.items())), bool(extra))
+        key = (repr(sorted(options.items())), bool(extra), bool(buffered))
         if key not in self._solvers:
-            self._solvers[key] = nlpsol(lambda o: ca.nlpsol("omniplan", "ipopt", problem, {**o, **extra}), options)
+            self._solvers[key] = nlpsol(lambda o: ca.nlpsol("omniplan", "ipopt", problem, {**o, **extra}), options,
+                                        buffered=buffered)
         return self._solvers[key]
 
     @property

@@ -1,7 +1,8 @@
 """NLP solver variants of the re-planner, all on one compiled :class:`~planner.ocp.transcription.NLP`.
 
 Every variant is a CasADi ``nlpsol`` function called with ``x0, lam_x0, lam_g0`` and the bounds of
-:meth:`NLP.bounds <planner.ocp.transcription.NLP.bounds>`:
+:meth:`NLP.bounds <planner.ocp.transcription.NLP.bounds>`; the IPOPT variants through CasADi's buffers
+(:class:`~planner.linsolve.buffered.BufferedFunction`, NumPy results):
 
 ``ipopt``
     IPOPT, NLP expanded to SX, restarted from the previous primal-dual point (the default: fastest
@@ -93,8 +94,9 @@ def build_cold_solver(nlp, options: SolverOptions, variant: str, callback: ca.Ca
     deadline's :class:`~planner.replan.deadline.WallClockStop`; the IPOPT variants only)."""
     stop = {} if callback is None or not variant.startswith("ipopt") else {"iteration_callback": callback}
     if variant == "ipopt-assembled":
-        return nlp.solver({**ipopt_options(options, warm=False, expand=False), **stop}, assembled=True)
-    return nlp.solver({**ipopt_options(options, warm=False), **stop})
+        return nlp.solver({**ipopt_options(options, warm=False, expand=False), **stop}, assembled=True,
+                          buffered=True)
+    return nlp.solver({**ipopt_options(options, warm=False), **stop}, buffered=True)
 
 
 def _problem(nlp, options: SolverOptions) -> dict:
@@ -135,11 +137,13 @@ def build_solver(nlp, options: SolverOptions, variant: str = "ipopt", tol: float
     """
     stop = {} if callback is None else {"iteration_callback": callback}
     if variant == "ipopt":
-        return nlp.solver({**ipopt_options(options, warm=True, expand=True, tol=tol), **stop})
+        return nlp.solver({**ipopt_options(options, warm=True, expand=True, tol=tol), **stop}, buffered=True)
     if variant == "ipopt-assembled":
-        return nlp.solver({**ipopt_options(options, warm=True, expand=False, tol=tol), **stop}, assembled=True)
+        return nlp.solver({**ipopt_options(options, warm=True, expand=False, tol=tol), **stop}, assembled=True,
+                          buffered=True)
     if variant == "ipopt-mx":
-        return nlp.solver({**ipopt_options(options, warm=True, expand=False, tol=tol), **stop}, assembled=False)
+        return nlp.solver({**ipopt_options(options, warm=True, expand=False, tol=tol), **stop}, assembled=False,
+                          buffered=True)
     if variant in ("sqp-qrqp", "sqp-osqp"):
         return _sqp(nlp, options, variant.split("-")[1], 20)
     if variant == "rti-qrqp":
