@@ -64,7 +64,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="compare every N-th update with a cold multi-start solve (0: never; default 50)")
     r.add_argument("--check-backend", choices=["rk4", "cvodes"], default="rk4", help="integrator of the check")
     r.add_argument("--no-check", action="store_true", help="switch the re-simulation check off")
-    r.add_argument("--shift", action="store_true", help="mpc: shift the warm point by the 20 ms advance")
+    r.add_argument("--shift", action=argparse.BooleanOptionalAction, default=True,
+                   help="mpc, moving_start, opponents: shift the warm point by the scenario's 20 ms advance "
+                        "(default; --no-shift: start from the previous point as it was)")
     r.add_argument("--deadline-ms", type=_tolerance, default=None, metavar="D",
                    help="return every update within D ms: the optimum, else the shifted previous plan, else a "
                         "stop (counted in source_counts)")

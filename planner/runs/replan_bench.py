@@ -293,7 +293,7 @@ def _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms) -> dict:
 
 def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", intervals: int = 100,
                   solver: str = "ipopt", seed: int = 0, reference_every: int = 50, check: bool = True,
-                  shift: bool = False, deadline_ms: float | None = None, **replanner_kw) -> dict:
+                  shift: bool = True, deadline_ms: float | None = None, **replanner_kw) -> dict:
     """Run ``count`` updates of one scenario and summarise them.
 
     Parameters
@@ -314,8 +314,11 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
     check : bool
         The re-planner's check on/off.
     shift : bool
-        ``mpc``, ``moving_start``: shift the warm point by 20 ms (default off: measured no fewer
-        iterations, same latency).
+        ``mpc``, ``moving_start``, ``opponents``: shift the warm point by the scenario's 20 ms advance
+        (``shift_s``; default on). Among opponents the circles move 20 ms too and the shifted point
+        stays clear of them: measured p90 69-74 -> 36-37 ms and p99 165-167 -> 117-120 ms (100
+        updates, two alternated pairs, the same median); ``mpc`` and ``moving_start`` one iteration
+        fewer (median 4 -> 3), the same latency within the noise.
     deadline_ms : float, optional
         Each update's deadline [ms] (``Replanner.update(deadline_ms=)``; the scenario's advance is
         passed as ``shift_s`` so that the shifted previous plan can be a fallback). A new task's first
@@ -383,7 +386,7 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
 
 
 def run_interleaved(problem, setups: dict, count: int = 150, scenario: str = "goal_jumps", seed: int = 0,
-                    reference_every: int = 30, baseline_intervals: int | None = 100) -> dict:
+                    reference_every: int = 30, baseline_intervals: int | None = 100, shift: bool = True) -> dict:
     """Several re-planner set-ups stepped one update at a time, alternating, on the same scenario and
     seed (each its own scenario generator: the same draws while their plans agree), so that a machine
     whose speed drifts slows them alike.
@@ -395,6 +398,8 @@ def run_interleaved(problem, setups: dict, count: int = 150, scenario: str = "go
     baseline_intervals : int, optional
         Also compare every ``reference_every``-th plan with a cold multi-start solve of held voltages
         on this many Hermite-Simpson intervals (the default set-up's mesh): ``duration_ratio_baseline_*``.
+    shift : bool
+        As :func:`run_benchmark`'s (default on).
 
     Returns
     -------
@@ -418,11 +423,11 @@ def run_interleaved(problem, setups: dict, count: int = 150, scenario: str = "go
     for i in range(count):
         for r in runs.values():
             rp, gen = r["rp"], r["gen"]
-            start, goal, _, reset = gen.next(r["plan"])
+            start, goal, dt, reset = gen.next(r["plan"])
             obstacles = gen.obstacles() if hasattr(gen, "obstacles") else None
             if reset:
                 rp.reset()
-            plan = r["plan"] = rp.update(start=start, goal=goal, obstacles=obstacles)
+            plan = r["plan"] = rp.update(start=start, goal=goal, obstacles=obstacles, shift_s=dt if shift else None)
             r["ms"].append(1e3 * plan.solve_time_s)
             r["its"].append(plan.iterations)
             r["st"].append(plan.status.value)

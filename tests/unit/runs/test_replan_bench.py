@@ -131,3 +131,21 @@ def test_a_deadline_run_counts_its_sources_and_keeps_the_limits(table3):
     assert c["iterate"] + c["shifted"] + c["stop"] + c["none"] == d["updates"]
     assert d["limits_kept_fraction"] == 1.0
     assert rb.run_benchmark(table3, count=2, scenario="mpc", intervals=30, reference_every=0)["deadline"] is None
+
+
+@pytest.mark.parametrize("shift", [True, False])
+def test_the_warm_point_is_shifted_by_the_advance_unless_told_not(table3, monkeypatch, shift):
+    """The start advances 20 ms along the kept plan (``mpc``): the bench says so to the re-planner
+    (``shift_s``, by default) or leaves it out (``shift=False``); a new task's first update has none."""
+    told = []
+    update = rb.Replanner.update
+
+    def recording(self, **kw):
+        told.append(kw.get("shift_s"))
+        return update(self, **kw)
+
+    monkeypatch.setattr(rb.Replanner, "update", recording)
+    rep = rb.run_benchmark(table3, count=4, scenario="mpc", intervals=30, reference_every=0, shift=shift)
+    assert rep["shift"] is shift
+    assert told[0] is None                     # the first update: a new task
+    assert told[1:] == ([rb.MPC_DT_S] * 3 if shift else [None] * 3)
