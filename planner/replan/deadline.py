@@ -91,8 +91,12 @@ class DeadlineBudget:
         name = f"{kind}_s"
         setattr(self, name, max(self.DECAY * getattr(self, name), float(seconds)))
 
-    def reserve_s(self, shifted: bool = True) -> float:
-        """How long before the deadline IPOPT is stopped [s] (``shifted``: a shifted plan may be checked)."""
+    def reserve_s(self, shifted: bool = True, ahead: bool = False) -> float:
+        """How long before the deadline IPOPT is stopped [s] (``shifted``: a shifted plan may be checked;
+        ``ahead``: the fallbacks are prepared on a second thread while IPOPT solves, so only one more
+        iteration, the optimum's check, 1 ms and the overshoot are reserved)."""
+        if ahead:
+            return self.iteration_s + self.check_s + 1e-3 + self.overshoot_s
         return self.iteration_s + (2.0 if shifted else 1.0) * self.check_s + self.stop_s + 1e-3 + self.overshoot_s
 
 

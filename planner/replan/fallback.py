@@ -5,6 +5,9 @@ pieces are in :mod:`planner.replan.deadline`)."""
 
 from __future__ import annotations
 
+import concurrent.futures
+import dataclasses
+import math
 import time
 
 import numpy as np
@@ -14,6 +17,20 @@ from planner.problem.layout import CircleObstacle, FieldLayout
 from planner.replan.deadline import SWERVES_RAD, DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
 from planner.replan.result import ReplanResult, ReplanStatus
 from planner.solve.compiled import Job
+
+
+@dataclasses.dataclass
+class FallbackParts:
+    """What :meth:`FallbackMixin._fallback_parts` found: the shifted plan's ``(schedule, sim, verdict)``
+    when it was tried, the stop (``_stopping``'s ``(times, U, sim, verdict)``, None: none keeps the
+    limits) when the shifted plan was not tried or failed, and their times [s]."""
+
+    shifted: tuple | None = None
+    shift_check_s: float = math.nan
+    stop: tuple | None = None
+    swerve_rad: float = 0.0
+    stop_s: float = math.nan
+    total_s: float = math.nan
 
 
 class FallbackMixin:
@@ -102,20 +119,50 @@ class FallbackMixin:
                 best, best_swerve = other, swerve
         return best, best_swerve
 
-    def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
-                           why: str, t_end: float | None = None) -> ReplanResult:
-        """The shifted previous plan if it verifies, else the fastest stop: what an update returns
-        without the optimum, under a deadline (``update(deadline_ms=)``, ``t_end``) or, with
-        ``stop_on_failure``, when no plan was found (``t_end`` None: no time limit on the swerves)."""
-        t1 = time.perf_counter()
-        x0 = job.x_start(self.nlp.model)
-        common = {"iterations": iterations, "timings_s": timings}
-        sched = None
+    def _worker(self) -> concurrent.futures.ThreadPoolExecutor:
+        """The second thread of :attr:`parallel_fallback` (started at the first update under a deadline)."""
+        if self._executor is None:
+            self._executor = concurrent.futures.ThreadPoolExecutor(max_workers=1,
+                                                                   thread_name_prefix="omniplan-fallback")
+        return self._executor
+
+    def _fallback_parts(self, job: Job, x0, shift_s, t_end: float | None) -> FallbackParts:
+        """The fallbacks' work, without a side effect on the re-planner (so that it can run on a second
+        thread while IPOPT solves, :attr:`parallel_fallback`): the shifted previous plan's check when
+        it is worth trying, else (or when it fails) the fastest stop from ``x0``, swerving while one
+        more stop fits before ``t_end``."""
+        t0 = time.perf_counter()
+        parts = FallbackParts()
         if self._shift_worth(job, shift_s):
             sched = shifted_schedule(*self._followed, float(shift_s), self.method.intervals)
-        if sched is not None:
-            sim, ver = self._checked(job, *sched)
-            self.budget.observe("check", time.perf_counter() - t1)
+            if sched is not None:
+                sim, ver = self._checked(job, *sched)
+                parts.shifted, parts.shift_check_s = (sched, sim, ver), time.perf_counter() - t0
+                if ver.verified:
+                    parts.total_s = time.perf_counter() - t0
+                    return parts
+        t1 = time.perf_counter()
+        stop = self._stopping(job, x0)
+        parts.stop_s = time.perf_counter() - t1
+        parts.stop, parts.swerve_rad = self._clear_stop(job, x0, stop, t_end)
+        parts.total_s = time.perf_counter() - t0
+        return parts
+
+    def _deadline_fallback(self, job: Job, t0: float, shift_s, timings: dict, iterations: int,
+                           why: str, t_end: float | None = None, parts: FallbackParts | None = None) -> ReplanResult:
+        """The shifted previous plan if it verifies, else the fastest stop: what an update returns
+        without the optimum, under a deadline (``update(deadline_ms=)``, ``t_end``) or, with
+        ``stop_on_failure``, when no plan was found (``t_end`` None: no time limit on the swerves).
+        ``parts``: :meth:`_fallback_parts` done already (on the second thread); else done here."""
+        t1 = time.perf_counter()
+        if parts is None:
+            parts = self._fallback_parts(job, job.x_start(self.nlp.model), shift_s, t_end)
+        else:
+            timings["fallback_ahead"] = parts.total_s
+        common = {"iterations": iterations, "timings_s": timings}
+        if parts.shifted is not None:
+            sched, sim, ver = parts.shifted
+            self.budget.observe("check", parts.shift_check_s)
             self.shift_record.note(ver.verified)
             if ver.verified:
                 timings["check"] = time.perf_counter() - t1
@@ -125,21 +172,18 @@ class FallbackMixin:
                                     voltages_V=sched[1], t_s=sim.t_s, states=sim.states,
                                     accelerations=sim.accelerations, check=ver, source="shifted", **common)
             why = f"{why}; the shifted plan: {'; '.join(ver.reasons)}"
-        t2 = time.perf_counter()
-        stop = self._stopping(job, x0)
-        self.budget.observe("stop", time.perf_counter() - t2)
-        stop, swerve = self._clear_stop(job, x0, stop, t_end)
+        self.budget.observe("stop", parts.stop_s)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
-        if stop is None:
+        if parts.stop is None:
             return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; no stop keeps the limits from here",
                                 solve_time_s=timings["total"], **common)
-        times, U, sim, ver = stop
+        times, U, sim, ver = parts.stop
         tol = self.options.tolerances
         clear = not ver.min_clearance_m < -tol.clearance_m
         kept = limits_kept(ver, tol.ratio) and clear
-        if swerve:
-            why = f"{why}; the straight stop met an obstacle: a stop swerving {swerve:+.2f} rad"
+        if parts.swerve_rad:
+            why = f"{why}; the straight stop met an obstacle: a stop swerving {parts.swerve_rad:+.2f} rad"
         if not clear:
             why = f"{why}; the stop meets an obstacle: {ver.reasons[-1]}"
         return ReplanResult(status=ReplanStatus.STOPPING, reason=f"{why}; a stop (reaches no goal)",

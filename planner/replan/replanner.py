@@ -139,6 +139,13 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         0 (default): the problem's obstacles are fixed in the NLP.
         The problem's waypoints (their count fixed: one phase per segment) may be changed by each
         :meth:`update` (``waypoints=``): their numbers enter through the NLP's bounds and parameters.
+    parallel_fallback : bool
+        Under a deadline, prepare the fallbacks (the shifted plan's check, the stop) on a second
+        thread while IPOPT solves (default; CasADi lets go of Python's lock while it evaluates), so
+        that IPOPT is stopped only one iteration and one check before the deadline instead of also
+        a stop and a second check (:meth:`DeadlineBudget.reserve_s
+        <planner.replan.deadline.DeadlineBudget.reserve_s>`). Measured: see docs/replanning.md. Off
+        on a machine with one core.
     resume_stopped : bool
         Under a deadline, the next update's warm start is where a stopped solve stopped (default),
         not the last converged point: measured on ``goal_moves`` at 50 ms, 126 of 150 updates
@@ -207,7 +214,8 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                  traction_margin: float = 0.005, tol: float = WARM_TOL, extra_limits: tuple = (),
                  backoff: bool = True, max_obstacles: int = 0, resume_stopped: bool = True,
                  control: str = "hold", first_plan=None, escape: bool = True, warm_library: int = LIBRARY_SIZE,
-                 fallback_max_s: float | None = None, stop_on_failure: bool = False):
+                 fallback_max_s: float | None = None, stop_on_failure: bool = False,
+                 parallel_fallback: bool = True):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be a positive number, got {tol!r}")
         if control not in ("hold", "ramp"):
@@ -253,6 +261,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         if not isinstance(stop_on_failure, bool):
             raise ValueError(f"stop_on_failure must be True or False, got {stop_on_failure!r}")
         self.stop_on_failure = stop_on_failure
+        if not isinstance(parallel_fallback, bool):
+            raise ValueError(f"parallel_fallback must be True or False, got {parallel_fallback!r}")
+        self.parallel_fallback, self._executor = parallel_fallback, None
         self._build_solvers(problem, solver)
         self.check = bool(check)
         self.fallback = bool(fallback)
@@ -582,16 +593,21 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         if warm_shift_s and x is self._point[0]:    # (shifted() advances the kept point)
             x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
-        stop_at = math.inf
+        stop_at, ahead = math.inf, None
         if self._clock is not None and t_end is not None:
             shifted = self._shift_worth(job, shift_s)
-            stop_at = t_end - self.budget.reserve_s(shifted)
+            if self.parallel_fallback:    # the fallbacks on the second thread, while IPOPT solves
+                ahead = self._worker().submit(self._fallback_parts, job, job.x_start(self.nlp.model), shift_s,
+                                              t_end - self.budget.check_s - 1e-3)
+            stop_at = t_end - self.budget.reserve_s(shifted, ahead=ahead is not None)
         with self._clocked(stop_at):
             sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
+        parts = None if ahead is None else ahead.result()
         stats = self._warm.stats()
         iterations, fell_back = int(stats.get("iter_count", 0)), False
-        if self._clock is not None and self._clock.calls > 1 and t_end is not None:   # an update's iterations
-            self.budget.observe("iteration", self._clock.iteration_s)   # (a new task's are slower)
+        if self._clock is not None and t_end is not None:   # an update's iterations (a new task's are slower);
+            self.budget.observe("iteration", self._clock.iteration_s if self._clock.calls > 1 else 0.0)
+            # none done (stopped at the first): the estimate decays, else a slow one would stop all that follow
         if not converged(stats) and self.fallback and t_end is None:
             capped = self.fallback_max_s is not None
             with self._clocked(t0 + self.fallback_max_s if capped else math.inf):
@@ -620,7 +636,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                     iterate = self._stopped_iterate(job, sol, t0, timings, iterations, reason)
                     if iterate is not None:
                         return iterate
-                return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason, t_end)
+                return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason, t_end, parts)
             if self.stop_on_failure:
                 return self._deadline_fallback(job, t0, shift_s, timings, iterations, reason)
             return ReplanResult(status=ReplanStatus.NOT_CONVERGED, reason=reason,
@@ -630,7 +646,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         res = self._result(job, sol, t0, timings, iterations, fell_back, t_end)
         if t_end is not None and res.status != ReplanStatus.OK:
             return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}",
-                                           t_end)
+                                           t_end, parts)
         return res
 
 

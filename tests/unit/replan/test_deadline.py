@@ -155,6 +155,51 @@ def test_the_budget_forgets_slowly():
     assert b.check_s == 0.010
     b.observe("check", 0.001)
     assert b.check_s == pytest.approx(0.98 * 0.010)
+    # with the fallbacks prepared on the second thread: one iteration, one check, 1 ms
+    assert b.reserve_s(ahead=True) == pytest.approx(0.002 + 0.98 * 0.010 + 1e-3)
+
+
+@pytest.mark.parametrize("parallel", [True, False])
+def test_the_fallback_is_the_same_on_the_second_thread(rp, parallel):
+    """The stop prepared on the second thread while IPOPT solves is the stop the update would make
+    after it (the same job, computed again here on this thread), and the update says which it did."""
+    rp.reset()
+    first = rp.update()
+    dt = 0.5 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    goal = {"x": -1.0, "y": 0.5}
+    rp.parallel_fallback = parallel
+    try:
+        res = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6)
+    finally:
+        rp.parallel_fallback = True
+    assert res.source == "stop" and res.verified, res.reason
+    assert ("fallback_ahead" in res.timings_s) is parallel
+    job = rp._job(rp._told(start, goal, None, None))
+    again = rp._fallback_parts(job, job.x_start(rp.nlp.model), None, None)
+    times, U, _, _ = again.stop
+    assert np.array_equal(res.times_s, times) and np.array_equal(res.voltages_V, U)
+
+
+def test_a_solve_stopped_before_its_first_iteration_lets_the_iteration_estimate_decay(rp):
+    """An estimate of one iteration too large to leave time for any stops IPOPT at its first call;
+    the estimate must still come down (else every later update would be a fallback)."""
+    rp.reset()
+    rp.update()
+    saved = rp.budget.iteration_s
+    rp.budget.iteration_s = 1.0
+    try:
+        res = rp.update(goal={"x": 0.5, "y": 2.5}, deadline_ms=20.0)
+        assert res.source != "optimum" and res.iterations == 0
+        assert rp.budget.iteration_s == pytest.approx(0.98)
+    finally:
+        rp.budget.iteration_s = saved
+
+
+def test_parallel_fallback_must_be_a_bool(table3):
+    with pytest.raises(ValueError, match="parallel_fallback"):
+        Replanner(table3, intervals=10, parallel_fallback="yes")
 
 
 @pytest.mark.parametrize("bad", [0, -5, math.nan, math.inf, "10", True])
