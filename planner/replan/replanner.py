@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import sys
 import time
 
 import numpy as np
@@ -72,6 +73,9 @@ from planner.replan.waypoints import replan_waypoints
 from planner.solve.compiled import Job
 from planner.solve.options import SolverOptions
 from planner.solve.preflight import check_boundaries, duration_lower_bound_s, speed_bound_m_s
+
+#: Python's thread switch interval [s] while the fallback's thread runs beside IPOPT (default 5 ms).
+SWITCH_INTERVAL_S = 1e-4
 
 
 class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
@@ -600,9 +604,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
                 ahead = self._worker().submit(self._fallback_parts, job, job.x_start(self.nlp.model), shift_s,
                                               t_end - self.budget.check_s - 1e-3)
             stop_at = t_end - self.budget.reserve_s(shifted, ahead=ahead is not None)
-        with self._clocked(stop_at):
+        with self._clocked(stop_at), _switching(ahead is not None):
             sol = self._warm(x0=x, lam_x0=lam_x, lam_g0=lam_g, **b)
-        parts = None if ahead is None else ahead.result()
+            parts = None if ahead is None else ahead.result()
         stats = self._warm.stats()
         iterations, fell_back = int(stats.get("iter_count", 0)), False
         if self._clock is not None and t_end is not None:   # an update's iterations (a new task's are slower);
@@ -648,6 +652,23 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}",
                                            t_end, parts)
         return res
+
+
+@contextlib.contextmanager
+def _switching(often: bool):
+    """Python's thread switch interval at :data:`SWITCH_INTERVAL_S` inside the block (``often``), so
+    that IPOPT's iteration callback does not wait for the fallback's thread to let go of Python's lock
+    (by default up to 5 ms: as long as two iterations)."""
+    if not often:
+        yield
+        return
+    saved = sys.getswitchinterval()
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(saved)
+
 
 
 __all__ = ["STATE_KEYS", "ReplanResult", "ReplanStatus", "Replanner", "boundary_state", "circle_obstacles",

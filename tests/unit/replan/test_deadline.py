@@ -9,6 +9,7 @@ plain solver's plan. No test here asserts a wall-clock time (the benchmark measu
 """
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -170,10 +171,12 @@ def test_the_fallback_is_the_same_on_the_second_thread(rp, parallel):
     start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
     goal = {"x": -1.0, "y": 0.5}
     rp.parallel_fallback = parallel
+    switch_s = sys.getswitchinterval()
     try:
         res = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6)
     finally:
         rp.parallel_fallback = True
+    assert sys.getswitchinterval() == switch_s      # Python's thread switching as it was
     assert res.source == "stop" and res.verified, res.reason
     assert ("fallback_ahead" in res.timings_s) is parallel
     job = rp._job(rp._told(start, goal, None, None))
