@@ -282,6 +282,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._point = self._converged = self._followed = None
         self.shift_record = ShiftRecord()   # whether the shifted fallback has been verifying
         self._scale = None     # the back-off factors carried to the next update (verdicts.carried_scale)
+        self._scale_hold = 0   # updates left that carry them unrelaxed (verdicts.CARRY_HOLD)
         self.library, self._kept_key = WarmLibrary(warm_library), None   # earlier optima, the kept point's key
         self._kept_last = True      # the last plan returned is the kept point's (what shift_s advances)
         self._first_solve(problem, first_plan)
@@ -316,7 +317,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
     def reset(self) -> None:
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
         self._point = self._converged = self._first_point
-        self._followed, self._kept_last, self._scale = None, True, None
+        self._followed, self._kept_last, self._scale, self._scale_hold = None, True, None, 0
         self._kept_key = self._first_key
 
     def _bounds(self, job: Job, T_s: float, interval_scale: dict | None = None) -> dict:

@@ -37,11 +37,16 @@ class _Checked:
 BACKOFF_ROUNDS = 3
 
 
-#: Each update relaxes the back-off factors it carries over from the previous plan towards 1 by this
-#: power (``f -> f ** CARRY_POWER``): a limit that bulged between the points of the previous plan bulges
+#: Each update relaxes the back-off factors it carries over to the next towards 1 by this power
+#: (``f -> f ** CARRY_POWER``): a limit that bulged between the points of the previous plan bulges
 #: where the next plan (one warm step on) does too, so its factors are the next solve's first bounds,
 #: and the ones no longer needed fade out instead of keeping the plans conservative.
 CARRY_POWER = 0.9
+#: After an update whose plan the check rejected first, the factors it ended with are carried as they
+#: are (not relaxed) for this many updates: relaxed at once they are rejected again (among opponents
+#: on 20 ramped Radau intervals, whose last interval's traction bulges between the points, relaxing
+#: every update cost a back-off round in 97 of 100 updates).
+CARRY_HOLD = 10
 #: Factors within this of 1 are dropped from the carried ones.
 CARRY_DROP = 1e-3
 #: The carried factors are clipped to this range (a limit at least half its value, a circle's rows
@@ -111,6 +116,7 @@ class VerdictsMixin:
         self.budget.observe("check", time.perf_counter() - t1)
         room = t_end is None or time.perf_counter() + self.budget.iteration_s * 5 + self.budget.reserve_s() < t_end
         scale = getattr(job, "interval_scale", None)    # the factors the solve was bounded by
+        first_verified = ver.verified
         if not ver.verified and self.backoff and room:
             backed = self._backed_off(job, sol, sim, ver, times, t_end)
             if backed is not None:
@@ -119,7 +125,10 @@ class VerdictsMixin:
                 self._keep(sol)
         if not ver.verified and self.backoff:   # no room or no luck: the next update starts tightened
             scale = self._tightened(job, sim, ver, times, scale) or scale
-        self._scale = carried_scale(scale, len(getattr(job, "slotted", ())))
+        # held as they are for CARRY_HOLD updates after a plan the check rejected first, then relaxed
+        self._scale_hold = CARRY_HOLD if not first_verified else max(self._scale_hold - 1, 0)
+        self._scale = carried_scale(scale, len(getattr(job, "slotted", ())),
+                                    power=1.0 if self._scale_hold else CARRY_POWER)
         timings["check"] = time.perf_counter() - t1
         timings["total"] = time.perf_counter() - t0
         status = ReplanStatus.OK if ver.verified else ReplanStatus.UNVERIFIED
@@ -210,4 +219,4 @@ class VerdictsMixin:
         return t, X, acc
 
 
-__all__ = ["BACKOFF_ROUNDS", "CARRY_POWER", "VerdictsMixin", "carried_scale"]
+__all__ = ["BACKOFF_ROUNDS", "CARRY_HOLD", "CARRY_POWER", "VerdictsMixin", "carried_scale"]

@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 from planner.problem.frozen import load_problem
 from planner.replan.replanner import Replanner
-from planner.replan.verdicts import CARRY_POWER, carried_scale
+from planner.replan.verdicts import CARRY_HOLD, CARRY_POWER, carried_scale
 from planner.robot.model import to_body
 from tests.conftest import ROOT
 
@@ -90,6 +90,45 @@ def test_a_rejected_plan_without_a_backoff_round_leaves_its_factors_to_the_next_
     x0 = np.concatenate([p.start.pose, to_body(p.start.pose[2], p.start.velocity)])
     assert _peak_traction_N(p.robot, x0, again.times_s, again.node_voltages_V) <= 1.005 * p.robot.traction_limit_N
     assert _peak_traction_N(p.robot, x0, first.times_s, first.node_voltages_V) > 1.005 * p.robot.traction_limit_N
+
+
+@pytest.mark.slow
+def test_factors_a_rejected_plan_needed_are_held_then_relaxed(monkeypatch):
+    """After an update whose plan the check rejected first, the factors of its backed-off plan are
+    carried unrelaxed for CARRY_HOLD updates (relaxed at once, the same bulge is rejected again), and
+    relaxed by CARRY_POWER once the hold has run out."""
+    p = load_problem(ROOT / "problems" / "table3.yaml")
+    rp = Replanner(p, intervals=30, scheme="radau", control="ramp", warm_library=0)
+    ended = []
+    original = type(rp)._backed_off
+
+    def recorded(self, *args, **kw):
+        out = original(self, *args, **kw)
+        ended.append(out)
+        return out
+
+    monkeypatch.setattr(type(rp), "_backed_off", recorded)
+    goal = {"x": 1.9, "y": 2.2, "phi": 0.2}
+    rp.reset()
+    first = rp.update(goal=goal)
+    assert first.verified and len(ended) == 1 and ended[0] is not None   # rejected first, then backed off
+    backed = ended[0][-1]                       # the factors the verified plan was solved under
+    assert rp._scale_hold == CARRY_HOLD
+    for key, f in rp._scale.items():            # carried as they are (clipped), not relaxed
+        np.testing.assert_array_equal(f, np.clip(backed[key], 0.5, 2.0))
+    held = {k: v.copy() for k, v in rp._scale.items()}
+    ended.clear()
+    again = rp.update(goal=goal)                # verifies under them: the hold counts down, no relaxing
+    assert again.verified and not ended, again.reason
+    assert rp._scale_hold == CARRY_HOLD - 1
+    assert all(np.array_equal(rp._scale[k], held[k]) for k in held)
+    rp._scale_hold = 1                          # the last update of the hold
+    rp.update(goal=goal)
+    assert not ended and rp._scale_hold == 0
+    for key, f in held.items():
+        np.testing.assert_allclose(rp._scale[key], f ** CARRY_POWER, rtol=1e-15)
+    rp.reset()
+    assert rp._scale is None and rp._scale_hold == 0
 
 
 def test_carried_factors_are_clipped():
