@@ -455,11 +455,22 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._noted_point(res, job, key, kept)
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
         if t_end is not None:
-            self.budget.observe("overshoot", max(0.0, time.perf_counter() - t_end))
+            self.budget.observe("overshoot", self._overshoot_s(res, t0, t_end))
         self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
                           else None)    # the shifted fallback re-runs held voltages
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return self._noted(res, job)
+
+    def _overshoot_s(self, res: ReplanResult, t0: float, t_end: float) -> float:
+        """How late an update under a deadline returned [s] that a larger reserve before IPOPT's stop
+        would have saved: 0 when in time, and 0 when the fallbacks' thread itself ran until after its
+        own time (``t_end - check - 1 ms``; measured once among opponents: a 25.8 ms stop). Folded into
+        the overshoot estimate, such a one-off would stop IPOPT 8 ms early for the next 100 updates."""
+        late = max(0.0, time.perf_counter() - t_end)
+        ahead_s = res.timings_s.get("fallback_ahead")
+        if late and ahead_s is not None and ahead_s > (t_end - t0) - self.budget.check_s - 1e-3:
+            return 0.0
+        return late
 
     def _told(self, start, goal, obstacles, waypoints) -> Problem | None:
         """The problem from ``start`` to ``goal`` among the circles and waypoints now, those given

@@ -10,6 +10,7 @@ plain solver's plan. No test here asserts a wall-clock time (the benchmark measu
 
 import math
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -183,6 +184,28 @@ def test_the_fallback_is_the_same_on_the_second_thread(rp, parallel):
     again = rp._fallback_parts(job, job.x_start(rp.nlp.model), None, None)
     times, U, _, _ = again.stop
     assert np.array_equal(res.times_s, times) and np.array_equal(res.voltages_V, U)
+
+
+def test_a_late_fallback_thread_does_not_grow_the_reserve(rp, monkeypatch):
+    """An update made late by the fallbacks' own thread (here 40 ms against a 20 ms deadline) is
+    late whatever IPOPT is given: the overshoot estimate decays instead of growing by it."""
+    rp.reset()
+    first = rp.update()
+    dt = 0.5 * first.duration_s
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    stopping = type(rp)._stopping
+
+    def slow(self, *args):
+        time.sleep(0.04)
+        return stopping(self, *args)
+
+    monkeypatch.setattr(type(rp), "_stopping", slow)
+    rp.budget.overshoot_s = 1e-3
+    t = time.perf_counter()
+    res = rp.update(start=start, goal={"x": -1.0, "y": 0.5}, shift_s=dt, deadline_ms=20.0)
+    assert time.perf_counter() - t > 0.04 and res.timings_s["fallback_ahead"] > 0.04
+    assert rp.budget.overshoot_s == pytest.approx(0.98e-3)
 
 
 def test_a_solve_stopped_before_its_first_iteration_lets_the_iteration_estimate_decay(rp):
