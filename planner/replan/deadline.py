@@ -9,8 +9,9 @@ in this order, to
     IPOPT's last iterate, when its re-simulation verifies (every limit, the field, the goal): a
     plan to the goal that is not yet the optimum; the next update goes on from it;
 ``"shifted"``
-    the previous plan's held voltages from the new start's time on (:func:`shifted_schedule`),
-    re-simulated from the new start and checked against the new goal, limits and obstacles;
+    the previous plan's held voltages from the new start's time on (:func:`shifted_schedule`; a
+    ramped plan's ramps, :func:`shifted_ramp_schedule`), re-simulated from the new start and checked
+    against the new goal, limits and obstacles;
 ``"stop"``
     the fastest stop inside the cones (:func:`fastest_stop`): the world twist scaled down along
     its own direction, ``V(t) = sigma(t) V0`` with ``sigma`` from 1 to 0, at each ``sigma`` the
@@ -246,6 +247,41 @@ def shifted_schedule(times_s, voltages_V, dt_s: float, intervals: int):
     return t_new, U_new
 
 
+def shifted_ramp_schedule(times_s, node_voltages_V, dt_s: float, intervals: int):
+    """The ramped-voltage schedule of a plan from ``dt_s`` [s] on, padded to ``intervals`` intervals:
+    the same voltages, linear between the plan's nodes, from the new start's time on.
+
+    Parameters
+    ----------
+    times_s : array_like, shape (K+1,)
+    node_voltages_V : array_like, shape (K+1, N)
+        The voltages at the plan's nodes [V] (linear in time between them).
+    dt_s : float
+        How far the new start is along the plan [s] (``0 < dt_s < times_s[-1]``).
+    intervals : int
+        Intervals of the returned schedule (the plan's own ``K``): zero-length ones at the end.
+
+    Returns
+    -------
+    (times_s, node_voltages_V, slew_V_s) : ndarray (intervals+1,), (intervals+1, N), (intervals, N), or None
+        The nodes' times [s] and voltages [V] and each interval's slew rate [V/s] (0 on the
+        zero-length ones); None when ``dt_s`` is not inside the plan.
+    """
+    times = np.asarray(times_s, float)
+    E = np.asarray(node_voltages_V, float)
+    if not (0.0 < dt_s < times[-1]):
+        return None
+    k = int(np.clip(np.searchsorted(times, dt_s, side="right") - 1, 0, len(times) - 2))
+    t_new = np.concatenate([[0.0], times[k + 1:] - dt_s])
+    E_new = np.vstack([[np.interp(dt_s, times, E[:, i]) for i in range(E.shape[1])], E[k + 1:]])
+    pad = intervals + 1 - len(t_new)
+    t_new = np.concatenate([t_new, np.full(pad, t_new[-1])])
+    E_new = np.vstack([E_new, np.repeat(E_new[-1:], pad, axis=0)])
+    h = np.diff(t_new)
+    slew = np.divide(np.diff(E_new, axis=0), h[:, None], out=np.zeros((len(h), E.shape[1])), where=h[:, None] > 0)
+    return t_new, E_new, slew
+
+
 def _largest_slow_down(a, b, limit):
     """``(lo, hi)`` (SX): the ``s <= 0`` with ``|a_i + s b_i| <= limit`` for every ``i`` is
     ``[lo, hi]`` (none when ``lo > hi``)."""
@@ -374,4 +410,4 @@ def fastest_stop(sweep: ca.Function, state0, traction_N: float | None, voltage_V
 
 __all__ = ["SHIFT_RECORD", "SHIFT_TRIAL", "SOURCES", "STOP_INTERVALS", "STOP_SAFETY", "SWERVES_RAD",
            "DeadlineBudget", "ShiftRecord", "WallClockStop", "checked_positive", "fastest_stop",
-           "limits_kept", "shifted_schedule", "stop_sweep", "stopping_plan"]
+           "limits_kept", "shifted_ramp_schedule", "shifted_schedule", "stop_sweep", "stopping_plan"]

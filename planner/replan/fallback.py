@@ -14,7 +14,14 @@ import numpy as np
 
 from planner.check.field import check_field
 from planner.problem.layout import CircleObstacle, FieldLayout
-from planner.replan.deadline import SWERVES_RAD, DeadlineBudget, limits_kept, shifted_schedule, stopping_plan
+from planner.replan.deadline import (
+    SWERVES_RAD,
+    DeadlineBudget,
+    limits_kept,
+    shifted_ramp_schedule,
+    shifted_schedule,
+    stopping_plan,
+)
 from planner.replan.result import ReplanResult, ReplanStatus
 from planner.solve.compiled import Job
 
@@ -85,7 +92,7 @@ class FallbackMixin:
 
     def _shift_worth(self, job: Job, shift_s) -> bool:
         """Whether the shifted previous plan is a fallback to try (and reserve a check for): a plan
-        to shift (held voltages), ``shift_s`` given, no waypoints, and
+        to shift (held or ramped voltages), ``shift_s`` given, no waypoints, and
         :attr:`ShiftRecord.worth_trying <planner.replan.deadline.ShiftRecord.worth_trying>`."""
         return (self._followed is not None and bool(shift_s) and not job.problem.field_layout.waypoints
                 and self.shift_record.worth_trying)
@@ -134,9 +141,11 @@ class FallbackMixin:
         t0 = time.perf_counter()
         parts = FallbackParts()
         if self._shift_worth(job, shift_s):
-            sched = shifted_schedule(*self._followed, float(shift_s), self.method.intervals)
-            if sched is not None:
-                sim, ver = self._checked(job, *sched)
+            shift = shifted_ramp_schedule if self.ramp else shifted_schedule
+            sched = shift(*self._followed, float(shift_s), self.method.intervals)
+            if sched is not None:   # a ramp: its slew rates from its first node's voltages
+                sim, ver = (self._checked(job, sched[0], sched[2], sched[1][0]) if self.ramp
+                            else self._checked(job, *sched))
                 parts.shifted, parts.shift_check_s = (sched, sim, ver), time.perf_counter() - t0
                 if ver.verified:
                     parts.total_s = time.perf_counter() - t0
@@ -167,10 +176,12 @@ class FallbackMixin:
             if ver.verified:
                 timings["check"] = time.perf_counter() - t1
                 timings["total"] = time.perf_counter() - t0
+                controls = ({"voltages_V": sched[1][:-1], "node_voltages_V": sched[1], "slew_V_s": sched[2]}
+                            if self.ramp else {"voltages_V": sched[1]})
                 return ReplanResult(status=ReplanStatus.OK, reason=why, duration_s=float(sched[0][-1]),
                                     verified=True, solve_time_s=timings["total"], times_s=sched[0],
-                                    voltages_V=sched[1], t_s=sim.t_s, states=sim.states,
-                                    accelerations=sim.accelerations, check=ver, source="shifted", **common)
+                                    t_s=sim.t_s, states=sim.states, accelerations=sim.accelerations, check=ver,
+                                    source="shifted", **controls, **common)
             why = f"{why}; the shifted plan: {'; '.join(ver.reasons)}"
         self.budget.observe("stop", parts.stop_s)
         timings["check"] = time.perf_counter() - t1

@@ -456,8 +456,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
         if t_end is not None:
             self.budget.observe("overshoot", self._overshoot_s(res, t0, t_end))
-        self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
-                          else None)    # the shifted fallback re-runs held voltages
+        self._followed = _followed(res)
         self._kept_last = res.source not in ("shifted", "stop")   # a fallback's start is not on the kept plan
         return self._noted(res, job)
 
@@ -582,8 +581,7 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
         self._noted_point(res, job, boundary_key(q, self.max_obstacles), kept)
         res = dataclasses.replace(res, duration_lower_bound_s=duration_lower_bound_s(q, self.planner.cset,
                                                                                      self._v_max))
-        self._followed = ((res.times_s, res.voltages_V) if res.status == ReplanStatus.OK and not self.ramp
-                          else None)
+        self._followed = _followed(res)
         self._kept_last = True
         return self._noted(res, job)
 
@@ -664,6 +662,14 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}",
                                            t_end, parts)
         return res
+
+
+def _followed(res: ReplanResult) -> tuple | None:
+    """What the shifted fallback re-runs of a plan returned: ``(times_s, held voltages_V (K, N))``, or of
+    a ramped plan ``(times_s, node_voltages_V (K+1, N))``; None unless the plan is OK (a stop is not)."""
+    if res.status != ReplanStatus.OK:
+        return None
+    return (res.times_s, res.voltages_V if res.node_voltages_V is None else res.node_voltages_V)
 
 
 @contextlib.contextmanager

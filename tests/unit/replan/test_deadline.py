@@ -14,12 +14,14 @@ import time
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from planner.replan.deadline import (
     STOP_INTERVALS,
     DeadlineBudget,
     fastest_stop,
     limits_kept,
+    shifted_ramp_schedule,
     shifted_schedule,
     stop_sweep,
 )
@@ -74,6 +76,54 @@ def test_the_shifted_schedule_is_the_same_motion_from_the_later_state(plan, tabl
     _, whole, _ = robot.simulate(plan.states[0], plan.times_s, plan.voltages_V, t_eval=t_eval + dt)
     assert np.abs(later - whole).max() < 1e-6
     assert shifted_schedule(plan.times_s, plan.voltages_V, plan.duration_s + 1.0, len(plan.voltages_V)) is None
+
+
+def _ramped_run(robot, x0, times, nodes, t_eval):
+    """States (len(t_eval), 6) of the EOM under voltages linear between ``nodes`` (DOP853)."""
+    def rhs(t, x):
+        return robot.state_derivative(x, np.array([np.interp(t, times, nodes[:, i]) for i in range(nodes.shape[1])]))
+    steps = np.diff(times)
+    sol = solve_ivp(rhs, (0.0, times[-1]), x0, method="DOP853", rtol=1e-11, atol=1e-11, t_eval=t_eval,
+                    max_step=float(steps[steps > 0].min()))
+    return sol.y.T
+
+
+def test_the_shifted_ramps_are_the_same_motion_from_the_later_state(table3):
+    """The ramped schedule from dt on, run by SciPy from the plan's state at dt, is the plan's own
+    motion from dt on; its slew rates are the node voltages' differences over the intervals."""
+    robot = table3.robot
+    rng = np.random.default_rng(3)
+    K = 8
+    times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.1, 0.3, K))])
+    nodes = rng.uniform(-0.6, 0.6, (K + 1, robot.wheel_count)) * robot.voltage_max_V
+    dt = 0.37 * times[-1]
+    t_new, E_new, slew = shifted_ramp_schedule(times, nodes, dt, K)
+    assert t_new.shape == times.shape and E_new.shape == nodes.shape and slew.shape == (K, robot.wheel_count)
+    h = np.diff(t_new)
+    np.testing.assert_allclose(slew[h > 0] * h[h > 0, None], np.diff(E_new, axis=0)[h > 0], atol=1e-12)
+    assert (slew[h == 0] == 0).all() and (h == 0).sum() == K + 1 - int((times > dt).sum()) - 1
+    x0 = np.array([0.1, -0.2, 0.3, 0.5, -0.4, 1.0])
+    x_dt = _ramped_run(robot, x0, times, nodes, [0.0, dt])[-1]
+    t_eval = np.linspace(0.0, t_new[-1], 7)
+    later = _ramped_run(robot, x_dt, t_new, E_new, t_eval)
+    whole = _ramped_run(robot, x0, times, nodes, t_eval + dt)
+    assert np.abs(later - whole).max() < 1e-7
+    assert shifted_ramp_schedule(times, nodes, times[-1] + 0.1, K) is None
+    assert shifted_ramp_schedule(times, nodes, 0.0, K) is None
+
+
+def test_no_time_on_a_ramped_plan_followed_gives_its_shifted_ramps(table3):
+    rp = Replanner(table3, intervals=20, control="ramp", warm_library=0)
+    first = rp.update()
+    dt = 0.02
+    s = first.sample(dt)
+    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
+    assert res.source == "shifted" and res.status is ReplanStatus.OK and res.verified, res.reason
+    assert res.duration_s == pytest.approx(first.duration_s - dt, abs=1e-9)
+    E_dt = [np.interp(dt, first.times_s, first.node_voltages_V[:, i]) for i in range(first.node_voltages_V.shape[1])]
+    np.testing.assert_allclose(res.node_voltages_V[0], E_dt, atol=1e-12)
+    assert res.slew_V_s.shape == first.slew_V_s.shape and limits_kept(res.check, 1.005)
 
 
 def test_a_far_deadline_gives_the_plain_optimum(rp, table3, monkeypatch):
