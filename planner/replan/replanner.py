@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import math
 import sys
 import time
@@ -425,12 +426,16 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin):
             and the key).
         """
         t0 = time.perf_counter()
-        t_end = None
-        if deadline_ms is not None:
-            deadline_ms = checked_deadline_ms(deadline_ms)
-            if self._clock is None:
-                raise ValueError(f"deadline_ms needs an IPOPT solver variant, not {self.solver_name!r}")
-            t_end = t0 + 1e-3 * deadline_ms
+        if deadline_ms is None:
+            return self._update(t0, None, start, goal, shift_s, obstacles, waypoints)
+        deadline_ms = checked_deadline_ms(deadline_ms)
+        if self._clock is None:
+            raise ValueError(f"deadline_ms needs an IPOPT solver variant, not {self.solver_name!r}")
+        with _collector_held():
+            return self._update(t0, t0 + 1e-3 * deadline_ms, start, goal, shift_s, obstacles, waypoints)
+
+    def _update(self, t0: float, t_end: float | None, start, goal, shift_s, obstacles, waypoints) -> ReplanResult:
+        """:meth:`update` from its call at ``t0`` (``perf_counter()`` [s]), by ``t_end`` [s] (None: no deadline)."""
         q = self._told(start, goal, obstacles, waypoints)
         if q is None:
             return ReplanResult(status=ReplanStatus.INFEASIBLE, reason="non-finite start or goal value",
@@ -670,6 +675,23 @@ def _followed(res: ReplanResult) -> tuple | None:
     if res.status != ReplanStatus.OK:
         return None
     return (res.times_s, res.voltages_V if res.node_voltages_V is None else res.node_voltages_V)
+
+
+@contextlib.contextmanager
+def _collector_held():
+    """Python's cyclic garbage collector off inside the block (an update under a deadline), as it was
+    after it. A full collection of a process that imported omniplan (about 44,000 objects, most of
+    them from the imports) took 30-35 ms on the 2-core machine of the benchmarks: longer than a 20 ms
+    deadline, and it came in the middle of an update once in 150 (measured: 37 ms of bounds). The
+    collection then runs at the caller's next allocation, outside the update; ``gc.freeze()`` after
+    the set-up (docs/replanning.md) makes it take well under 1 ms."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 @contextlib.contextmanager

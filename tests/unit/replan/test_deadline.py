@@ -8,6 +8,7 @@ returns ``User_Requested_Stop`` and is not solved again with MUMPS; without a st
 plain solver's plan. No test here asserts a wall-clock time (the benchmark measures them).
 """
 
+import gc
 import math
 import sys
 import time
@@ -234,6 +235,30 @@ def test_the_fallback_is_the_same_on_the_second_thread(rp, parallel):
     again = rp._fallback_parts(job, job.x_start(rp.nlp.model), None, None)
     times, U, _, _ = again.stop
     assert np.array_equal(res.times_s, times) and np.array_equal(res.voltages_V, U)
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_the_garbage_collector_is_held_during_an_update_under_a_deadline(rp, monkeypatch, enabled):
+    """A full collection took longer than a 20 ms deadline: an update under one runs with Python's
+    collector off and leaves it as it found it; without a deadline the collector is not touched."""
+    seen = []
+    solve = type(rp)._solve
+
+    def watched(self, *args, **kw):
+        seen.append(gc.isenabled())
+        return solve(self, *args, **kw)
+
+    monkeypatch.setattr(type(rp), "_solve", watched)
+    was = gc.isenabled()
+    (gc.enable if enabled else gc.disable)()
+    try:
+        rp.reset()
+        rp.update(goal={"x": 1.5, "y": 1.8}, deadline_ms=20.0)
+        assert seen == [False] and gc.isenabled() is enabled
+        rp.update(goal={"x": 1.4, "y": 1.8})
+        assert seen == [False, enabled] and gc.isenabled() is enabled
+    finally:
+        (gc.enable if was else gc.disable)()
 
 
 def test_a_late_fallback_thread_does_not_grow_the_reserve(rp, monkeypatch):
