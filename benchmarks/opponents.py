@@ -26,8 +26,8 @@ circle), the smallest clearance, and the collisions no motion could have avoided
 state when the circle last turned, every motion within the acceleration no wheel forces can exceed
 meets it: :func:`planner.sim.opponents.unavoidable_collision`, a sufficient condition).
 
-Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--deadline-ms D]
-[--obstacle-margin-m M] [--fallback-max-s S] [--json]`` (one line per crossing, on
+Run: ``python benchmarks/opponents.py [--count 100] [--seed 0] [--intervals K] [--control hold|ramp]
+[--deadline-ms D] [--obstacle-margin-m M] [--fallback-max-s S] [--json]`` (one line per crossing, on
 stderr with ``--json``).
 """
 
@@ -76,14 +76,16 @@ def _contact(result, truth, robot) -> dict:
 
 
 def run_one(path: Path, truth, intervals: int, deadline_ms: float | None = None,
-            obstacle_margin_m: float | None = None, fallback_max_s: float | None = None) -> dict:
+            obstacle_margin_m: float | None = None, fallback_max_s: float | None = None,
+            control: str = "hold") -> dict:
     """The three drives of one crossing."""
     problem = load_problem(path)
     out = {"name": problem.name, "circles": len(truth.at(0.0))}
     t0 = time.perf_counter()
     try:
         run = simulate_replanning(problem, 50.0, intervals=intervals, truth=truth, deadline_ms=deadline_ms,
-                                  obstacle_margin_m=obstacle_margin_m, fallback_max_s=fallback_max_s)
+                                  obstacle_margin_m=obstacle_margin_m, fallback_max_s=fallback_max_s,
+                                  control=control)
         s = run.summary()
         out["replan"] = {**run.contact, "arrival_s": run.planned_arrival_s, "p50_ms": s["p50_ms"],
                          "source_counts": s["source_counts"], "outcomes": s["outcomes"],
@@ -156,6 +158,8 @@ def main() -> None:
                     help="the re-planner's distance from each obstacle [m] (default: SolverOptions', 3 mm)")
     ap.add_argument("--fallback-max-s", type=float, default=None,
                     help="wall time [s] a re-plan may spend in its fallback (default: no limit)")
+    ap.add_argument("--control", choices=("hold", "ramp"), default="hold",
+                    help="the re-planner's voltages: held per interval (default) or ramped")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -166,14 +170,14 @@ def main() -> None:
             path = Path(tmp) / f"opponents_{k}.yaml"
             path.write_text(yaml.safe_dump(data))
             rows.append(run_one(path, truth, args.intervals, args.deadline_ms, args.obstacle_margin_m,
-                                args.fallback_max_s))
+                                args.fallback_max_s, args.control))
             r = rows[-1]
             print(f"{r['name']}: {r['circles']} circles; " + "; ".join(
                 f"{kind} " + (r[kind]["error"][:60] if "error" in r[kind] else _line(r[kind]))
                 for kind in ("replan", "once", "kinematic")), flush=True, file=sys.stderr if args.json else sys.stdout)
     report = {"machine": f"{platform.node()} ({platform.processor() or platform.machine()})",
               "command": f"python benchmarks/opponents.py --count {args.count} --seed {args.seed} "
-                         f"--intervals {args.intervals}"
+                         f"--intervals {args.intervals} --control {args.control}"
                          + ("" if args.deadline_ms is None else f" --deadline-ms {args.deadline_ms:g}")
                          + ("" if args.obstacle_margin_m is None
                             else f" --obstacle-margin-m {args.obstacle_margin_m:g}")
