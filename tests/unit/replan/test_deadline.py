@@ -32,6 +32,12 @@ from planner.robot.model import to_world
 from planner.solve.preflight import duration_lower_bound_s
 
 
+def _state_along(plan, t_s: float) -> dict:
+    """The start dict of ``plan``'s state at ``t_s`` [s] (world frame)."""
+    s = plan.sample(t_s)
+    return dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+
+
 @pytest.fixture(scope="module")
 def rp(table3):
     return Replanner(table3, intervals=60)
@@ -117,8 +123,7 @@ def test_no_time_on_a_ramped_plan_followed_gives_its_shifted_ramps(table3):
     rp = Replanner(table3, intervals=20, control="ramp", warm_library=0)
     first = rp.update()
     dt = 0.02
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
     assert res.source == "shifted" and res.status is ReplanStatus.OK and res.verified, res.reason
     assert res.duration_s == pytest.approx(first.duration_s - dt, abs=1e-9)
@@ -148,8 +153,7 @@ def test_no_time_and_the_plan_followed_gives_the_shifted_plan(rp, table3):
     rp.reset()
     first = rp.update()
     dt = 0.02
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
     assert res.source == "shifted" and res.status is ReplanStatus.OK and res.verified, res.reason
     assert res.duration_s == pytest.approx(first.duration_s - dt, abs=1e-9)
@@ -161,8 +165,7 @@ def test_no_time_and_a_new_goal_gives_a_stop_that_keeps_the_limits(rp, table3):
     rp.reset()
     first = rp.update()
     dt = 0.5 * first.duration_s
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     res = rp.update(start=start, goal={"x": -1.0, "y": 0.5}, shift_s=dt, deadline_ms=1e-6)
     assert res.source == "stop" and res.status is ReplanStatus.STOPPING, res.reason
     assert res.verified and "reaches no goal" in res.reason
@@ -219,8 +222,7 @@ def test_the_fallback_is_the_same_on_the_second_thread(rp, parallel):
     rp.reset()
     first = rp.update()
     dt = 0.5 * first.duration_s
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     goal = {"x": -1.0, "y": 0.5}
     rp.parallel_fallback = parallel
     switch_s = sys.getswitchinterval()
@@ -267,8 +269,7 @@ def test_a_late_fallback_thread_does_not_grow_the_reserve(rp, monkeypatch):
     rp.reset()
     first = rp.update()
     dt = 0.5 * first.duration_s
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     stopping = type(rp)._stopping
 
     def slow(self, *args):
@@ -325,8 +326,7 @@ def test_a_stop_on_a_segment_only_slows_down(tmp_path):
     rp = Replanner(problem, intervals=60)
     first = rp.update()
     dt = 0.3 * first.duration_s
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
     assert res.source == "stop" and res.verified, res.reason
     v = to_world(res.states[:, 2], res.states[:, 3:])
@@ -341,8 +341,7 @@ def test_a_stop_into_a_circle_says_so_and_is_not_verified(table3):
     rp = Replanner(table3, intervals=60, max_obstacles=1)
     first = rp.update(obstacles=[])
     dt = 0.5 * first.duration_s
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     goal = {"x": -1.0, "y": 0.5}                            # the shifted plan does not reach it
     free = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6)
     assert free.source == "stop" and free.verified, free.reason
@@ -437,8 +436,7 @@ def test_a_stop_swerves_around_a_circle_beside_its_straight_way(table3):
     rp = Replanner(table3, intervals=60, max_obstacles=1)
     first = rp.update(obstacles=[])
     dt = 0.5 * first.duration_s
-    s = first.sample(dt)
-    start = dict(zip(("x", "y", "phi", "vx", "vy", "omega"), [*s.pose[0], *s.velocity[0]], strict=True))
+    start = _state_along(first, dt)
     goal = {"x": -1.0, "y": 0.5}
     straight = rp.update(start=start, goal=goal, shift_s=dt, deadline_ms=1e-6)
     assert straight.source == "stop" and straight.verified
