@@ -119,19 +119,6 @@ def test_the_shifted_ramps_are_the_same_motion_from_the_later_state(table3):
     assert shifted_ramp_schedule(times, nodes, 0.0, K) is None
 
 
-def test_no_time_on_a_ramped_plan_followed_gives_its_shifted_ramps(table3):
-    rp = Replanner(table3, intervals=20, control="ramp", warm_library=0)
-    first = rp.update()
-    dt = 0.02
-    start = _state_along(first, dt)
-    res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
-    assert res.source == "shifted" and res.status is ReplanStatus.OK and res.verified, res.reason
-    assert res.duration_s == pytest.approx(first.duration_s - dt, abs=1e-9)
-    E_dt = [np.interp(dt, first.times_s, first.node_voltages_V[:, i]) for i in range(first.node_voltages_V.shape[1])]
-    np.testing.assert_allclose(res.node_voltages_V[0], E_dt, atol=1e-12)
-    assert res.slew_V_s.shape == first.slew_V_s.shape and limits_kept(res.check, 1.005)
-
-
 def test_a_far_deadline_gives_the_plain_optimum(rp, table3, monkeypatch):
     monkeypatch.setattr(rp, "library", WarmLibrary(0))    # both from the first solve's point
     goal = {"x": 1.5, "y": 1.8}
@@ -149,16 +136,25 @@ def test_a_far_deadline_gives_the_plain_optimum(rp, table3, monkeypatch):
                                                   velocity=table3.goal.velocity)), rp.planner.cset))
 
 
-def test_no_time_and_the_plan_followed_gives_the_shifted_plan(rp, table3):
+@pytest.mark.parametrize("control", ["hold", "ramp"])
+def test_no_time_and_the_plan_followed_gives_the_shifted_plan(rp, table3, control):
+    """The previous plan from dt on: its held voltages, or a ramped plan's ramps, whose first node is
+    the voltages at dt."""
+    if control == "ramp":
+        rp = Replanner(table3, intervals=20, control="ramp", warm_library=0)
     rp.reset()
     first = rp.update()
     dt = 0.02
-    start = _state_along(first, dt)
-    res = rp.update(start=start, shift_s=dt, deadline_ms=1e-6)
+    res = rp.update(start=_state_along(first, dt), shift_s=dt, deadline_ms=1e-6)
     assert res.source == "shifted" and res.status is ReplanStatus.OK and res.verified, res.reason
     assert res.duration_s == pytest.approx(first.duration_s - dt, abs=1e-9)
     assert "deadline" in res.reason
     assert limits_kept(res.check, 1.005)
+    if control == "ramp":
+        nodes = first.node_voltages_V
+        np.testing.assert_allclose(res.node_voltages_V[0], [np.interp(dt, first.times_s, nodes[:, i])
+                                                            for i in range(nodes.shape[1])], atol=1e-12)
+        assert res.slew_V_s.shape == first.slew_V_s.shape
 
 
 def test_no_time_and_a_new_goal_gives_a_stop_that_keeps_the_limits(rp, table3):
