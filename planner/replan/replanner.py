@@ -467,8 +467,9 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
         own time (``t_end - check - 1 ms``; measured once among opponents: a 25.8 ms stop). Folded into
         the overshoot estimate, such a one-off would stop IPOPT 8 ms early for the next 100 updates."""
         late = max(0.0, time.perf_counter() - t_end)
-        ahead_s = res.timings_s.get("fallback_ahead")
-        if late and ahead_s is not None and ahead_s > (t_end - t0) - self.budget.check_s - 1e-3:
+        ahead_s = res.timings_s.get("fallback_ahead")     # the thread starts when IPOPT does, after the bounds
+        own_s = (t_end - t0) - res.timings_s.get("bounds", 0.0) - self.budget.check_s - 1e-3
+        if late and ahead_s is not None and ahead_s > own_s:
             return 0.0
         return late
 
