@@ -8,19 +8,42 @@ naming the key they concern.
 
 These classes are the single declaration of the file formats and of their defaults; the plain
 dataclasses of :mod:`planner.problem.frozen` are built from them by keyword.
+
+The robot file's classes live in :mod:`planner.problem.schema_robot`, the real field's (waypoints,
+obstacles, keep-in, segments) in :mod:`planner.problem.schema_field`, on the strict base of
+:mod:`planner.problem.schema_strict`; this module holds the problem file itself and re-exports them all.
 """
 
 from __future__ import annotations
 
-import math
-import re
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
+from pydantic import Field, model_validator
 
-from planner.errors import ModelError
+from planner.problem.schema_field import _POLYGON as _POLYGON
+from planner.problem.schema_field import (
+    CircleSpec,
+    KeepInSpec,
+    ObstacleSpec,
+    PointAtSpec,
+    SegmentSpec,
+    VectorSpec,
+    WaypointSpec,
+    _window_ordered,
+)
+from planner.problem.schema_field import Polygon as Polygon
+from planner.problem.schema_field import _polygon_problem as _polygon_problem
+from planner.problem.schema_robot import (
+    BatterySpec,
+    BodySpec,
+    GroundSpec,
+    MotorSpec,
+    RobotFile,
+    WheelPlacement,
+    WheelSpec,
+)
+from planner.problem.schema_strict import Bool, Int, Num, Str, _Strict
 from planner.problem.yaml_errors import KeyPathError
-from planner.robot.model import Wheel, check_wheel_layout
 
 __all__ = [
     "BaselineSpec", "BatterySpec", "BodySpec", "CircleSpec", "ExpectSpec", "FieldSpec", "GroundSpec", "KeepInSpec",
@@ -28,155 +51,10 @@ __all__ = [
     "MotorSpec", "ObstacleSpec", "PlannerSpec", "PointAtSpec", "ProblemFile", "ReferenceSpec", "RobotFile",
     "SegmentSpec", "StateSpec", "VectorSpec", "WaypointSpec", "WheelPlacement", "WheelSpec",
 ]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
-
-
-# Strict scalar types: no silent coercion of booleans or strings into numbers, nor of numbers
-# into booleans or integers.
-Num = Annotated[float, Strict()]
-Int = Annotated[int, Strict()]
-Bool = Annotated[bool, Strict()]
-Str = Annotated[str, Strict()]
-
-
-# ------------------------------------------------------------------------------ robot file
-
-
-class BodySpec(_Strict):
-    """``body:``: the chassis."""
-
-    mass: Num = Field(gt=0, description="m [kg]")
-    inertia: Num = Field(gt=0, description="J [kg m^2]")
-    wheel_distance: Num | None = Field(
-        None, gt=0, description="L [m], the distance of every wheel without its own 'distance'")
-    radius: Num | None = Field(
-        None, gt=0, description="the footprint circle's radius [m] (default: largest wheel distance + r)")
-    com_height: Num = Field(0.0, ge=0, description="h [m], the centre of mass' height above the floor (it is at "
-                                                   "the body origin): the normal loads move with the acceleration")
-    tip_margin: Num = Field(0.0, ge=0, lt=1, description="the least normal load on any wheel, as a fraction of "
-                                                         "m g / N (0: no wheel lifts)")
-
-
-class WheelSpec(_Strict):
-    """``wheel:``: what all wheels share."""
-
-    radius: Num = Field(gt=0, description="r [m]")
-    inertia: Num = Field(ge=0, description="J_L [kg m^2]")
-    damping: Num = Field(0.0, ge=0, description="c_L [N m s]")
-
-
-class WheelPlacement(_Strict):
-    """One item of ``wheels:``: where a wheel touches the floor and which way it pushes."""
-
-    angle_deg: Num = Field(description="the contact point's direction from the centre, "
-                                       "counter-clockwise from the body x axis [deg]")
-    distance: Num | None = Field(None, gt=0, description="the contact point's distance from the centre [m] "
-                                                         "(default: body.wheel_distance)")
-    drive_deg: Num | None = Field(None, description="the direction a positive wheel speed pushes the body "
-                                                    "[deg, body frame] (default: angle_deg + 90)")
-    roller_deg: Num = Field(0.0, gt=-90, lt=90, description="the angle from drive_deg to the axis of the rollers "
-                                                            "touching the floor [deg]: 0 an omni wheel, +-45 a "
-                                                            "mecanum wheel")
-
-
-class MotorSpec(_Strict):
-    """``motor:``: one motor and gearbox per wheel, all alike."""
-
-    inertia: Num = Field(ge=0, description="J_m [kg m^2]")
-    damping: Num = Field(0.0, ge=0, description="c_m [N m s]")
-    gear_ratio: Num = Field(gt=0, description="n")
-    resistance: Num = Field(gt=0, description="R [ohm]")
-    torque_constant: Num = Field(gt=0, description="k_M [N m/A]")
-    back_emf_constant: Num = Field(gt=0, description="k_E [V s/rad]")
-    voltage_max: Num = Field(gt=0, description="e [V]")
-    wheel_speed_max: Num | None = Field(None, gt=0, description="u [rad/s]")
-    current_max: Num | None = Field(None, gt=0, description="the motor driver's current limit [A]: "
-                                                            "|E - k_E n w| / R <= current_max on every wheel")
-
-
-class BatterySpec(_Strict):
-    """``battery:``: the battery that feeds the motor drivers (without it: an ideal source at motor.voltage_max)."""
-
-    voltage: Num = Field(gt=0, description="V [V], the open-circuit voltage")
-    internal_resistance: Num = Field(gt=0, description="R_b [ohm]: the bus sags to (V + sqrt(V^2 - 4 R_b P)) / 2 "
-                                                       "under the motors' electrical power P")
-    current_max: Num | None = Field(None, gt=0, description="the battery's current limit [A] (null: none)")
-
-
-class GroundSpec(_Strict):
-    """``ground:``: the floor."""
-
-    friction: Num = Field(gt=0, le=2, description="mu")
-    gravity: Num = Field(9.81, gt=0, description="g [m/s^2]")
-
-
-class RobotFile(_Strict):
-    """Schema of ``models/*.yaml``.
-
-    Without ``wheels:`` the robot has the paper's three wheels at ``body.wheel_distance``; with
-    it, three or more wheels, each at its own ``distance`` or at ``body.wheel_distance``.
-    """
-
-    name: Str = "robot"
-    body: BodySpec
-    wheel: WheelSpec
-    wheels: list[WheelPlacement] | None = Field(None, description="a list of 3 or more wheels")
-    motor: MotorSpec
-    battery: BatterySpec | None = None
-    ground: GroundSpec
-    controller: dict[Str, Num | list[Num]] | None = None
-
-    @field_validator("wheels", mode="before")
-    @classmethod
-    def _a_list_if_given(cls, value):
-        if value is None:
-            raise ValueError("expected a list of 3 or more wheels, got nothing (null); remove the key for the "
-                             "paper's three wheels at body.wheel_distance")
-        return value
-
-    def wheel_layout(self) -> tuple[Wheel, ...]:
-        """The wheels of ``wheels:`` (distances defaulted), or ``()`` for the paper's layout."""
-        if self.wheels is None:
-            return ()
-        return tuple(Wheel(angle_deg=w.angle_deg, drive_deg=w.drive_deg, roller_deg=w.roller_deg,
-                           distance_m=w.distance if w.distance is not None else self.body.wheel_distance)
-                     for w in self.wheels)
-
-    @model_validator(mode="after")
-    def _wheels_drive_the_body(self):
-        if self.wheels is None:
-            if self.body.wheel_distance is None:
-                raise KeyPathError("body.wheel_distance", "required field is missing (expected L [m]): without a "
-                                                          "'wheels:' list the robot has the paper's three wheels "
-                                                          "at body.wheel_distance")
-            return self
-        if len(self.wheels) < 3:
-            raise KeyPathError("wheels", f"a robot needs at least 3 wheels, got {len(self.wheels)}")
-        for i, w in enumerate(self.wheels):
-            if w.distance is None and self.body.wheel_distance is None:
-                raise KeyPathError(("wheels", i, "distance"), "required field is missing: this wheel has no "
-                                   "distance [m] and there is no body.wheel_distance to default to; give one")
-        try:
-            wheels = self.wheel_layout()
-            check_wheel_layout(wheels)
-        except ModelError as exc:
-            numbered = re.search(r"wheels \d+ and \d+", str(exc)) is not None
-            raise KeyPathError("wheels", f"{exc}" + (" (wheel k is item wheels[k-1])" if numbered else "")) from None
-        return self
-
+# ``Polygon``, ``_POLYGON`` and ``_polygon_problem`` moved to schema_field; imported above so that
+# they stay importable from here.
 
 # ---------------------------------------------------------------------------- problem file
-
-
-def _window_ordered(spec) -> None:
-    """A time window's ends in order (equal: the time is fixed)."""
-    lo, hi = spec.not_before_s, spec.not_after_s
-    if lo is not None and hi is not None and lo > hi:
-        raise KeyPathError("not_before_s", f"not_before_s = {lo} s is after not_after_s = {hi} s; the window "
-                                           "[not_before_s, not_after_s] must not be empty (equal values fix the time)")
 
 
 class StateSpec(_Strict):
@@ -308,168 +186,6 @@ class ReferenceSpec(_Strict):
     revolutions: Num = Field(1.0, gt=0, description="the number of laps")
 
 
-# ------------------------------------------------------------- problem file: the real field
-
-
-class WaypointSpec(_Strict):
-    """One item of ``waypoints:``: a point passed (or stopped at) between start and goal, in order."""
-
-    x: Num = Field(description="the x coordinate [m, world frame]")
-    y: Num = Field(description="the y coordinate [m, world frame]")
-    phi: Num | None = Field(None, description="the heading of the body x axis there [rad] (default: free)")
-    phi_deg: Num | None = Field(None, description="the heading of the body x axis there [deg] (default: free)")
-    stop: Bool = Field(False, description="whether to arrive at rest: zero velocity [m/s] and zero turn rate "
-                                          "[rad/s]")
-    speed: Num | None = Field(None, ge=0, description=(
-        "the translational speed there [m/s] (default: free); a nonzero speed needs heading or heading_deg; "
-        "speed 0 fixes the velocity to zero but, unlike stop, leaves the turn rate free"))
-    heading: Num | None = Field(None, description="the velocity's direction there [rad, world frame] (needs speed)")
-    heading_deg: Num | None = Field(None, description="the velocity's direction there [deg, world frame] "
-                                                      "(needs speed)")
-    tolerance: Num = Field(0.0, ge=0, description="the largest allowed distance from (x, y) [m]; 0: exactly")
-    not_before_s: Num | None = Field(None, ge=0, description="the earliest arrival there [s from the start]")
-    not_after_s: Num | None = Field(None, ge=0, description="the latest arrival there [s from the start]")
-
-    @model_validator(mode="after")
-    def _consistent(self):
-        _window_ordered(self)
-        if self.phi is not None and self.phi_deg is not None:
-            raise KeyPathError("phi_deg", "give phi or phi_deg, not both")
-        if self.heading is not None and self.heading_deg is not None:
-            raise KeyPathError("heading_deg", "give heading or heading_deg, not both")
-        heading_key = "heading" if self.heading is not None else "heading_deg" if self.heading_deg is not None else None
-        if heading_key and self.speed is None:
-            raise KeyPathError(heading_key, "heading given without speed; add speed [m/s] (the heading is the "
-                                            "direction of the velocity) or remove the heading")
-        if self.stop and self.speed:
-            raise KeyPathError("speed", f"stop: true means at rest, but speed is {self.speed} m/s; remove "
-                                        "the speed or the stop")
-        if self.speed and heading_key is None:
-            raise KeyPathError("speed", f"speed {self.speed} m/s given without heading; add heading [rad] or "
-                                        "heading_deg (the direction of the velocity), or remove the speed")
-        return self
-
-
-def _polygon_problem(vertices) -> str | None:
-    """Why ``vertices`` is not a strictly convex simple polygon with 3 or more vertices, or ``None``."""
-    n = len(vertices)
-    if n < 3:
-        return f"a polygon needs at least 3 vertices [[x, y], ...] [m], got {n}"
-    if n > 3 and tuple(vertices[0]) == tuple(vertices[-1]):
-        return "the last vertex repeats the first; list each vertex once (the polygon is closed implicitly)"
-    edges = [(vertices[(i + 1) % n][0] - vertices[i][0], vertices[(i + 1) % n][1] - vertices[i][1])
-             for i in range(n)]
-    for i, e in enumerate(edges):
-        if e == (0.0, 0.0):
-            return f"vertices [{i}] and [{(i + 1) % n}] are the same point {list(vertices[i])}; list each vertex once"
-    scale = max(math.hypot(*e) for e in edges)
-    (x0, y0), (ex, ey) = vertices[0], edges[0]
-    if all(abs(ex * (y - y0) - ey * (x - x0)) <= 1e-9 * scale * scale for x, y in vertices):
-        return "zero area (the vertices lie on one line); a polygon needs an interior"
-    turns, signs = [], set()
-    for i in range(n):
-        (ax, ay), (bx, by) = edges[i - 1], edges[i]  # the edges into and out of vertex i
-        cross, dot = ax * by - ay * bx, ax * bx + ay * by
-        if abs(cross) <= 1e-9 * scale * scale:
-            return (f"vertex [{i}] {list(vertices[i])} is collinear with its neighbours (not a corner); "
-                    "remove it or move it off the line")
-        signs.add(cross > 0)
-        turns.append(math.atan2(cross, dot))
-    if len(signs) > 1:
-        return ("not convex (it turns both ways); split it into convex polygons, or list the vertices in order "
-                "around the boundary")
-    if abs(abs(sum(turns)) - 2.0 * math.pi) > 1e-6:
-        return "self-intersecting (its edges cross); list the vertices in order around the boundary"
-    return None
-
-
-Polygon = list[tuple[Num, Num]]
-_POLYGON = "a convex polygon [[x, y], ...] [m, world frame]: 3 or more vertices in order (either way round)"
-
-
-class CircleSpec(_Strict):
-    """``circle:`` of an obstacle: a disc."""
-
-    x: Num = Field(description="the centre's x coordinate [m, world frame]")
-    y: Num = Field(description="the centre's y coordinate [m, world frame]")
-    radius: Num = Field(gt=0, description="the radius [m]")
-
-
-class VectorSpec(_Strict):
-    """``velocity:`` / ``acceleration:`` of a moving obstacle: world-frame components."""
-
-    x: Num = Field(description="the x component [m/s or m/s^2, world frame]")
-    y: Num = Field(description="the y component [m/s or m/s^2, world frame]")
-
-
-class ObstacleSpec(_Strict):
-    """One item of ``obstacles:``: a keep-out region (the robot's footprint stays out of it); a circle
-    may move: ``velocity`` (and ``acceleration``) from its position at the plan's start, standing
-    still after ``until_s``."""
-
-    circle: CircleSpec | None = Field(None, description="a disc {x, y, radius} [m] (its position at t = 0)")
-    polygon: Polygon | None = Field(None, description=_POLYGON)
-    velocity: VectorSpec | None = Field(None, description="a circle's velocity {x, y} at t = 0 [m/s, world frame]")
-    acceleration: VectorSpec | None = Field(None, description="a circle's constant acceleration {x, y} [m/s^2, "
-                                                              "world frame] (needs velocity)")
-    until_s: Num | None = Field(None, ge=0, description="the time [s from the plan's start] after which the "
-                                                        "circle stands still (needs velocity)")
-
-    @model_validator(mode="after")
-    def _one_shape(self):
-        if self.circle is not None and self.polygon is not None:
-            raise KeyPathError("polygon", "give circle or polygon, not both (one obstacle per item)")
-        if self.circle is None and self.polygon is None:
-            raise KeyPathError((), "an obstacle needs exactly one of circle: {x, y, radius} or polygon: "
-                                   "[[x, y], ...] [m]")
-        if self.polygon is not None and (why := _polygon_problem(self.polygon)):
-            raise KeyPathError("polygon", why)
-        for key in ("velocity", "acceleration", "until_s"):
-            if getattr(self, key) is not None and self.polygon is not None:
-                raise KeyPathError(key, "only a circle may move; give the moving obstacle as circle: {x, y, radius}")
-            if key != "velocity" and getattr(self, key) is not None and self.velocity is None:
-                raise KeyPathError(key, f"{key} given without velocity; add velocity: {{x, y}} [m/s] (its "
-                                        "velocity at t = 0, may be {x: 0, y: 0}) or remove it")
-        return self
-
-
-class KeepInSpec(_Strict):
-    """``keep_in:``: a convex region the robot's whole footprint stays inside (generalises ``field:``)."""
-
-    polygon: Polygon = Field(description=_POLYGON)
-
-    @model_validator(mode="after")
-    def _convex(self):
-        if why := _polygon_problem(self.polygon):
-            raise KeyPathError("polygon", why)
-        return self
-
-
-class PointAtSpec(_Strict):
-    """``point_at:`` of a segment: the body x axis faces a point throughout the segment."""
-
-    x: Num = Field(description="the point's x coordinate [m, world frame]")
-    y: Num = Field(description="the point's y coordinate [m, world frame]")
-    tolerance_deg: Num = Field(gt=0, lt=90, description="the largest angle between the body x axis and the "
-                                                        "direction to the point [deg]")
-
-
-class SegmentSpec(_Strict):
-    """One item of ``segments:``: limits on one segment (0: start to the first waypoint, ..., last: to the goal)."""
-
-    index: Int = Field(ge=0, description="the segment: 0 runs from the start to waypoints[0], k from "
-                                         "waypoints[k-1] to waypoints[k], len(waypoints) to the goal")
-    max_speed: Num | None = Field(None, gt=0, description="the translational speed limit on the segment [m/s]")
-    max_omega: Num | None = Field(None, gt=0, description="the turn-rate limit |omega| on the segment [rad/s]")
-    point_at: PointAtSpec | None = Field(None, description="a point {x, y} [m] the body x axis faces, within "
-                                                           "tolerance_deg [deg]")
-
-    @model_validator(mode="after")
-    def _something(self):
-        if self.max_speed is None and self.max_omega is None and self.point_at is None:
-            raise KeyPathError((), f"segment {self.index} has no limit; give max_speed [m/s], max_omega [rad/s] "
-                                   "or point_at, or remove the entry")
-        return self
 
 
 class ProblemFile(_Strict):
