@@ -285,7 +285,28 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="omniplan", description=DESCRIPTION, epilog=EPILOG)
     p.add_argument("--version", action="version", version=f"omniplan {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_cones_parser(sub)
+    _add_check_parser(sub)
+    _add_solve_parser(sub)
+    _add_bench_parser(sub)
+    _add_sweep_parser(sub)
 
+    from planner.cli.simulate import register_cli
+
+    register_cli(sub)
+
+    from planner.cli.replan import add_parser as add_replan_bench
+
+    add_replan_bench(sub)
+
+    from planner.cli.serve import add_serve_parser
+
+    add_serve_parser(sub)
+    return p
+
+
+def _add_cones_parser(sub) -> None:
+    """Add ``omniplan cones`` to the sub-parsers ``sub``."""
     c = sub.add_parser("cones", help="the Velocity, Dynamics and No-Slip cones of a robot with any wheel layout "
                                      "(and Table II for the paper's three wheels)")
     c.add_argument("model", help="robot description (models/*.yaml), or a problem file (problems/*.yaml): "
@@ -294,12 +315,18 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plot", metavar="DIR", help="write the cone figures as PNG into DIR")
     c.set_defaults(func=_cmd_cones)
 
+
+def _add_check_parser(sub) -> None:
+    """Add ``omniplan check`` to the sub-parsers ``sub``."""
     k = sub.add_parser("check", help="check a problem's baseline motion (cubic or trapezoid, through its "
                                      "waypoints) against the three cones; exit 3 if it leaves one")
     k.add_argument("problem", help="problem file (problems/*.yaml)")
     k.add_argument("--json", action="store_true", help="one JSON object on stdout")
     k.set_defaults(func=_cmd_check)
 
+
+def _add_solve_parser(sub) -> None:
+    """Add ``omniplan solve`` to the sub-parsers ``sub``."""
     s = sub.add_parser("solve", help="plan a problem's time-optimal motion from start to goal (through its "
                                      "waypoints, around obstacles, inside its keep-in region) and/or its "
                                      "baseline; verified by re-simulation")
@@ -321,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.set_defaults(func=_cmd_solve)
 
+
+def _add_bench_parser(sub) -> None:
+    """Add ``omniplan bench`` to the sub-parsers ``sub``."""
     b = sub.add_parser("bench", help="optimal vs cubic durations over problem files and seeded random "
                                      "problems, on one fixed mesh")
     b.add_argument("problems", nargs="*", help="problem files (default: every problems/*.yaml of the current folder)")
@@ -332,6 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "bench.json and bench.png at the end")
     b.set_defaults(func=_cmd_bench)
 
+
+def _add_sweep_parser(sub) -> None:
+    """Add ``omniplan sweep`` to the sub-parsers ``sub``."""
     w = sub.add_parser("sweep", help="optimal durations of problems over a grid of robot parameters (gear "
                                      "ratio, voltage, friction; fixed coarse mesh)")
     w.add_argument("problems", nargs="+", help="problem files; each is solved with every robot of the grid")
@@ -350,19 +383,6 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--intervals", type=int, default=30, help="collocation intervals of the fixed mesh (default 30)")
     _add_run_options(w, "stream one JSON line per solve to DIR/rows.jsonl as it finishes; sweep.json at the end")
     w.set_defaults(func=_cmd_sweep)
-
-    from planner.cli.simulate import register_cli
-
-    register_cli(sub)
-
-    from planner.cli.replan import add_parser as add_replan_bench
-
-    add_replan_bench(sub)
-
-    from planner.cli.serve import add_serve_parser
-
-    add_serve_parser(sub)
-    return p
 
 
 def main(argv=None) -> int:

@@ -37,6 +37,7 @@ mesh, refinement off (cold solves take seconds, hence the subsample): ``duration
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -242,8 +243,6 @@ _GENERATORS = {"goal_moves": _GoalMoves, "goal_jumps": _GoalJumps, "mpc": _Mpc, 
 def _reference_ratio(reference: Planner, problem, method, start, goal, plan, obstacles=None) -> float:
     """``plan.duration_s`` over a cold multi-start solve's (refinement off) on ``method`` (among the
     same ``obstacles``)."""
-    import dataclasses
-
     from planner.replan.obstacles import circle_obstacles
 
     q = problem.replace(start=boundary_state(start, problem.start, "start"),
@@ -289,6 +288,69 @@ def _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms) -> dict:
             **({} if not bound_ms else _percentiles(bound_ms)),
             "source_counts": {k: sources.count(k) for k in (*SOURCES, "none")},
             "limits_kept_fraction": float(np.mean(kept)) if kept else None}
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _BenchStep:
+    """One update of :func:`run_benchmark`: its boundary conditions, circles, deadline [ms] and plan."""
+
+    start: dict | None
+    goal: dict | None
+    obstacles: list | None
+    deadline_ms: float | None
+    plan: object
+
+
+@dataclasses.dataclass
+class _BenchLog:
+    """The per-update figures of one :func:`run_benchmark` run (latencies [ms], statuses, ratios ...)."""
+
+    ms: list = dataclasses.field(default_factory=list)
+    its: list = dataclasses.field(default_factory=list)
+    statuses: list = dataclasses.field(default_factory=list)
+    ratios: list = dataclasses.field(default_factory=list)
+    split: list = dataclasses.field(default_factory=list)
+    clearances: list = dataclasses.field(default_factory=list)
+    sources: list = dataclasses.field(default_factory=list)
+    kept: list = dataclasses.field(default_factory=list)
+    bound_ms: list = dataclasses.field(default_factory=list)
+    fallbacks: int = 0
+    exempt: int = 0
+
+    def record(self, step: _BenchStep, deadline_ms: float | None, ratio_tol: float) -> None:
+        """Add ``step``'s figures; ``deadline_ms`` is the run's, ``ratio_tol`` the limits' tolerance."""
+        plan = step.plan
+        self.exempt += deadline_ms is not None and step.deadline_ms is None
+        if step.deadline_ms is not None:
+            self.sources.append(plan.source or "none")
+            self.bound_ms.append(1e3 * plan.solve_time_s)
+            if plan.check is not None:
+                self.kept.append(limits_kept(plan.check, ratio_tol))
+        if plan.check is not None and np.isfinite(plan.check.min_clearance_m):
+            self.clearances.append(plan.check.min_clearance_m)
+        self.ms.append(1e3 * plan.solve_time_s)
+        self.its.append(plan.iterations)
+        self.statuses.append(plan.status.value)
+        self.fallbacks += plan.fallback
+        self.split.append([1e3 * plan.timings_s.get(k, 0.0) for k in ("bounds", "solve", "check")])
+
+
+def _solved(plan) -> bool:
+    """Whether ``plan`` converged (OK or UNVERIFIED) to a motion of a duration > 0 [s]."""
+    return plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
+
+
+def _bench_step(rp, gen, plan, *, shift: bool, deadline_ms: float | None) -> _BenchStep:
+    """The scenario ``gen``'s next update after ``plan``, re-planned by ``rp`` (a new task's first: no deadline)."""
+    start, goal, dt, reset = gen.next(plan)
+    obstacles = gen.obstacles() if hasattr(gen, "obstacles") else None
+    if reset:
+        rp.reset()
+    shift_s = dt if (shift or deadline_ms is not None) else None
+    # a new task's first plan (a reset, a new crossing) is made before the robot sets off
+    deadline = None if (reset or getattr(gen, "new_crossing", False)) else deadline_ms
+    plan = rp.update(start=start, goal=goal, shift_s=shift_s, obstacles=obstacles, deadline_ms=deadline)
+    return _BenchStep(start=start, goal=goal, obstacles=obstacles, deadline_ms=deadline, plan=plan)
 
 
 def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", intervals: int = 100,
@@ -345,43 +407,24 @@ def run_benchmark(problem, count: int = 1000, scenario: str = "goal_moves", inte
         replanner_kw = {"max_obstacles": OPPONENTS_MAX, **replanner_kw}
     rp = Replanner(problem, intervals=intervals, solver=solver, check=check, **replanner_kw)
     build_s = time.perf_counter() - t0
-    rng = np.random.default_rng(seed)
-    gen = _GENERATORS[scenario](problem, rng)
+    gen = _GENERATORS[scenario](problem, np.random.default_rng(seed))
     # the reference solves on the same mesh, with the same control
     reference, method = held_planner(rp.problem, control=rp.control), rp.method
-    ms, its, statuses, ratios, split, plan, fallbacks, clearances = [], [], [], [], [], None, 0, []
-    sources, kept, exempt, bound_ms = [], [], 0, []
+    log, plan = _BenchLog(), None
     for i in range(count):
-        start, goal, dt, reset = gen.next(plan)
-        obstacles = gen.obstacles() if hasattr(gen, "obstacles") else None
-        if reset:
-            rp.reset()
-        shift_s = dt if (shift or deadline_ms is not None) else None
-        # a new task's first plan (a reset, a new crossing) is made before the robot sets off
-        deadline = None if (reset or getattr(gen, "new_crossing", False)) else deadline_ms
-        exempt += deadline_ms is not None and deadline is None
-        plan = rp.update(start=start, goal=goal, shift_s=shift_s, obstacles=obstacles, deadline_ms=deadline)
-        if deadline is not None:
-            sources.append(plan.source or "none")
-            bound_ms.append(1e3 * plan.solve_time_s)
-            if plan.check is not None:
-                kept.append(limits_kept(plan.check, rp.options.tolerances.ratio))
-        if plan.check is not None and np.isfinite(plan.check.min_clearance_m):
-            clearances.append(plan.check.min_clearance_m)
-        ms.append(1e3 * plan.solve_time_s)
-        its.append(plan.iterations)
-        statuses.append(plan.status.value)
-        fallbacks += plan.fallback
-        split.append([1e3 * plan.timings_s.get(k, 0.0) for k in ("bounds", "solve", "check")])
-        solved = plan.status in (ReplanStatus.OK, ReplanStatus.UNVERIFIED) and plan.duration_s > 0
-        if reference_every and i % reference_every == 0 and solved:
-            ratios.append(_reference_ratio(reference, rp.problem, method, start, goal, plan, obstacles))
-    return {**_summary(problem, scenario, rp, ms, its, statuses, ratios, split, clearances, check, reference_every),
-            "solver": solver, "intervals": int(intervals), "fallbacks": int(fallbacks),
+        step = _bench_step(rp, gen, plan, shift=shift, deadline_ms=deadline_ms)
+        plan = step.plan
+        log.record(step, deadline_ms, rp.options.tolerances.ratio)
+        if reference_every and i % reference_every == 0 and _solved(plan):
+            log.ratios.append(_reference_ratio(reference, rp.problem, method, step.start, step.goal, plan,
+                                               step.obstacles))
+    return {**_summary(problem, scenario, rp, log.ms, log.its, log.statuses, log.ratios, log.split,
+                       log.clearances, check, reference_every),
+            "solver": solver, "intervals": int(intervals), "fallbacks": int(log.fallbacks),
             "control": rp.control, "build_and_first_solve_s": build_s, "shift": bool(shift), "seed": int(seed),
             "warm_library_used": int(rp.library.used),
             "deadline": (None if deadline_ms is None
-                         else _deadline_summary(deadline_ms, exempt, sources, kept, bound_ms)),
+                         else _deadline_summary(deadline_ms, log.exempt, log.sources, log.kept, log.bound_ms)),
             "wall_s": time.perf_counter() - t0}
 
 

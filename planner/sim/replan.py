@@ -305,6 +305,106 @@ def field_truth(problem):
     return PredictedMotion(circles) if any(c.moving for c in circles) else None
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _ReplanSetup:
+    """The inputs of one :func:`simulate_replanning` run, checked and with their defaults filled in."""
+
+    settings: SimulationSettings
+    rate_hz: float
+    periods_per_replan: int     # control periods between two re-plans
+    deadline_ms: float | None
+    gains: ControllerGains
+    truth: object               # how the circles really move; None: no moving circles
+    follow_stops: bool
+    replanner: object
+
+
+def _replan_setup(problem, replan_hz, intervals, gains, settings, *, replanner, control, truth, deadline_ms,
+                  obstacle_margin_m, follow_stops, fallback_max_s) -> _ReplanSetup:
+    """:func:`simulate_replanning`'s arguments checked and completed, its re-planner built when None.
+
+    Raises
+    ------
+    SimulationError
+        A bad re-plan rate or deadline.
+    """
+    settings = SimulationSettings() if settings is None else settings
+    period = replan_period(settings, replan_hz)
+    if deadline_ms is not None:
+        try:
+            deadline_ms = checked_deadline_ms(deadline_ms)
+        except ValueError as exc:
+            raise SimulationError(f"the re-plan deadline: {exc}") from None
+    gains = ControllerGains.for_problem(problem) if gains is None else gains
+    truth = field_truth(problem) if truth is None else truth
+    follow_stops = truth is not None if follow_stops is None else bool(follow_stops)
+    if replanner is None:
+        slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0)), "stop_on_failure": follow_stops}
+        if fallback_max_s is not None:
+            slots["fallback_max_s"] = fallback_max_s
+        if obstacle_margin_m is not None:
+            slots["options"] = replanner_options(SolverOptions(obstacle_margin_m=float(obstacle_margin_m)))
+        replanner = Replanner(problem, intervals=intervals, control=control, **slots)
+    return _ReplanSetup(settings=settings, rate_hz=float(replan_hz), periods_per_replan=period,
+                        deadline_ms=deadline_ms, gains=gains, truth=truth, follow_stops=follow_stops,
+                        replanner=replanner)
+
+
+def _first_plan(problem, setup: _ReplanSetup) -> tuple:
+    """The re-planner's first plan and its duration [s].
+
+    Raises
+    ------
+    SimulationError
+        When the first plan failed.
+    """
+    first = setup.replanner.update(**({} if setup.truth is None else {"obstacles": list(setup.truth.at(0.0))}))
+    if first.status not in ACCEPTED or not first.duration_s > 0:
+        raise SimulationError(f"{problem.name}: the first plan failed ({first.status.value}: {first.reason})")
+    return first, reference_duration_s(first)
+
+
+def _closed_loop(problem, setup: _ReplanSetup, first, first_duration_s: float, *, accept, max_delay_s,
+                 max_overrun_s) -> tuple:
+    """Run the PI loop from ``first`` with a :class:`ReplanHook`: the hook and the run up to the planned arrival."""
+    robot, settings, T1, period = problem.robot, setup.settings, first_duration_s, setup.periods_per_replan
+    n_max = run_length(T1 + max(float(max_overrun_s), 0.0), settings)
+    ref, E_ff, plant, ctrl, z0 = prepare_run(robot, first, setup.gains, settings, n_max)
+    if max_delay_s is None:
+        max_delay_s = period * settings.dt_s if setup.truth is None else math.inf
+    hook = ReplanHook(robot, setup.replanner, period, settings.dt_s, T1, feedforward=setup.gains.voltage_feedforward,
+                      accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
+                      max_delay_s=max_delay_s, truth=setup.truth, deadline_ms=setup.deadline_ms,
+                      follow_stops=setup.follow_stops)
+    hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
+    if hook.stopped:    # the run ended on a stop: no plan to the goal since
+        hook.arrival_s = n_max * settings.dt_s
+    n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
+    result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
+                              dt_s=settings.dt_s, reference_duration_s=hook.arrival_s, gains=setup.gains,
+                              settings=settings, **robot_limits(robot),
+                              label=f"{problem.name}: optimal, re-planned at {setup.rate_hz:g} Hz")
+    return hook, result
+
+
+def _replanned_run(problem, setup: _ReplanSetup, first_duration_s: float, hook: ReplanHook,
+                   result: SimulationResult) -> ReplannedRun:
+    """The :class:`ReplannedRun` of a finished run: its re-plans' log and, among circles, the footprint's contact."""
+    log, robot, truth = hook.log, problem.robot, setup.truth
+    return ReplannedRun(result=result, rate_hz=setup.rate_hz,
+                        intervals=getattr(getattr(setup.replanner, "method", None), "intervals", None),
+                        first_duration_s=first_duration_s, update_times_s=tuple(t for t, _, _ in log),
+                        solve_times_s=tuple(float(r.solve_time_s) for _, r, _ in log),
+                        statuses=tuple(r.status.value for _, r, _ in log),
+                        verified=tuple(bool(r.verified) for _, r, _ in log),
+                        outcomes=tuple(o for _, _, o in log), projected_starts=hook.projected,
+                        last_accept_s=hook.accepted_s, planned_arrival_s=hook.arrival_s,
+                        sources=tuple(r.source for _, r, _ in log), deadline_ms=setup.deadline_ms,
+                        contact=None if truth is None else footprint_contact(
+                            result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
+                            arrival_s=hook.arrival_s, accel_max_m_s2=acceleration_bound_m_s2(robot)))
+
+
 def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, gains: ControllerGains | None = None,
                         settings: SimulationSettings | None = None, *, replanner=None, accept=ACCEPTED,
                         control: str = "hold", max_delay_s: float | None = None, max_overrun_s: float = 1.0,
@@ -382,54 +482,13 @@ def simulate_replanning(problem, replan_hz: float = 50.0, intervals: int = 30, g
     InfeasibleProblem, ValueError
         From the :class:`~planner.replan.replanner.Replanner` (no start or goal, first solve failed).
     """
-    settings = SimulationSettings() if settings is None else settings
-    period = replan_period(settings, replan_hz)
-    if deadline_ms is not None:
-        try:
-            deadline_ms = checked_deadline_ms(deadline_ms)
-        except ValueError as exc:
-            raise SimulationError(f"the re-plan deadline: {exc}") from None
-    gains = ControllerGains.for_problem(problem) if gains is None else gains
-    truth = field_truth(problem) if truth is None else truth
-    follow_stops = truth is not None if follow_stops is None else bool(follow_stops)
-    if replanner is None:
-        slots = {} if truth is None else {"max_obstacles": len(truth.at(0.0)), "stop_on_failure": follow_stops}
-        if fallback_max_s is not None:
-            slots["fallback_max_s"] = fallback_max_s
-        if obstacle_margin_m is not None:
-            slots["options"] = replanner_options(SolverOptions(obstacle_margin_m=float(obstacle_margin_m)))
-        replanner = Replanner(problem, intervals=intervals, control=control, **slots)
-    first = replanner.update(**({} if truth is None else {"obstacles": list(truth.at(0.0))}))
-    if first.status not in ACCEPTED or not first.duration_s > 0:
-        raise SimulationError(f"{problem.name}: the first plan failed ({first.status.value}: {first.reason})")
-    robot, T1 = problem.robot, reference_duration_s(first)
-    n_max = run_length(T1 + max(float(max_overrun_s), 0.0), settings)
-    ref, E_ff, plant, ctrl, z0 = prepare_run(robot, first, gains, settings, n_max)
-    hook = ReplanHook(robot, replanner, period, settings.dt_s, T1, feedforward=gains.voltage_feedforward,
-                      accept=accept, speed_allowed=0.999 * (1.0 - problem.settings.margins.wheel_speed),
-                      max_delay_s=(period * settings.dt_s if truth is None else math.inf) if max_delay_s is None
-                      else max_delay_s, truth=truth, deadline_ms=deadline_ms, follow_stops=follow_stops)
-    hist = _run(plant, ctrl, ref, E_ff, z0, settings, hook)
-    if hook.stopped:    # the run ended on a stop: no plan to the goal since
-        hook.arrival_s = n_max * settings.dt_s
-    n = min(n_max, max(run_length(T1, settings), run_length(hook.arrival_s, settings)))
-    result = SimulationResult(t_s=ref.t[:n].copy(), **{k: v[:n].copy() for k, v in hist.items()},
-                              dt_s=settings.dt_s, reference_duration_s=hook.arrival_s, gains=gains,
-                              settings=settings, **robot_limits(robot),
-                              label=f"{problem.name}: optimal, re-planned at {float(replan_hz):g} Hz")
-    log = hook.log
-    return ReplannedRun(result=result, rate_hz=float(replan_hz),
-                        intervals=getattr(getattr(replanner, "method", None), "intervals", None),
-                        first_duration_s=T1, update_times_s=tuple(t for t, _, _ in log),
-                        solve_times_s=tuple(float(r.solve_time_s) for _, r, _ in log),
-                        statuses=tuple(r.status.value for _, r, _ in log),
-                        verified=tuple(bool(r.verified) for _, r, _ in log),
-                        outcomes=tuple(o for _, _, o in log), projected_starts=hook.projected,
-                        last_accept_s=hook.accepted_s, planned_arrival_s=hook.arrival_s,
-                        sources=tuple(r.source for _, r, _ in log), deadline_ms=deadline_ms,
-                        contact=None if truth is None else footprint_contact(
-                            result.t_s, result.pose[:, :2], truth, robot.footprint_radius_m,
-                            arrival_s=hook.arrival_s, accel_max_m_s2=acceleration_bound_m_s2(robot)))
+    setup = _replan_setup(problem, replan_hz, intervals, gains, settings, replanner=replanner, control=control,
+                          truth=truth, deadline_ms=deadline_ms, obstacle_margin_m=obstacle_margin_m,
+                          follow_stops=follow_stops, fallback_max_s=fallback_max_s)
+    first, first_duration_s = _first_plan(problem, setup)
+    hook, result = _closed_loop(problem, setup, first, first_duration_s, accept=accept, max_delay_s=max_delay_s,
+                                max_overrun_s=max_overrun_s)
+    return _replanned_run(problem, setup, first_duration_s, hook, result)
 
 
 __all__ = ["ACCEPTED", "OUTCOMES", "ReplanHook", "ReplannedRun", "field_truth", "replan_period",
