@@ -27,8 +27,6 @@ import dataclasses
 import math
 import time
 
-import numpy as np
-
 from planner.errors import InfeasibleProblem
 from planner.ocp.transcription import Collocation
 from planner.problem.frozen import Problem, require_boundaries
@@ -42,17 +40,18 @@ from planner.replan.deadline import (
     checked_positive,
     stop_sweep,
 )
-from planner.replan.escape import (
-    check_later_points,
-    escape_notes,
-    overlapped_circles,
-    plan_escape,
-    reference_limits,
-    renamed,
-    without_circles,
-)
+from planner.replan.escape import check_later_points as check_later_points
+from planner.replan.escape import escape_notes
+from planner.replan.escape import overlapped_circles as overlapped_circles
+from planner.replan.escape import plan_escape as plan_escape
+from planner.replan.escape import reference_limits as reference_limits
+from planner.replan.escape import renamed as renamed
+from planner.replan.escape import without_circles as without_circles
 from planner.replan.fallback import FallbackMixin
-from planner.replan.library import LIBRARY_SIZE, WarmEntry, WarmLibrary, boundary_key
+from planner.replan.jobs import JobsMixin
+from planner.replan.kept import KeptMixin
+from planner.replan.library import LIBRARY_SIZE, WarmLibrary, boundary_key
+from planner.replan.library import WarmEntry as WarmEntry
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.seeding import checked_first_plan, plan_segment_durations_s
@@ -67,15 +66,17 @@ from planner.replan.setup import (
 )
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.replan.solving import SolveMixin, collector_held, followed_of
-from planner.replan.starts import ESCAPE_STRETCH, StartsMixin
+from planner.replan.starts import ESCAPE_STRETCH as ESCAPE_STRETCH
+from planner.replan.starts import StartsMixin
 from planner.replan.verdicts import VerdictsMixin
-from planner.replan.waypoints import replan_waypoints
+from planner.replan.waypoints import replan_waypoints as replan_waypoints
 from planner.solve.compiled import Job
 from planner.solve.options import SolverOptions
-from planner.solve.preflight import check_boundaries, duration_lower_bound_s, speed_bound_m_s
+from planner.solve.preflight import check_boundaries as check_boundaries
+from planner.solve.preflight import duration_lower_bound_s, speed_bound_m_s
 
 
-class Replanner(StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
+class Replanner(JobsMixin, KeptMixin, StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
     """Re-plans one robot's motion with new start and goal states on one compiled NLP.
 
     Parameters
@@ -304,13 +305,6 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
                                       LazyCold(self.escape_nlp, self.options, solver, clock), clock)
 
     # ----------------------------------------------------------------- solving
-    def _keep(self, sol, stopped: bool = False) -> None:
-        """Keep ``sol``'s primal-dual point as the next warm start; a converged one also as
-        :attr:`_converged` (``stopped``: an iterate a deadline stopped, resumed only under a deadline)."""
-        self._point = tuple(np.asarray(sol[k], float).ravel() for k in ("x", "lam_x", "lam_g"))
-        if not stopped:
-            self._converged = self._point
-
     def reset(self) -> None:
         """Restart the next update from the first solve's point (the problem's own boundary conditions)."""
         self._point = self._converged = self._first_point
@@ -332,49 +326,6 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
             yield
         finally:
             self.nlp, self._warm, self._cold, self._clock = saved
-
-    def _job(self, problem: Problem, escape=False) -> ReplanJob:
-        """The :class:`ReplanJob` of ``problem`` on the re-planner's NLP structure (obstacle slots,
-        waypoints given per solve), with its start's ``escape`` (``False``: found here,
-        :meth:`_escape_of`)."""
-        if escape is False:
-            escape = self._escape_of(problem, self._overlapped(problem))
-        job = ReplanJob(self.planner, problem, obstacle_slots=self.max_obstacles, per_solve_waypoints=True,
-                        escape_slots=escape is not None)
-        job.escape = escape
-        return job
-
-    def _overlapped(self, problem: Problem) -> tuple:
-        """The circles in the obstacle places the start's footprint overlaps at ``t = 0`` (``()`` with
-        ``escape`` off or no places: the fixed obstacles' rows are constant)."""
-        if not (self.escape and self.max_obstacles) or problem.start is None:
-            return ()          # with places, every circle is in one
-        return overlapped_circles(problem.field_layout, problem.start.pose[:2], problem.robot.footprint_radius_m)
-
-    def _escape_of(self, problem: Problem, circles: tuple):
-        """The :class:`~planner.replan.escape.Escape` of ``problem``'s start from ``circles`` (None
-        without any).
-
-        Raises
-        ------
-        InfeasibleProblem
-            No way out (:func:`~planner.replan.escape.plan_escape`).
-        """
-        if not circles:
-            return None
-        held = None if self.ramp else self._interval_estimate_s(problem)
-        a, v = reference_limits(problem.robot, self.planner.cset, self.margins, problem.start, held)
-        return plan_escape(problem, circles, a, v, self.options.obstacle_margin_m)
-
-    def _interval_estimate_s(self, problem: Problem) -> float:
-        """An interval length [s] the escaping plan's will hardly exceed: :data:`ESCAPE_STRETCH` times
-        the kept plan's duration (or twice the duration's lower bound, before the first solve) over the
-        intervals (the shortest phase's, with waypoints)."""
-        if self._point is not None:
-            T = ESCAPE_STRETCH * float(self.nlp.unpack(self._point[0])["T"])
-        else:
-            T = 2.0 * duration_lower_bound_s(problem, self.planner.cset, speed_bound_m_s(problem.robot))
-        return max(T, 0.1) / min(self.method.phase_counts)
 
     def update(self, start=None, goal=None, shift_s: float | None = None, obstacles=None,
                deadline_ms: float | None = None, waypoints=None) -> ReplanResult:
@@ -473,58 +424,6 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
             return 0.0
         return late
 
-    def _told(self, start, goal, obstacles, waypoints) -> Problem | None:
-        """The problem from ``start`` to ``goal`` among the circles and waypoints now, those given
-        (not None) taking the place of the last; None when a start or goal value is not finite.
-
-        Raises
-        ------
-        ValueError
-            A bad key, obstacle or waypoint entry (see :meth:`update`).
-        """
-        s = boundary_state(start, self.problem.start, "start")
-        g = boundary_state(goal, self.problem.goal, "goal")
-        if obstacles is not None:
-            self.obstacles = circle_obstacles(obstacles, self.max_obstacles)
-        if waypoints is not None:
-            self.waypoints = replan_waypoints(waypoints, len(self.problem.field_layout.waypoints))
-        values = np.array(s.pose + s.velocity + g.velocity + (g.pose[:2] if g.phi_free else g.pose), float)
-        return self._current(s, g) if np.all(np.isfinite(values)) else None
-
-    def _checked_escape(self, q: Problem):
-        """The boundary test of ``q`` (the circles the start is inside left out, and named as in the
-        whole field) and its start's :class:`~planner.replan.escape.Escape` (None when clear).
-
-        Raises
-        ------
-        InfeasibleProblem
-            A bad start or goal, or no way out of the circles the start is inside.
-        """
-        inside = self._overlapped(q)         # circles the start is inside: planned out of (escape)
-        try:
-            check_boundaries(without_circles(q, inside) if inside else q, self.planner.cset)
-        except InfeasibleProblem as exc:    # named as in the whole field
-            raise renamed(exc, inside, len(q.field_layout.obstacles)) if inside else exc from None
-        if inside:
-            check_later_points(q, inside)
-        return self._escape_of(q, inside)
-
-    def _from_library(self, key) -> None:
-        """Start from the nearest earlier optimum (:meth:`WarmLibrary.nearer
-        <planner.replan.library.WarmLibrary.nearer>`) when it is nearer ``key`` than the kept point."""
-        entry = self.library.nearer(key, self._kept_key)
-        if entry is not None:
-            self._point = self._converged = entry.point
-            self._scale, self._kept_key = entry.scale, entry.key
-
-    def _noted_point(self, res: ReplanResult, job: Job, key, kept) -> None:
-        """After a solve of boundary conditions ``key``: the point kept since ``kept`` is theirs, and a
-        verified optimum goes into the library."""
-        if self._point is not kept:
-            self._kept_key = key
-        if res.status == ReplanStatus.OK and res.source == "optimum" and getattr(job, "escape", None) is None:
-            self.library.add(WarmEntry(key=key, point=self._converged, scale=self._scale))
-
     @staticmethod
     def _noted(res: ReplanResult, job: Job) -> ReplanResult:
         """``res`` with what it did about the circles its start was inside (``escape``, and in ``reason``)."""
@@ -533,12 +432,6 @@ class Replanner(StartsMixin, VerdictsMixin, FallbackMixin, SolveMixin):
         notes = escape_notes(job.escape, res.t_s, res.states)
         text = "; ".join(n.describe() for n in notes)
         return dataclasses.replace(res, escape=notes, reason=f"{res.reason}; {text}" if res.reason else text)
-
-    def _current(self, start, goal) -> Problem:
-        """The problem from ``start`` to ``goal`` (:class:`BoundaryState`) among the circles and waypoints now."""
-        layout = dataclasses.replace(self.problem.field_layout, obstacles=self._fixed + self.obstacles,
-                                     waypoints=self.waypoints)
-        return self.problem.replace(start=start, goal=goal, field_layout=layout)
 
     def seed(self, plan) -> ReplanResult:
         """Re-solve the problem's own start and goal, among the circles and waypoints now, from ``plan``
