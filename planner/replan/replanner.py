@@ -403,7 +403,7 @@ class Replanner(JobsMixin, KeptMixin, StartsMixin, VerdictsMixin, FallbackMixin,
             self._from_library(key)
         kept = self._point
         with self._on(job):
-            res = self._solve(job, t0, warm_shift_s, shift_s, t_end)
+            res = self._solve(job, t0, warm_shift_s, shift_s, t_end, bound_s=bound)
         self._noted_point(res, job, key, kept)
         res = dataclasses.replace(res, duration_lower_bound_s=bound)
         if t_end is not None:

@@ -18,6 +18,20 @@ from planner.solve.compiled import Job
 #: Python's thread switch interval [s] while the fallback's thread runs beside IPOPT (default 5 ms).
 SWITCH_INTERVAL_S = 1e-4
 
+#: An update without a deadline whose warm optimum is longer than this many times both the
+#: duration's lower bound (:func:`~planner.solve.preflight.duration_lower_bound_s`, which knows no
+#: circles) and what was left of the plan it started from is solved once more from the cubic, and
+#: the shorter kept. Among moving circles a warm start from a plan of other boundary conditions can
+#: end in a detour: on the uneven three-wheel robot (``models/uneven_3wheel.yaml``, friction 0.25)
+#: the first update of a crossing not in the repository planned 27.8 s where the cubic's cold
+#: solve planned 5.36 s (lower bound 3.47 s), in 0.2 s. (The lower bound alone is no test: among
+#: opponents on ``ssl4_cross.yaml`` the plans are 1.8-2.1 times it.)
+DETOUR_FACTOR = 2.0
+#: The wall time the detour's cold solve is given [s] (:data:`DETOUR_FACTOR`): uncapped, on the
+#: four-wheel mecanum robot's first crossing among circles (100 held intervals) it took 74 and 91 s
+#: in two runs, after a warm solve of 29 s that had ended in a 22.4 s detour.
+DETOUR_SOLVE_S = 1.0
+
 
 class SolveMixin:
     """One update's solve of a :class:`~planner.replan.replanner.Replanner` (its warm solver ``_warm``,
@@ -36,12 +50,15 @@ class SolveMixin:
         finally:
             self._clock.stop_at_s = math.inf
 
-    def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None) -> ReplanResult:
+    def _solve(self, job: Job, t0: float, warm_shift_s, shift_s=None, t_end: float | None = None,
+               bound_s: float | None = None) -> ReplanResult:
         """One update's solve from the kept point (advanced by ``warm_shift_s`` [s]); ``shift_s``: how
-        far the start is along the previous plan returned (the shifted fallback's), ``t_end``: the deadline."""
+        far the start is along the previous plan returned (the shifted fallback's), ``t_end``: the
+        deadline, ``bound_s``: the duration's lower bound [s] (:data:`DETOUR_FACTOR`)."""
         x, lam_x, lam_g = self._point if t_end is not None else self._converged
         job.interval_scale = self._scale if job.escape is None else None
-        b = self._bounds(job, float(self.nlp.unpack(x)["T"]), job.interval_scale)
+        kept_s = float(self.nlp.unpack(x)["T"])
+        b = self._bounds(job, kept_s, job.interval_scale)
         if warm_shift_s and x is self._point[0]:    # (shifted() advances the kept point)
             x = self.shifted(float(warm_shift_s))
         t1 = time.perf_counter()
@@ -72,6 +89,10 @@ class SolveMixin:
             with self._clocked(stop_at):    # time left under the deadline: the cubic's cold solve, on the same clock
                 sol, stats = self._cold_solve(job, frozen=False)
             iterations, fell_back = iterations + int(stats.get("iter_count", 0)), True
+        elif (t_end is None and self.fallback and bound_s and job.escape is None and converged(stats)
+              and float(self.nlp.unpack(sol["x"])["T"]) > DETOUR_FACTOR * max(bound_s, kept_s - (warm_shift_s or 0.0))):
+            sol, stats, extra = self._shorter_cold(job, sol, stats)
+            iterations, fell_back = iterations + extra, bool(stats.get("cold"))
         if fell_back:
             job.interval_scale = None        # the cold solves' bounds carry no factors
         t2 = time.perf_counter()
@@ -100,6 +121,18 @@ class SolveMixin:
             return self._deadline_fallback(job, t0, shift_s, timings, iterations, f"the optimum: {res.reason}",
                                            t_end, parts)
         return res
+
+
+    def _shorter_cold(self, job: Job, sol, stats) -> tuple:
+        """The shorter of the warm optimum ``sol`` and a cold solve from the cubic (:data:`DETOUR_FACTOR`,
+        at most :data:`DETOUR_SOLVE_S` of it): ``(sol, stats, cold iterations)``, the stats of a cold one
+        marked ``"cold"``."""
+        with self._clocked(time.perf_counter() + DETOUR_SOLVE_S):
+            cold, cold_stats = self._cold_solve(job, frozen=False)
+        extra = int(cold_stats.get("iter_count", 0))
+        if converged(cold_stats) and float(cold["f"]) < float(sol["f"]):
+            return cold, {**cold_stats, "cold": True}, extra
+        return sol, stats, extra
 
 
 def followed_of(res: ReplanResult) -> tuple | None:
@@ -143,4 +176,5 @@ def switching(often: bool):
         sys.setswitchinterval(saved)
 
 
-__all__ = ["SWITCH_INTERVAL_S", "SolveMixin", "collector_held", "followed_of", "switching"]
+__all__ = ["DETOUR_FACTOR", "DETOUR_SOLVE_S", "SWITCH_INTERVAL_S", "SolveMixin", "collector_held", "followed_of",
+           "switching"]
