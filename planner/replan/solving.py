@@ -29,8 +29,10 @@ SWITCH_INTERVAL_S = 1e-4
 DETOUR_FACTOR = 2.0
 #: The wall time the detour's cold solve is given [s] (:data:`DETOUR_FACTOR`): uncapped, on the
 #: four-wheel mecanum robot's first crossing among circles (100 held intervals) it took 74 and 91 s
-#: in two runs, after a warm solve of 29 s that had ended in a 22.4 s detour.
-DETOUR_SOLVE_S = 1.0
+#: in two runs, after a warm solve of 29 s that had ended in a 22.4 s detour; on a four-wheel robot
+#: not in the repository it took 3.4-4.2 s to 2.79 s where the warm solve ended at 7.79 s,
+#: unverified (1 s was too little for it).
+DETOUR_SOLVE_S = 5.0
 
 
 class SolveMixin:
