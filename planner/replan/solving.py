@@ -124,7 +124,6 @@ class SolveMixin:
                                            t_end, parts)
         return res
 
-
     def _shorter_cold(self, job: Job, sol, stats) -> tuple:
         """The shorter of the warm optimum ``sol`` and a cold solve from the cubic (:data:`DETOUR_FACTOR`,
         at most :data:`DETOUR_SOLVE_S` of it): ``(sol, stats, cold iterations)``, the stats of a cold one
