@@ -20,7 +20,6 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from planner.problem.schema_field import _POLYGON as _POLYGON
 from planner.problem.schema_field import (
     CircleSpec,
     KeepInSpec,
@@ -32,7 +31,6 @@ from planner.problem.schema_field import (
     _window_ordered,
 )
 from planner.problem.schema_field import Polygon as Polygon
-from planner.problem.schema_field import _polygon_problem as _polygon_problem
 from planner.problem.schema_robot import (
     BatterySpec,
     BodySpec,
@@ -51,8 +49,7 @@ __all__ = [
     "MotorSpec", "ObstacleSpec", "PlannerSpec", "PointAtSpec", "ProblemFile", "ReferenceSpec", "RobotFile",
     "SegmentSpec", "StateSpec", "VectorSpec", "WaypointSpec", "WheelPlacement", "WheelSpec",
 ]
-# ``Polygon``, ``_POLYGON`` and ``_polygon_problem`` moved to schema_field; imported above so that
-# they stay importable from here.
+# ``Polygon`` moved to schema_field; imported above so that it stays importable from here.
 
 # ---------------------------------------------------------------------------- problem file
 

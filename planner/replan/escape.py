@@ -55,7 +55,6 @@ from planner.ocp.field_limits import ObstacleSlot
 from planner.ocp.limits import Boundary
 from planner.problem.layout import CircleObstacle
 from planner.replan.escape_check import EscapeNote, check_escape, escape_notes
-from planner.replan.escape_check import _overlap as _overlap
 from planner.replan.escape_reference import (
     ACCEL_SHARE,
     CHECK_SHARE,
@@ -73,7 +72,6 @@ from planner.replan.escape_reference import (
 from planner.replan.escape_reference import MIN_CENTRE_DISTANCE_M as MIN_CENTRE_DISTANCE_M
 from planner.replan.escape_reference import SEARCH_STEP_S as SEARCH_STEP_S
 from planner.replan.escape_reference import STEP_S as STEP_S
-from planner.replan.escape_way import _directions as _directions
 from planner.replan.escape_way import plan_escape
 from planner.robot.model import POSITION
 

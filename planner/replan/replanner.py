@@ -40,18 +40,11 @@ from planner.replan.deadline import (
     checked_positive,
     stop_sweep,
 )
-from planner.replan.escape import check_later_points as check_later_points
 from planner.replan.escape import escape_notes
-from planner.replan.escape import overlapped_circles as overlapped_circles
-from planner.replan.escape import plan_escape as plan_escape
-from planner.replan.escape import reference_limits as reference_limits
-from planner.replan.escape import renamed as renamed
-from planner.replan.escape import without_circles as without_circles
 from planner.replan.fallback import FallbackMixin
 from planner.replan.jobs import JobsMixin
 from planner.replan.kept import KeptMixin
 from planner.replan.library import LIBRARY_SIZE, WarmLibrary, boundary_key
-from planner.replan.library import WarmEntry as WarmEntry
 from planner.replan.obstacles import circle_obstacles
 from planner.replan.result import STATE_KEYS, ReplanResult, ReplanStatus, boundary_state
 from planner.replan.seeding import checked_first_plan, plan_segment_durations_s
@@ -66,13 +59,10 @@ from planner.replan.setup import (
 )
 from planner.replan.solvers import WARM_TOL, build_cold_solver, build_solver, converged
 from planner.replan.solving import SolveMixin, collector_held, followed_of
-from planner.replan.starts import ESCAPE_STRETCH as ESCAPE_STRETCH
 from planner.replan.starts import StartsMixin
 from planner.replan.verdicts import VerdictsMixin
-from planner.replan.waypoints import replan_waypoints as replan_waypoints
 from planner.solve.compiled import Job
 from planner.solve.options import SolverOptions
-from planner.solve.preflight import check_boundaries as check_boundaries
 from planner.solve.preflight import duration_lower_bound_s, speed_bound_m_s
 
 

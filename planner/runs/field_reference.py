@@ -17,7 +17,7 @@ problem, written apart from :mod:`planner.ocp.transcription`, :mod:`planner.ocp.
   kinematics, the no-load speed at the supply ``min(V, e)``), the traction along the roller axes from
   each wheel's torque balance against each wheel's own normal load (the load split solved here, with
   load transfer when ``com_height_m > 0``), the least normal load, the driver's current and the
-  battery (its bus through one auxiliary variable per point: :func:`_battery_rows`);
+  battery (its bus through one auxiliary variable per point: :func:`~planner.runs.reference_robot._battery_rows`);
 * obstacles: a circle as a squared distance (a moving one's centre from its own velocity,
   acceleration and stop time at each RK4 point's time, the sum of the earlier segments' durations
   plus the point's share of its own); a convex polygon through a separating line per point
@@ -46,16 +46,9 @@ import time
 import casadi as ca
 import numpy as np
 
-from planner.runs.reference_field import _circle_center as _circle_center
 from planner.runs.reference_field import _half_planes, _waypoint_rows, _window_row, _world_velocity
-from planner.runs.reference_field import _point_rows as _point_rows
-from planner.runs.reference_robot import _battery_rows as _battery_rows
-from planner.runs.reference_robot import _load_split as _load_split
-from planner.runs.reference_robot import _robot_rows as _robot_rows
 from planner.runs.reference_robot import _RobotLimits
-from planner.runs.reference_robot import _wheel_terms as _wheel_terms
 from planner.runs.reference_shooting import _Builder, _guess, _segment
-from planner.runs.reference_shooting import _rk4_interval as _rk4_interval
 
 __all__ = ["ReferencePlan", "reference_extrapolated", "reference_solve"]
 

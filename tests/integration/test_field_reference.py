@@ -7,7 +7,8 @@ import pytest
 
 from planner.problem.frozen import BoundaryState, load_robot
 from planner.problem.layout import CircleObstacle, FieldLayout, KeepIn, PolygonObstacle, Waypoint
-from planner.runs.field_reference import _rk4_interval, reference_extrapolated, reference_solve
+from planner.runs.field_reference import reference_extrapolated, reference_solve
+from planner.runs.reference_shooting import _rk4_interval
 from planner.solve.api import solve
 from planner.solve.options import SolverOptions
 from tests.conftest import ROOT

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from planner.problem.frozen import BoundaryState, load_problem, load_robot
-from planner.runs.field_reference import _load_split, _RobotLimits, _wheel_terms, reference_solve
+from planner.runs.field_reference import reference_solve
+from planner.runs.reference_robot import _load_split, _RobotLimits, _wheel_terms
 from planner.solve.api import solve
 from tests._loads import loads
 from tests.conftest import ROOT
